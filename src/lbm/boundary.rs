@@ -1,0 +1,195 @@
+//! Boundary conditions, all expressed as "fill the incoming population f_i at fluid node x
+//! that no fluid neighbour streamed there":
+//!
+//! * **Halfway bounce-back** (no-slip wall midway between x and the solid node x − c_i),
+//!   with Ladd's (1994) moving-wall term: f_i(x) = f*_ī(x) + 2 w_i ρ₀ (c_i·u_w)/c_s².
+//!   The momentum exchanged on the link, (f*_ī + f_i) c_ī, is the force on the solid.
+//! * **Periodic**: f_i(x) = f*_i(image of x − c_i).
+//! * **Zou–He** (Zou & He 1997) pressure or velocity on a straight open side: the three
+//!   unknown populations (c_i·n = +1, n the inward normal) are rebuilt from the known ones
+//!   by bouncing back their non-equilibrium parts, with the density or velocity imposed.
+//!   With Guo forcing the raw momentum Σ f c equals ρu − F/2, which is used here.
+//!   At a node where an open side meets a wall, the wall's bounce-back is applied first and
+//!   Zou–He then overwrites the three populations coming from the open side (the node sits
+//!   half a cell from the wall, so its velocity is not zero and u_t = 0 is imposed there).
+
+/// One side of the rectangular domain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    Left,
+    Right,
+    Bottom,
+    Top,
+}
+
+impl Side {
+    pub const ALL: [Side; 4] = [Side::Left, Side::Right, Side::Bottom, Side::Top];
+
+    /// Inward unit normal.
+    pub fn inward_normal(self) -> [i32; 2] {
+        match self {
+            Side::Left => [1, 0],
+            Side::Right => [-1, 0],
+            Side::Bottom => [0, 1],
+            Side::Top => [0, -1],
+        }
+    }
+
+    /// Unit tangent (+y for left/right, +x for bottom/top).
+    pub fn tangent(self) -> [i32; 2] {
+        match self {
+            Side::Left | Side::Right => [0, 1],
+            Side::Bottom | Side::Top => [1, 0],
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+            Side::Bottom => "bottom",
+            Side::Top => "top",
+        }
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The opposite side.
+    pub fn opposite(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+            Side::Bottom => Side::Top,
+            Side::Top => Side::Bottom,
+        }
+    }
+
+    /// Whether the side is normal to x (left/right).
+    pub fn is_x(self) -> bool {
+        matches!(self, Side::Left | Side::Right)
+    }
+}
+
+/// What a side of the domain is, in lattice units.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SideCondition {
+    /// No-slip wall (halfway bounce-back) moving tangentially at `velocity`.
+    Wall { velocity: [f64; 2] },
+    /// Periodic with the opposite side (which must be periodic too).
+    Periodic,
+    /// Zou–He pressure: imposed density ρ (p = c_s² ρ).
+    Pressure { density: f64 },
+    /// Zou–He velocity: one velocity per boundary node, in order of increasing tangential
+    /// coordinate.
+    Velocity { profile: Vec<[f64; 2]> },
+}
+
+impl SideCondition {
+    pub fn is_open(&self) -> bool {
+        matches!(
+            self,
+            SideCondition::Pressure { .. } | SideCondition::Velocity { .. }
+        )
+    }
+}
+
+/// The four side conditions, indexed by [`Side::index`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sides(pub [SideCondition; 4]);
+
+impl Sides {
+    pub fn get(&self, s: Side) -> &SideCondition {
+        &self.0[s.index()]
+    }
+    pub fn get_mut(&mut self, s: Side) -> &mut SideCondition {
+        &mut self.0[s.index()]
+    }
+    /// All periodic (for benchmarks and periodic tests).
+    pub fn periodic() -> Self {
+        Sides(std::array::from_fn(|_| SideCondition::Periodic))
+    }
+}
+
+/// A halfway bounce-back link: incoming direction `dir` at fluid node `cell` comes from a
+/// solid node owned by `owner`.
+#[derive(Clone, Copy, Debug)]
+pub struct BounceLink {
+    pub cell: u32,
+    pub dir: u8,
+    pub owner: u32,
+    /// Ladd's moving-boundary term 2 w_i ρ₀ (c_i·u_w)/c_s², lattice units.
+    pub moving_term: f64,
+}
+
+/// A periodic link: incoming direction `dir` at `cell` is the outgoing population of the
+/// fluid node `source` (the periodic image of cell − c_dir).
+#[derive(Clone, Copy, Debug)]
+pub struct PeriodicLink {
+    pub cell: u32,
+    pub dir: u8,
+    pub source: u32,
+}
+
+/// What a Zou–He node imposes.
+#[derive(Clone, Copy, Debug)]
+pub enum OpenTarget {
+    Density(f64),
+    Velocity([f64; 2]),
+}
+
+/// A node of an open side.
+#[derive(Clone, Copy, Debug)]
+pub struct ZouHeNode {
+    pub cell: u32,
+    pub side: Side,
+    pub target: OpenTarget,
+}
+
+/// Zou–He reconstruction at one node. `f` holds the full populations, of which the three
+/// with c_i·n = +1 are unknown on entry and set on exit. `force` is the Guo body force.
+pub fn zou_he(f: &mut [f64; 9], side: Side, target: OpenTarget, force: [f64; 2]) {
+    use super::lattice::{C, OPP};
+    let n = side.inward_normal();
+    let t = side.tangent();
+    let dot = |a: [i32; 2], b: [i32; 2]| a[0] * b[0] + a[1] * b[1];
+    let (mut s0, mut s_out) = (0.0, 0.0);
+    let (mut ft, mut fmt) = (0.0, 0.0);
+    for i in 0..9 {
+        match dot(C[i], n) {
+            0 => s0 += f[i],
+            -1 => s_out += f[i],
+            _ => {}
+        }
+        if C[i] == t {
+            ft = f[i];
+        }
+        if C[i] == [-t[0], -t[1]] {
+            fmt = f[i];
+        }
+    }
+    let fn_ = force[0] * n[0] as f64 + force[1] * n[1] as f64;
+    let ft_ = force[0] * t[0] as f64 + force[1] * t[1] as f64;
+    let (jn, jt) = match target {
+        OpenTarget::Density(rho) => (rho - s0 - 2.0 * s_out, -0.5 * ft_),
+        OpenTarget::Velocity(u) => {
+            let un = u[0] * n[0] as f64 + u[1] * n[1] as f64;
+            let ut = u[0] * t[0] as f64 + u[1] * t[1] as f64;
+            let rho = (s0 + 2.0 * s_out - 0.5 * fn_) / (1.0 - un);
+            (rho * un - 0.5 * fn_, rho * ut - 0.5 * ft_)
+        }
+    };
+    for i in 0..9 {
+        if dot(C[i], n) != 1 {
+            continue;
+        }
+        let ct = dot(C[i], t) as f64;
+        f[i] = if ct == 0.0 {
+            f[OPP[i]] + (2.0 / 3.0) * jn
+        } else {
+            f[OPP[i]] + jn / 6.0 + 0.5 * ct * (jt - (ft - fmt))
+        };
+    }
+}

@@ -1,0 +1,678 @@
+//! The D2Q9 solver: populations in structure-of-arrays form, the stream–collide kernels and
+//! the boundary passes, one [`Solver::step`] per lattice time step.
+//!
+//! Two kernels compute the same step:
+//! * [`Kernel::AaPattern`] (default, fast): Bailey et al. (2009) "AA" in-place pattern, one
+//!   population array. Even steps collide each node in place, writing the result into the
+//!   opposite slot; odd steps read from and write to the neighbours. Each node touches the
+//!   same nine memory cells in both steps, so no second lattice is needed and nodes are
+//!   independent (parallel over rows, deterministic for any thread count).
+//! * [`Kernel::Reference`] (plain, for testing): two lattices, pull streaming, the collision
+//!   written from the textbook formulas in f64. The fast kernel is tested equal to it.
+//!
+//! Where a population lives between steps depends on the kernel and the parity; the
+//! boundary passes only use [`Layout::incoming`] and [`Layout::outgoing`], so they are shared.
+
+use rayon::prelude::*;
+
+use super::boundary::{
+    zou_he, BounceLink, OpenTarget, PeriodicLink, Side, SideCondition, Sides, ZouHeNode,
+};
+use super::collide::{collide, equilibrium_shifted, Collision, Model, Variant};
+use super::grid::Grid;
+use super::lattice::{C, OPP, W};
+use super::real::Real;
+
+/// Marker of a fluid node in the solid map.
+pub const FLUID: u32 = u32::MAX;
+
+/// Which stream–collide implementation a solver uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    AaPattern,
+    Reference,
+}
+
+/// Where the populations are stored between two steps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// AA pattern, next step even: f_i(x) in slot i of x.
+    AaNextEven,
+    /// AA pattern, next step odd: f_i(x) in slot ī of x − c_i.
+    AaNextOdd,
+    /// Two-lattice pull: f_i(x) in slot i of x − c_i.
+    Pull,
+}
+
+impl Layout {
+    /// Flat storage index of the incoming population f_i at node `cell` (pre-collision).
+    #[inline]
+    pub fn incoming(self, grid: &Grid, cell: usize, i: usize) -> usize {
+        let n = grid.len;
+        match self {
+            Layout::AaNextEven => i * n + cell,
+            Layout::AaNextOdd => OPP[i] * n + (cell as isize - grid.offset(i)) as usize,
+            Layout::Pull => i * n + (cell as isize - grid.offset(i)) as usize,
+        }
+    }
+
+    /// Flat storage index of the post-collision population f*_i that left `cell` in the
+    /// last step (valid only after a step).
+    #[inline]
+    pub fn outgoing(self, grid: &Grid, cell: usize, i: usize) -> usize {
+        let n = grid.len;
+        match self {
+            // The last step was odd: written to the neighbour, slot i.
+            Layout::AaNextEven => i * n + (cell as isize + grid.offset(i)) as usize,
+            // The last step was even: written in place, opposite slot.
+            Layout::AaNextOdd => OPP[i] * n + cell,
+            Layout::Pull => i * n + cell,
+        }
+    }
+}
+
+/// What a solver is built from, in lattice units.
+#[derive(Clone, Debug)]
+pub struct SolverConfig {
+    pub nx: usize,
+    pub ny: usize,
+    pub collision: Collision,
+    /// Uniform body force per unit volume, lattice units.
+    pub body_force: [f64; 2],
+    pub sides: Sides,
+    /// Interior solid map, `nx·ny` entries row-major: [`FLUID`] or the owning obstacle's id.
+    pub solid: Vec<u32>,
+    pub kernel: Kernel,
+}
+
+impl SolverConfig {
+    /// A fully periodic box without obstacles (benchmarks, periodic tests).
+    pub fn periodic(nx: usize, ny: usize, collision: Collision) -> Self {
+        SolverConfig {
+            nx,
+            ny,
+            collision,
+            body_force: [0.0; 2],
+            sides: Sides::periodic(),
+            solid: vec![FLUID; nx * ny],
+            kernel: Kernel::AaPattern,
+        }
+    }
+}
+
+/// Errors in building a solver (inconsistent lattice-level set-up).
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SolverError {
+    #[error("side `{0}` is periodic but the opposite side `{1}` is not")]
+    UnpairedPeriodic(&'static str, &'static str),
+    #[error("adjacent sides `{0}` and `{1}` are both open (pressure/velocity): the corner between two open sides is not supported; make one of them a wall or periodic")]
+    AdjacentOpenSides(&'static str, &'static str),
+    #[error("a solid node lies on the open side `{0}` at node {1}: obstacles must not touch pressure or velocity boundaries")]
+    SolidOnOpenSide(&'static str, usize),
+    #[error("the velocity profile of side `{0}` has {1} values, expected {2}")]
+    ProfileLength(&'static str, usize, usize),
+    #[error("the lattice must have at least 2×2 interior nodes, got {0}×{1}")]
+    TooSmall(usize, usize),
+    #[error("solid map has {0} entries, expected nx·ny = {1}")]
+    SolidLength(usize, usize),
+}
+
+/// Classification of a node as seen from a fluid neighbour.
+enum Source {
+    Fluid,
+    Solid { owner: u32, velocity: [f64; 2] },
+    Periodic(usize),
+    Open,
+}
+
+/// A raw pointer that may cross threads; every use documents why the accesses are disjoint.
+#[derive(Clone, Copy)]
+struct SharedPtr<T>(*mut T);
+unsafe impl<T> Send for SharedPtr<T> {}
+unsafe impl<T> Sync for SharedPtr<T> {}
+
+/// The lattice Boltzmann solver.
+pub struct Solver<T: Real> {
+    grid: Grid,
+    f: Vec<T>,
+    /// Second lattice of the reference kernel (empty for the AA pattern).
+    f_next: Vec<T>,
+    layout: Layout,
+    kernel: Kernel,
+    collision: Collision,
+    body_force: [f64; 2],
+    model: Model<T>,
+    variant: Variant,
+    sides: Sides,
+    solid: Vec<u32>,
+    n_obstacles: usize,
+    bounce: Vec<BounceLink>,
+    periodic: Vec<PeriodicLink>,
+    open: Vec<ZouHeNode>,
+    /// Runs of fluid nodes: (flat index of the first node, length), row by row.
+    spans: Vec<(u32, u32)>,
+    /// Momentum exchanged in the last step, per owner: obstacles, then the four sides.
+    forces: Vec<[f64; 2]>,
+    steps: u64,
+}
+
+impl<T: Real> Solver<T> {
+    pub fn new(cfg: SolverConfig) -> Result<Self, SolverError> {
+        let SolverConfig {
+            nx,
+            ny,
+            collision,
+            body_force,
+            sides,
+            solid,
+            kernel,
+        } = cfg;
+        if nx < 2 || ny < 2 {
+            return Err(SolverError::TooSmall(nx, ny));
+        }
+        if solid.len() != nx * ny {
+            return Err(SolverError::SolidLength(solid.len(), nx * ny));
+        }
+        validate_sides(&sides, nx, ny)?;
+        let grid = Grid::new(nx, ny);
+        let n_obstacles = solid
+            .iter()
+            .filter(|&&o| o != FLUID)
+            .map(|&o| o as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut s = Solver {
+            grid,
+            f: vec![T::default(); 9 * grid.len],
+            f_next: if kernel == Kernel::Reference {
+                vec![T::default(); 9 * grid.len]
+            } else {
+                Vec::new()
+            },
+            layout: if kernel == Kernel::Reference {
+                Layout::Pull
+            } else {
+                Layout::AaNextEven
+            },
+            kernel,
+            collision,
+            body_force,
+            model: Model::new(collision, body_force),
+            variant: Variant::of(collision, body_force),
+            sides,
+            solid,
+            n_obstacles,
+            bounce: Vec::new(),
+            periodic: Vec::new(),
+            open: Vec::new(),
+            spans: Vec::new(),
+            forces: vec![[0.0; 2]; n_obstacles + 4],
+            steps: 0,
+        };
+        advise_huge_pages(&mut s.f);
+        advise_huge_pages(&mut s.f_next);
+        s.build_links()?;
+        Ok(s)
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+    pub fn collision(&self) -> Collision {
+        self.collision
+    }
+    pub fn body_force(&self) -> [f64; 2] {
+        self.body_force
+    }
+    pub fn sides(&self) -> &Sides {
+        &self.sides
+    }
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+    /// Steps taken since construction.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Number of obstacles (owners 0..n of the solid map).
+    pub fn n_obstacles(&self) -> usize {
+        self.n_obstacles
+    }
+    /// Interior solid map ([`FLUID`] or owner id), row-major.
+    pub fn solid_map(&self) -> &[u32] {
+        &self.solid
+    }
+    /// Whether interior node (x, y) is fluid.
+    pub fn is_fluid(&self, x: usize, y: usize) -> bool {
+        self.solid[y * self.grid.nx + x] == FLUID
+    }
+    /// The open-boundary nodes.
+    pub fn open_nodes(&self) -> &[ZouHeNode] {
+        &self.open
+    }
+    /// Number of fluid nodes updated per step.
+    pub fn fluid_nodes(&self) -> usize {
+        self.spans.iter().map(|s| s.1 as usize).sum()
+    }
+    /// Storage of the populations, bytes.
+    pub fn memory_bytes(&self) -> usize {
+        (self.f.len() + self.f_next.len()) * std::mem::size_of::<T>()
+            + self.solid.len() * 4
+            + self.bounce.len() * std::mem::size_of::<BounceLink>()
+            + self.periodic.len() * std::mem::size_of::<PeriodicLink>()
+    }
+
+    /// Hydrodynamic force (momentum exchanged with the fluid during the last step, lattice
+    /// units) on obstacle `id`.
+    pub fn obstacle_force(&self, id: usize) -> [f64; 2] {
+        self.forces[id]
+    }
+    /// Hydrodynamic force of the last step on the wall of a side (lattice units).
+    pub fn wall_force(&self, side: Side) -> [f64; 2] {
+        self.forces[self.n_obstacles + side.index()]
+    }
+
+    fn classify(&self, x: isize, y: isize) -> Source {
+        let g = &self.grid;
+        if g.is_interior(x, y) {
+            let o = self.solid[y as usize * g.nx + x as usize];
+            return if o == FLUID {
+                Source::Fluid
+            } else {
+                Source::Solid {
+                    owner: o,
+                    velocity: [0.0; 2],
+                }
+            };
+        }
+        let out_x = if x < 0 {
+            Some(Side::Left)
+        } else if x as usize >= g.nx {
+            Some(Side::Right)
+        } else {
+            None
+        };
+        let out_y = if y < 0 {
+            Some(Side::Bottom)
+        } else if y as usize >= g.ny {
+            Some(Side::Top)
+        } else {
+            None
+        };
+        // Precedence at corners: wall, then open, then periodic.
+        let conds: Vec<Side> = [out_x, out_y].into_iter().flatten().collect();
+        for &s in &conds {
+            if let SideCondition::Wall { velocity } = self.sides.get(s) {
+                return Source::Solid {
+                    owner: (self.n_obstacles + s.index()) as u32,
+                    velocity: *velocity,
+                };
+            }
+        }
+        if conds.iter().any(|&s| self.sides.get(s).is_open()) {
+            return Source::Open;
+        }
+        // All periodic: wrap and classify the image.
+        let wx = x.rem_euclid(g.nx as isize);
+        let wy = y.rem_euclid(g.ny as isize);
+        match self.classify(wx, wy) {
+            Source::Fluid => Source::Periodic(g.idx(wx, wy)),
+            other => other,
+        }
+    }
+
+    /// Rebuilds links, open nodes and fluid spans from the solid map and the sides.
+    fn build_links(&mut self) -> Result<(), SolverError> {
+        let g = self.grid;
+        self.bounce.clear();
+        self.periodic.clear();
+        self.open.clear();
+        self.spans.clear();
+        for y in 0..g.ny as isize {
+            let mut run_start: Option<isize> = None;
+            for x in 0..=g.nx as isize {
+                let fluid =
+                    x < g.nx as isize && self.solid[y as usize * g.nx + x as usize] == FLUID;
+                match (fluid, run_start) {
+                    (true, None) => run_start = Some(x),
+                    (false, Some(x0)) => {
+                        self.spans.push((g.idx(x0, y) as u32, (x - x0) as u32));
+                        run_start = None;
+                    }
+                    _ => {}
+                }
+                if !fluid {
+                    continue;
+                }
+                let cell = g.idx(x, y);
+                for i in 1..9 {
+                    let (sx, sy) = (x - C[i][0] as isize, y - C[i][1] as isize);
+                    match self.classify(sx, sy) {
+                        Source::Fluid | Source::Open => {}
+                        Source::Solid { owner, velocity } => {
+                            let cu = C[i][0] as f64 * velocity[0] + C[i][1] as f64 * velocity[1];
+                            self.bounce.push(BounceLink {
+                                cell: cell as u32,
+                                dir: i as u8,
+                                owner,
+                                moving_term: 6.0 * W[i] * cu,
+                            });
+                        }
+                        Source::Periodic(src) => self.periodic.push(PeriodicLink {
+                            cell: cell as u32,
+                            dir: i as u8,
+                            source: src as u32,
+                        }),
+                    }
+                }
+            }
+        }
+        for side in Side::ALL {
+            let cond = self.sides.get(side).clone();
+            if !cond.is_open() {
+                continue;
+            }
+            let count = if side.is_x() { g.ny } else { g.nx };
+            if let SideCondition::Velocity { profile } = &cond {
+                if profile.len() != count {
+                    return Err(SolverError::ProfileLength(
+                        side.name(),
+                        profile.len(),
+                        count,
+                    ));
+                }
+            }
+            for k in 0..count {
+                let (x, y) = match side {
+                    Side::Left => (0, k),
+                    Side::Right => (g.nx - 1, k),
+                    Side::Bottom => (k, 0),
+                    Side::Top => (k, g.ny - 1),
+                };
+                if self.solid[y * g.nx + x] != FLUID {
+                    return Err(SolverError::SolidOnOpenSide(side.name(), k));
+                }
+                let target = match &cond {
+                    SideCondition::Pressure { density } => OpenTarget::Density(*density),
+                    SideCondition::Velocity { profile } => OpenTarget::Velocity(profile[k]),
+                    _ => unreachable!(),
+                };
+                self.open.push(ZouHeNode {
+                    cell: g.idx(x as isize, y as isize) as u32,
+                    side,
+                    target,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets every interior node to the equilibrium of the density and velocity returned by
+    /// `state(x, y)` (lattice units). The velocity is the physical one: under Guo forcing the
+    /// stored momentum is ρu − F/2.
+    pub fn initialize(&mut self, state: impl Fn(usize, usize) -> (f64, [f64; 2])) {
+        let g = self.grid;
+        for y in 0..g.ny {
+            for x in 0..g.nx {
+                let (rho, u) = state(x, y);
+                let u_raw = [
+                    u[0] - 0.5 * self.body_force[0] / rho,
+                    u[1] - 0.5 * self.body_force[1] / rho,
+                ];
+                self.set_populations(x, y, &equilibrium_shifted(rho, u_raw).map(|gi| gi));
+            }
+        }
+    }
+
+    /// Writes the shifted incoming populations g_i = f_i − w_i of node (x, y).
+    pub fn set_populations(&mut self, x: usize, y: usize, g: &[f64; 9]) {
+        let cell = self.grid.idx(x as isize, y as isize);
+        for (i, gi) in g.iter().enumerate() {
+            let k = self.layout.incoming(&self.grid, cell, i);
+            self.f[k] = T::from_f64(*gi);
+        }
+    }
+
+    /// Full incoming (pre-collision) populations f_i of interior node (x, y).
+    pub fn populations(&self, x: usize, y: usize) -> [f64; 9] {
+        let cell = self.grid.idx(x as isize, y as isize);
+        std::array::from_fn(|i| self.f[self.layout.incoming(&self.grid, cell, i)].to_f64() + W[i])
+    }
+
+    /// One lattice time step: stream and collide every fluid node, then the boundary passes
+    /// (bounce-back with momentum exchange, periodic, Zou–He).
+    pub fn step(&mut self) {
+        match self.kernel {
+            Kernel::AaPattern => self.stream_collide_aa(),
+            Kernel::Reference => self.stream_collide_reference(),
+        }
+        self.apply_boundaries();
+        self.steps += 1;
+    }
+
+    /// Runs `n` steps.
+    pub fn run(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    fn stream_collide_aa(&mut self) {
+        let n = self.grid.len;
+        let offs = self.grid.offsets();
+        let even = self.layout == Layout::AaNextEven;
+        let base = SharedPtr(self.f.as_mut_ptr());
+        let model = self.model;
+        let variant = self.variant;
+        self.spans
+            .par_iter()
+            .with_min_len(4)
+            .for_each(move |&(start, len)| {
+                let base = base;
+                // Slice t_i holds the incoming f_i of the span's nodes: slot i in place (even
+                // step) or slot ī shifted by −c_i (odd step); the kernel writes f*_i to t_ī.
+                // SAFETY: in either parity each fluid node reads and writes exactly the nine
+                // storage cells {incoming(x, i)} = {outgoing(x, i)}, and distinct nodes own
+                // distinct cells; spans are disjoint sets of nodes, so the nine slices of one
+                // span are disjoint from each other and from every other span's. All offsets
+                // stay inside the haloed grid since spans hold interior nodes only.
+                let t: [&mut [T]; 9] = std::array::from_fn(|i| unsafe {
+                    let (slot, off) = if even { (i, 0) } else { (OPP[i], offs[OPP[i]]) };
+                    let p = base.0.add(slot * n).offset(start as isize + off);
+                    std::slice::from_raw_parts_mut(p, len as usize)
+                });
+                let [t0, t1, t2, t3, t4, t5, t6, t7, t8] = t;
+                match variant {
+                    Variant::Bgk => {
+                        span_kernel::<T, false, false>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                    }
+                    Variant::BgkForced => {
+                        span_kernel::<T, false, true>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                    }
+                    Variant::Trt => {
+                        span_kernel::<T, true, false>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                    }
+                    Variant::TrtForced => {
+                        span_kernel::<T, true, true>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                    }
+                }
+            });
+        self.layout = if even {
+            Layout::AaNextOdd
+        } else {
+            Layout::AaNextEven
+        };
+    }
+
+    /// The plain reference step: pull from `f`, collide with the textbook formulas in f64,
+    /// store into `f_next`, swap.
+    fn stream_collide_reference(&mut self) {
+        let g = self.grid;
+        let (wp, wm) = self.collision.omegas();
+        let force = self.body_force;
+        for &(start, len) in &self.spans {
+            for cell in start as usize..(start + len) as usize {
+                let f: [f64; 9] = std::array::from_fn(|i| {
+                    self.f[Layout::Pull.incoming(&g, cell, i)].to_f64() + W[i]
+                });
+                let out = reference_collision(&f, wp, wm, force);
+                for i in 0..9 {
+                    self.f_next[i * g.len + cell] = T::from_f64(out[i] - W[i]);
+                }
+            }
+        }
+        std::mem::swap(&mut self.f, &mut self.f_next);
+    }
+
+    fn apply_boundaries(&mut self) {
+        let g = self.grid;
+        let layout = self.layout;
+        for f in self.forces.iter_mut() {
+            *f = [0.0; 2];
+        }
+        for link in &self.bounce {
+            let (cell, i) = (link.cell as usize, link.dir as usize);
+            let out = self.f[layout.outgoing(&g, cell, OPP[i])].to_f64();
+            let incoming = out + link.moving_term;
+            self.f[layout.incoming(&g, cell, i)] = T::from_f64(incoming);
+            // Momentum given to the solid: (f*_ī + f_i) c_ī, with full populations.
+            let m = out + incoming + 2.0 * W[i];
+            let fo = &mut self.forces[link.owner as usize];
+            fo[0] -= m * C[i][0] as f64;
+            fo[1] -= m * C[i][1] as f64;
+        }
+        for link in &self.periodic {
+            let (cell, i) = (link.cell as usize, link.dir as usize);
+            let v = self.f[layout.outgoing(&g, link.source as usize, i)];
+            self.f[layout.incoming(&g, cell, i)] = v;
+        }
+        for node in &self.open {
+            let cell = node.cell as usize;
+            let mut f: [f64; 9] =
+                std::array::from_fn(|i| self.f[layout.incoming(&g, cell, i)].to_f64() + W[i]);
+            zou_he(&mut f, node.side, node.target, self.body_force);
+            let n = node.side.inward_normal();
+            for i in 0..9 {
+                if C[i][0] * n[0] + C[i][1] * n[1] == 1 {
+                    self.f[layout.incoming(&g, cell, i)] = T::from_f64(f[i] - W[i]);
+                }
+            }
+        }
+    }
+}
+
+/// The fast kernel over one span: t_i[x] is the incoming f_i of node x, f*_i goes to t_ī[x].
+/// Nine separate `&mut` slices tell the compiler they do not alias, so it vectorises.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn span_kernel<T: Real, const TRT: bool, const FORCED: bool>(
+    m: &Model<T>,
+    t0: &mut [T],
+    t1: &mut [T],
+    t2: &mut [T],
+    t3: &mut [T],
+    t4: &mut [T],
+    t5: &mut [T],
+    t6: &mut [T],
+    t7: &mut [T],
+    t8: &mut [T],
+) {
+    let n = t0.len();
+    let (t1, t2, t3, t4) = (&mut t1[..n], &mut t2[..n], &mut t3[..n], &mut t4[..n]);
+    let (t5, t6, t7, t8) = (&mut t5[..n], &mut t6[..n], &mut t7[..n], &mut t8[..n]);
+    for x in 0..n {
+        let g = [
+            t0[x], t1[x], t2[x], t3[x], t4[x], t5[x], t6[x], t7[x], t8[x],
+        ];
+        let o = collide::<T, TRT, FORCED>(m, g);
+        t0[x] = o[0];
+        t3[x] = o[1];
+        t4[x] = o[2];
+        t1[x] = o[3];
+        t2[x] = o[4];
+        t7[x] = o[5];
+        t8[x] = o[6];
+        t5[x] = o[7];
+        t6[x] = o[8];
+    }
+}
+
+/// Textbook TRT collision with Guo forcing on full populations (BGK when ω⁺ = ω⁻), written
+/// independently of the fast kernel so the two can be checked against each other.
+pub fn reference_collision(f: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> [f64; 9] {
+    let rho: f64 = f.iter().sum();
+    let mut u = [0.0; 2];
+    for i in 0..9 {
+        for a in 0..2 {
+            u[a] += f[i] * C[i][a] as f64;
+        }
+    }
+    for a in 0..2 {
+        u[a] = (u[a] + 0.5 * force[a]) / rho;
+    }
+    let feq: [f64; 9] = std::array::from_fn(|i| {
+        let cu = C[i][0] as f64 * u[0] + C[i][1] as f64 * u[1];
+        let usq = u[0] * u[0] + u[1] * u[1];
+        W[i] * rho * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * usq)
+    });
+    let src: [f64; 9] = std::array::from_fn(|i| {
+        let c = [C[i][0] as f64, C[i][1] as f64];
+        let cu = c[0] * u[0] + c[1] * u[1];
+        W[i] * (((c[0] - u[0]) * 3.0 + 9.0 * cu * c[0]) * force[0]
+            + ((c[1] - u[1]) * 3.0 + 9.0 * cu * c[1]) * force[1])
+    });
+    std::array::from_fn(|i| {
+        let j = OPP[i];
+        let (fp, fm) = (0.5 * (f[i] + f[j]), 0.5 * (f[i] - f[j]));
+        let (ep, em) = (0.5 * (feq[i] + feq[j]), 0.5 * (feq[i] - feq[j]));
+        let (sp, sm) = (0.5 * (src[i] + src[j]), 0.5 * (src[i] - src[j]));
+        f[i] - wp * (fp - ep) - wm * (fm - em) + (1.0 - 0.5 * wp) * sp + (1.0 - 0.5 * wm) * sm
+    })
+}
+
+fn validate_sides(sides: &Sides, nx: usize, ny: usize) -> Result<(), SolverError> {
+    for s in Side::ALL {
+        let periodic = matches!(sides.get(s), SideCondition::Periodic);
+        let opp_periodic = matches!(sides.get(s.opposite()), SideCondition::Periodic);
+        if periodic != opp_periodic {
+            return Err(SolverError::UnpairedPeriodic(s.name(), s.opposite().name()));
+        }
+    }
+    for (a, b) in [
+        (Side::Left, Side::Bottom),
+        (Side::Left, Side::Top),
+        (Side::Right, Side::Bottom),
+        (Side::Right, Side::Top),
+    ] {
+        if sides.get(a).is_open() && sides.get(b).is_open() {
+            return Err(SolverError::AdjacentOpenSides(a.name(), b.name()));
+        }
+    }
+    let _ = (nx, ny);
+    Ok(())
+}
+
+/// Asks the kernel to back a large population array with transparent huge pages: the
+/// kernels stream through nine (AA) or eighteen arrays at once, and 4 KiB pages make the
+/// TLB, not memory bandwidth, the limit. Purely a performance hint; a refusal is ignored.
+fn advise_huge_pages<T>(v: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        const HUGE: usize = 2 << 20;
+        let bytes = std::mem::size_of_val(v);
+        if bytes < 4 * HUGE {
+            return;
+        }
+        let start = v.as_mut_ptr() as usize;
+        let aligned = start.next_multiple_of(HUGE);
+        let len = (start + bytes - aligned) / HUGE * HUGE;
+        // SAFETY: the range lies inside the allocation of `v`; MADV_HUGEPAGE changes no
+        // contents, only how the pages are backed.
+        unsafe {
+            libc::madvise(aligned as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        }
+    }
+}

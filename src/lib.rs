@@ -1,0 +1,9 @@
+//! erosim: grain-scale simulation of internal erosion in soils — discrete elements for the
+//! grains, fully coupled with a lattice Boltzmann fluid (after Sibille et al. 2015).
+//!
+//! Modules mirror the physics: [`lbm`] (fluid, lattice units only), [`units`] (SI ↔ lattice),
+//! [`scenario`] (SI input, validation, derived quantities), [`simulation`] (the staged
+//! time step), [`diagnostics`] (what a run measures), [`io`] (files).
+
+pub mod bench;
+pub mod lbm;

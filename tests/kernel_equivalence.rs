@@ -1,0 +1,169 @@
+//! The fast AA-pattern kernel against the plain two-lattice reference kernel (textbook
+//! collision in f64): same set-up, same steps, populations equal to round-off. Covers every
+//! boundary kind (moving wall, Zou–He velocity and pressure, periodic, obstacles), both
+//! collision operators, forcing, and both parities of the AA pattern.
+
+use erosim::lbm::boundary::{Side, SideCondition, Sides};
+use erosim::lbm::{Collision, Kernel, Real, Solver, SolverConfig, FLUID};
+
+fn disk_map(nx: usize, ny: usize, disks: &[(f64, f64, f64)]) -> Vec<u32> {
+    let mut solid = vec![FLUID; nx * ny];
+    for (k, &(cx, cy, r)) in disks.iter().enumerate() {
+        for y in 0..ny {
+            for x in 0..nx {
+                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+                if dx * dx + dy * dy < r * r {
+                    solid[y * nx + x] = k as u32;
+                }
+            }
+        }
+    }
+    solid
+}
+
+fn configs() -> Vec<(&'static str, SolverConfig)> {
+    let (nx, ny) = (37usize, 23usize);
+    let solid = disk_map(nx, ny, &[(12.0, 11.0, 4.5), (26.0, 7.0, 3.0)]);
+    let mut open = Sides::periodic();
+    *open.get_mut(Side::Bottom) = SideCondition::Wall {
+        velocity: [0.0, 0.0],
+    };
+    *open.get_mut(Side::Top) = SideCondition::Wall {
+        velocity: [0.01, 0.0],
+    };
+    *open.get_mut(Side::Left) = SideCondition::Velocity {
+        profile: (0..ny)
+            .map(|y| {
+                [
+                    0.02 * (y as f64 + 0.5) * (ny as f64 - y as f64 - 0.5) / 132.0,
+                    0.0,
+                ]
+            })
+            .collect(),
+    };
+    *open.get_mut(Side::Right) = SideCondition::Pressure { density: 1.0 };
+    let mut vertical = Sides::periodic();
+    *vertical.get_mut(Side::Bottom) = SideCondition::Pressure { density: 1.001 };
+    *vertical.get_mut(Side::Top) = SideCondition::Pressure { density: 0.999 };
+    vec![
+        (
+            "open channel, TRT, forced",
+            SolverConfig {
+                nx,
+                ny,
+                collision: Collision::Trt {
+                    tau: 0.7,
+                    magic: 3.0 / 16.0,
+                },
+                body_force: [1e-5, -2e-6],
+                sides: open.clone(),
+                solid: solid.clone(),
+                kernel: Kernel::AaPattern,
+            },
+        ),
+        (
+            "open channel, BGK",
+            SolverConfig {
+                nx,
+                ny,
+                collision: Collision::Bgk { tau: 0.9 },
+                body_force: [0.0; 2],
+                sides: open,
+                solid: solid.clone(),
+                kernel: Kernel::AaPattern,
+            },
+        ),
+        (
+            "periodic with obstacles, BGK, forced",
+            SolverConfig {
+                nx,
+                ny,
+                collision: Collision::Bgk { tau: 0.6 },
+                body_force: [2e-6, 1e-6],
+                sides: Sides::periodic(),
+                solid: solid.clone(),
+                kernel: Kernel::AaPattern,
+            },
+        ),
+        (
+            "pressure bottom to top, periodic in x, TRT",
+            SolverConfig {
+                nx,
+                ny,
+                collision: Collision::Trt {
+                    tau: 1.2,
+                    magic: 0.25,
+                },
+                body_force: [0.0; 2],
+                sides: vertical,
+                solid,
+                kernel: Kernel::AaPattern,
+            },
+        ),
+    ]
+}
+
+fn initial(x: usize, y: usize) -> (f64, [f64; 2]) {
+    let p = (3 * x + 5 * y) as f64 * 0.37;
+    (
+        1.0 + 1e-3 * p.sin(),
+        [0.01 * p.cos(), 0.005 * (1.3 * p).sin()],
+    )
+}
+
+fn compare<T: Real>(tol: f64) {
+    for (name, cfg) in configs() {
+        let mut fast = Solver::<T>::new(cfg.clone()).unwrap();
+        let mut reference = Solver::<f64>::new(SolverConfig {
+            kernel: Kernel::Reference,
+            ..cfg
+        })
+        .unwrap();
+        fast.initialize(initial);
+        reference.initialize(initial);
+        for steps in [1u64, 1, 40, 1] {
+            fast.run(steps);
+            reference.run(steps);
+            let g = fast.grid();
+            let mut worst = 0.0f64;
+            for y in 0..g.ny {
+                for x in 0..g.nx {
+                    if !fast.is_fluid(x, y) {
+                        continue;
+                    }
+                    let (a, b) = (fast.populations(x, y), reference.populations(x, y));
+                    for i in 0..9 {
+                        worst = worst.max((a[i] - b[i]).abs());
+                    }
+                }
+            }
+            assert!(
+                worst < tol,
+                "{name} ({}), after {} steps: max population difference {worst:e}",
+                T::NAME,
+                fast.steps()
+            );
+            for k in 0..fast.n_obstacles() {
+                let (a, b) = (fast.obstacle_force(k), reference.obstacle_force(k));
+                assert!(
+                    (a[0] - b[0]).abs() < 10.0 * tol && (a[1] - b[1]).abs() < 10.0 * tol,
+                    "{name}: force on obstacle {k}: {a:?} vs {b:?}"
+                );
+            }
+        }
+    }
+}
+
+/// f64: the two kernels differ only in the order of floating-point operations and in the
+/// shifted storage; 43 steps of populations O(1) accumulate differences ~1e-15.
+#[test]
+fn aa_kernel_equals_reference_kernel_f64() {
+    compare::<f64>(1e-13);
+}
+
+/// f32 storage of f − w: the deviations (~1e-2 here) keep ~7 digits, so populations agree
+/// to ~1e-8 per step; 1e-6 bounds 43 steps of accumulated rounding.
+#[test]
+fn aa_kernel_f32_tracks_reference_kernel() {
+    compare::<f32>(1e-6);
+}

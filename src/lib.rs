@@ -6,4 +6,11 @@
 //! time step), [`diagnostics`] (what a run measures), [`io`] (files).
 
 pub mod bench;
+pub mod cli;
+pub mod diagnostics;
+pub mod io;
 pub mod lbm;
+pub mod run;
+pub mod scenario;
+pub mod simulation;
+pub mod units;

@@ -1,22 +1,16 @@
-use erosim::bench::*;
-use erosim::lbm::*;
-fn main() {
-    let a: Vec<String> = std::env::args().collect();
-    let threads: usize = a[1].parse().unwrap();
-    let prec = &a[2];
-    let b = LbmBench {
-        nx: 1000,
-        ny: 1000,
-        threads,
-        collision: Collision::Bgk { tau: 0.8 },
-        kernel: Kernel::AaPattern,
-        steps: 100,
-        warmup: 10,
-    };
-    let r = if prec == "f32" {
-        run_lbm_bench::<f32>(&b).unwrap()
-    } else {
-        run_lbm_bench::<f64>(&b).unwrap()
-    };
-    println!("{} threads {} {:.1} MLUPS", prec, threads, r.mlups);
+//! The `erosim` binary: a thin shell over the library's command line.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match erosim::cli::main_with_args(std::env::args()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
 }

@@ -1,0 +1,351 @@
+//! The command line: parse (clap), call the library, report. No physics here.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::bench::{run_lbm_bench, LbmBench};
+use crate::lbm::{Collision, Kernel};
+use crate::run::{run, ProgressMode, RunOptions};
+use crate::scenario::config::Precision;
+use crate::scenario::{resolve, Resolved, Scenario};
+
+/// erosim — grain-scale simulation of internal erosion: discrete elements for the grains
+/// coupled with a lattice Boltzmann fluid. Scenario files are TOML in SI units
+/// (docs/scenario.md); outputs are CSV, VTK (ParaView) and PNG (docs/outputs.md).
+#[derive(Parser, Debug)]
+#[command(name = "erosim", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scenario (default: the built-in one) and write its outputs.
+    Run(RunArgs),
+    /// Validate a scenario and print every derived quantity (h, Δt, τ, lattice size, Mach,
+    /// Reynolds, memory) without running it.
+    Check(CheckArgs),
+    /// Benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Args, Debug, Default)]
+pub struct RunArgs {
+    /// Scenario file (TOML, SI units). Without one, the built-in default scenario runs.
+    pub scenario: Option<PathBuf>,
+    /// Output folder [default: out/<scenario file name>, or out/default].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (overrides `numerics.threads`; 0 = all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Replace the outputs of an earlier run in the output folder.
+    #[arg(long)]
+    pub overwrite: bool,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CheckArgs {
+    /// Scenario file (TOML). Without one, the built-in default scenario is checked.
+    pub scenario: Option<PathBuf>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Throughput of the bare fluid step on a periodic box, in MLUPS (million lattice
+    /// node updates per second).
+    Lbm(LbmBenchArgs),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum CollisionArg {
+    Bgk,
+    Trt,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum KernelArg {
+    /// The fast in-place AA-pattern kernel.
+    Aa,
+    /// The plain two-lattice reference kernel.
+    Reference,
+}
+
+#[derive(Args, Debug)]
+pub struct LbmBenchArgs {
+    /// Nodes along x.
+    #[arg(long, default_value_t = 1000)]
+    pub nx: usize,
+    /// Nodes along y.
+    #[arg(long, default_value_t = 1000)]
+    pub ny: usize,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Storage precision.
+    #[arg(long, value_enum, default_value_t = Precision::F64)]
+    pub precision: Precision,
+    /// Collision operator.
+    #[arg(long, value_enum, default_value_t = CollisionArg::Bgk)]
+    pub collision: CollisionArg,
+    /// Kernel.
+    #[arg(long, value_enum, default_value_t = KernelArg::Aa)]
+    pub kernel: KernelArg,
+    /// Timed steps [default: about 2·10⁸ node updates].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Repetitions; the best is reported with the spread.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
+}
+
+/// Parses the command line and runs it.
+pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<()> {
+    let cli = Cli::try_parse_from(args).map_err(|e| {
+        // Help and version are not errors.
+        if matches!(
+            e.kind(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+        ) {
+            let _ = e.print();
+            std::process::exit(0);
+        }
+        anyhow::anyhow!("{e}")
+    })?;
+    match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
+        Command::Run(a) => cmd_run(a),
+        Command::Check(a) => cmd_check(a),
+        Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
+    }
+}
+
+fn load(path: Option<&Path>, threads: Option<usize>) -> anyhow::Result<Resolved> {
+    let (scenario, base) = match path {
+        Some(p) => (
+            Scenario::from_file(p)?,
+            p.parent().map(Path::to_path_buf).unwrap_or_default(),
+        ),
+        None => (Scenario::builtin_default(), PathBuf::from(".")),
+    };
+    Ok(resolve(&scenario, &base, threads)?)
+}
+
+fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
+    let resolved = load(a.scenario.as_deref(), a.threads)?;
+    let out_dir = a.out.unwrap_or_else(|| {
+        let stem = a
+            .scenario
+            .as_ref()
+            .and_then(|p| p.file_stem())
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "default".into());
+        PathBuf::from("out").join(stem)
+    });
+    if !a.quiet {
+        eprintln!(
+            "erosim: running \"{}\" — {} × {} nodes, {} steps ({:.4} s), {} thread(s) → {}",
+            resolved.scenario.name,
+            resolved.derived.nx,
+            resolved.derived.ny,
+            resolved.derived.steps,
+            resolved.derived.duration_s,
+            resolved.derived.threads,
+            out_dir.display()
+        );
+    }
+    let opts = RunOptions {
+        out_dir: out_dir.clone(),
+        overwrite: a.overwrite,
+        progress: if a.quiet {
+            ProgressMode::Quiet
+        } else {
+            ProgressMode::Auto
+        },
+    };
+    let summary =
+        run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
+    if !a.quiet {
+        println!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
+        let names: Vec<String> = summary
+            .files
+            .iter()
+            .filter_map(|f| f.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect();
+        println!("  {}", names.join(", "));
+    }
+    Ok(())
+}
+
+/// The `erosim check` report.
+pub fn check_report(r: &Resolved) -> String {
+    let d = &r.derived;
+    let mut s = String::new();
+    let mut line = |label: &str, value: String| s.push_str(&format!("  {label:<34} {value}\n"));
+    line(
+        "lattice spacing h",
+        format!("{:.4e} m", d.lattice_spacing_m),
+    );
+    line("time step Δt", format!("{:.4e} s", d.time_step_s));
+    match r.collision {
+        Collision::Bgk { tau } => line("collision", format!("BGK, τ = {tau:.6}")),
+        Collision::Trt { tau, magic } => line(
+            "collision",
+            format!("TRT, τ⁺ = {tau:.6}, τ⁻ = {:.6}, Λ = {magic}", d.tau_minus),
+        ),
+    }
+    line(
+        "lattice viscosity ν_lb",
+        format!("{:.6} (h²/Δt)", d.lattice_viscosity),
+    );
+    line(
+        "speed of sound c_s",
+        format!("{:.4e} m/s", d.sound_speed_m_s),
+    );
+    line(
+        "lattice",
+        format!(
+            "{} × {} nodes, {} fluid, {} obstacles",
+            d.nx, d.ny, d.fluid_nodes, d.obstacles
+        ),
+    );
+    line(
+        "domain on the lattice",
+        format!(
+            "{:.6e} × {:.6e} m (first node at {:.3e}, {:.3e} m)",
+            d.effective_size_m[0], d.effective_size_m[1], d.first_node_m[0], d.first_node_m[1]
+        ),
+    );
+    line("run", format!("{} steps = {:.6} s", d.steps, d.duration_s));
+    line(
+        "max velocity (estimate)",
+        format!(
+            "{:.4e} m/s, from {}",
+            d.max_velocity_estimate_m_s, d.max_velocity_source
+        ),
+    );
+    line(
+        "max Mach number (estimate)",
+        format!(
+            "{:.4} (limit numerics.max_mach = {})",
+            d.max_mach_estimate, r.scenario.numerics.max_mach
+        ),
+    );
+    line(
+        "Reynolds number (estimate)",
+        format!(
+            "{:.4} (length {:.3e} m)",
+            d.reynolds_estimate, d.reynolds_length_m
+        ),
+    );
+    line(
+        "memory (estimate)",
+        format!(
+            "{:.1} MiB ({:?})",
+            d.memory_bytes as f64 / (1 << 20) as f64,
+            r.precision()
+        ),
+    );
+    line("threads", d.threads.to_string());
+    line(
+        "time series every",
+        format!("{} steps", d.time_series_every_steps),
+    );
+    line(
+        "VTK fields every",
+        d.vtk_every_steps
+            .map(|n| format!("{n} steps"))
+            .unwrap_or("end of run only".into()),
+    );
+    line(
+        "PNG pictures every",
+        d.png_every_steps
+            .map(|n| format!("{n} steps"))
+            .unwrap_or("end of run only".into()),
+    );
+    line(
+        "DEM critical time step, substeps",
+        "— (no grains in this scenario)".into(),
+    );
+    s
+}
+
+fn cmd_check(a: CheckArgs) -> anyhow::Result<()> {
+    let r = load(a.scenario.as_deref(), None)?;
+    let what = a
+        .scenario
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or("(built-in default)".into());
+    println!("{what}: \"{}\" is valid", r.scenario.name);
+    print!("{}", check_report(&r));
+    Ok(())
+}
+
+fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
+    let threads = if a.threads == 0 {
+        std::thread::available_parallelism()
+            .map(|p| p.get())
+            .unwrap_or(1)
+    } else {
+        a.threads
+    };
+    let collision = match a.collision {
+        CollisionArg::Bgk => Collision::Bgk { tau: 0.8 },
+        CollisionArg::Trt => Collision::Trt {
+            tau: 0.8,
+            magic: 3.0 / 16.0,
+        },
+    };
+    let kernel = match a.kernel {
+        KernelArg::Aa => Kernel::AaPattern,
+        KernelArg::Reference => Kernel::Reference,
+    };
+    if a.nx < 2 || a.ny < 2 {
+        anyhow::bail!(
+            "--nx {} --ny {}: the box needs at least 2 × 2 nodes",
+            a.nx,
+            a.ny
+        );
+    }
+    let nodes = (a.nx * a.ny) as u64;
+    let steps = a.steps.unwrap_or((200_000_000 / nodes).clamp(2, 100_000)) & !1;
+    let steps = steps.max(2);
+    let b = LbmBench {
+        nx: a.nx,
+        ny: a.ny,
+        threads,
+        collision,
+        kernel,
+        steps,
+        warmup: 4,
+    };
+    let mut results = Vec::new();
+    for _ in 0..a.repeat.max(1) {
+        let r = match a.precision {
+            Precision::F64 => run_lbm_bench::<f64>(&b)?,
+            Precision::F32 => run_lbm_bench::<f32>(&b)?,
+        };
+        results.push(r.mlups);
+    }
+    let best = results.iter().cloned().fold(0.0, f64::max);
+    let worst = results.iter().cloned().fold(f64::INFINITY, f64::min);
+    let bytes = if matches!(a.precision, Precision::F64) {
+        8.0
+    } else {
+        4.0
+    } * 9.0
+        * 2.0;
+    println!(
+        "lbm {}x{} periodic, {:?}, {:?}, {:?} kernel, {} thread(s), {} steps × {} runs: {:.1} MLUPS (slowest run {:.1}), ≈ {:.1} GB/s of population traffic",
+        a.nx, a.ny, a.collision, a.precision, a.kernel, threads, steps, results.len(), best, worst, best * bytes / 1e3
+    );
+    Ok(())
+}

@@ -1,0 +1,118 @@
+//! What a run measures, in SI units per metre of depth: the time-series columns.
+//!
+//! Integrals over the fluid weight each node by its area h², except nodes on a pressure or
+//! velocity side, which sit on the boundary and count h²/2. The channel axis is x: "in" is
+//! the first column of nodes (x = 0, the left side), "out" the last (the right side).
+
+use crate::lbm::boundary::Side;
+use crate::lbm::macroscopic::Fields;
+use crate::lbm::Real;
+use crate::simulation::Simulation;
+
+/// A time-series column: name (as in the CSV header), unit, meaning.
+pub struct Column {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+/// The fixed columns, in order. Per-obstacle force columns `fx_disk{k}_n_m`,
+/// `fy_disk{k}_n_m` (N/m) follow, one pair per disk in input order.
+pub const COLUMNS: &[Column] = &[
+    Column { name: "time_s", unit: "s", meaning: "physical time" },
+    Column { name: "step", unit: "-", meaning: "lattice time steps taken" },
+    Column { name: "flow_rate_in_m2_s", unit: "m²/s", meaning: "flow rate Σ u_x h through the first node column (x = 0), per metre of depth" },
+    Column { name: "flow_rate_out_m2_s", unit: "m²/s", meaning: "flow rate through the last node column" },
+    Column { name: "pressure_in_pa", unit: "Pa", meaning: "mean gauge pressure over the first node column" },
+    Column { name: "pressure_out_pa", unit: "Pa", meaning: "mean gauge pressure over the last node column" },
+    Column { name: "fluid_mass_kg_m", unit: "kg/m", meaning: "total fluid mass Σ ρ h², per metre of depth" },
+    Column { name: "max_mach", unit: "-", meaning: "largest |u|/c_s over the fluid nodes" },
+    Column { name: "viscous_dissipation_w_m", unit: "W/m", meaning: "P_V = ∫ 2μ S:S dA over the fluid, S from the non-equilibrium populations" },
+    Column { name: "flow_power_w_m", unit: "W/m", meaning: "∫ p u_x dy over the first column minus over the last (gauge p): power supplied through inlet and outlet" },
+    Column { name: "force_x_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, x" },
+    Column { name: "force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, y" },
+];
+
+/// Header of the time series for `n_disks` obstacles.
+pub fn header(n_disks: usize) -> Vec<String> {
+    let mut h: Vec<String> = COLUMNS.iter().map(|c| c.name.to_string()).collect();
+    for k in 0..n_disks {
+        h.push(format!("fx_disk{k}_n_m"));
+        h.push(format!("fy_disk{k}_n_m"));
+    }
+    h
+}
+
+/// One row of the time series, from the current state and its fields.
+pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
+    let units = &sim.resolved.units;
+    let sides = sim.fluid.sides();
+    let (nx, ny) = (fields.nx, fields.ny);
+    let open = |s: Side| sides.get(s).is_open();
+    let weight = |x: usize, y: usize| {
+        let on_open = (x == 0 && open(Side::Left))
+            || (x == nx - 1 && open(Side::Right))
+            || (y == 0 && open(Side::Bottom))
+            || (y == ny - 1 && open(Side::Top));
+        if on_open {
+            0.5
+        } else {
+            1.0
+        }
+    };
+    let (mut mass, mut dissipation, mut max_u2) = (0.0, 0.0, 0.0f64);
+    for y in 0..ny {
+        for x in 0..nx {
+            let k = fields.at(x, y);
+            if !fields.fluid[k] {
+                continue;
+            }
+            let a = weight(x, y);
+            mass += a * fields.rho[k];
+            dissipation += a * fields.dissipation[k];
+            max_u2 = max_u2.max(fields.ux[k] * fields.ux[k] + fields.uy[k] * fields.uy[k]);
+        }
+    }
+    let column = |x: usize| {
+        let (mut q, mut p, mut pu, mut n) = (0.0, 0.0, 0.0, 0usize);
+        for y in 0..ny {
+            let k = fields.at(x, y);
+            if fields.fluid[k] {
+                let pk = units.density_to_pressure(fields.rho[k]);
+                let uk = units.velocity_to_si(fields.ux[k]);
+                q += uk * units.h;
+                p += pk;
+                pu += pk * uk * units.h;
+                n += 1;
+            }
+        }
+        (q, if n > 0 { p / n as f64 } else { f64::NAN }, pu)
+    };
+    let (q_in, p_in, pu_in) = column(0);
+    let (q_out, p_out, pu_out) = column(nx - 1);
+    let n_disks = sim.fluid.n_obstacles();
+    let forces: Vec<[f64; 2]> = (0..n_disks)
+        .map(|k| sim.fluid.obstacle_force(k).map(|f| units.force_to_si(f)))
+        .collect();
+    let total = forces
+        .iter()
+        .fold([0.0; 2], |a, f| [a[0] + f[0], a[1] + f[1]]);
+    let mut row = vec![
+        sim.time_s(),
+        sim.steps() as f64,
+        q_in,
+        q_out,
+        p_in,
+        p_out,
+        units.mass_to_si(mass),
+        max_u2.sqrt() * 3f64.sqrt(),
+        units.power_to_si(dissipation),
+        pu_in - pu_out,
+        total[0],
+        total[1],
+    ];
+    for f in forces {
+        row.extend_from_slice(&f);
+    }
+    row
+}

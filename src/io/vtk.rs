@@ -1,0 +1,81 @@
+//! VTK XML image data (`.vti`) of the fluid fields, for ParaView: one point per lattice
+//! node, SI units. Arrays: `velocity_m_s` (3 components, z = 0), `pressure_pa` (gauge;
+//! NaN inside solids), `dissipation_w_m3` (2 μ S:S), `solid` (1 inside obstacles, 0 in fluid).
+
+use std::path::Path;
+
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, DataSet, Extent, ImageDataPiece, Piece, Version, Vtk,
+};
+
+use super::atomic::write_atomic;
+use crate::lbm::macroscopic::Fields;
+use crate::units::Units;
+
+/// Writes the fields of one time as `.vti`.
+pub fn write_fields_vti(
+    path: &Path,
+    fields: &Fields,
+    units: &Units,
+    first_node_m: [f64; 2],
+    time_s: f64,
+    title: &str,
+) -> anyhow::Result<()> {
+    let n = fields.nx * fields.ny;
+    let mut velocity = Vec::with_capacity(3 * n);
+    let mut pressure = Vec::with_capacity(n);
+    let mut dissipation = Vec::with_capacity(n);
+    let mut solid = Vec::with_capacity(n);
+    for k in 0..n {
+        velocity.extend_from_slice(&[
+            units.velocity_to_si(fields.ux[k]),
+            units.velocity_to_si(fields.uy[k]),
+            0.0,
+        ]);
+        pressure.push(if fields.fluid[k] {
+            units.density_to_pressure(fields.rho[k])
+        } else {
+            f64::NAN
+        });
+        dissipation.push(units.power_density_to_si(fields.dissipation[k]));
+        solid.push(if fields.fluid[k] { 0u8 } else { 1u8 });
+    }
+    let h = units.h as f32;
+    let vtk = Vtk {
+        version: Version::new((1, 0)),
+        title: format!("{title} t = {time_s:.6e} s"),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::ImageData {
+            extent: Extent::Ranges([
+                0..=(fields.nx as i32 - 1),
+                0..=(fields.ny as i32 - 1),
+                0..=0,
+            ]),
+            origin: [first_node_m[0] as f32, first_node_m[1] as f32, 0.0],
+            spacing: [h, h, h],
+            meta: None,
+            pieces: vec![Piece::Inline(Box::new(ImageDataPiece {
+                extent: Extent::Ranges([
+                    0..=(fields.nx as i32 - 1),
+                    0..=(fields.ny as i32 - 1),
+                    0..=0,
+                ]),
+                data: Attributes {
+                    point: vec![
+                        Attribute::generic("velocity_m_s", 3).with_data(velocity),
+                        Attribute::scalars("pressure_pa", 1).with_data(pressure),
+                        Attribute::scalars("dissipation_w_m3", 1).with_data(dissipation),
+                        Attribute::scalars("solid", 1).with_data(solid),
+                    ],
+                    cell: vec![],
+                },
+            }))],
+        },
+    };
+    write_atomic(path, |w| {
+        vtk.write_xml(w)
+            .map_err(|e| anyhow::anyhow!("VTK export failed: {e:?}"))?;
+        Ok(())
+    })
+}

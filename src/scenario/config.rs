@@ -1,0 +1,297 @@
+//! The scenario file as written by the user: TOML, SI units, every key documented with its
+//! unit (see docs/scenario.md for defaults and allowed ranges). Unknown keys are errors.
+//! This is the raw input; [`super::resolve`] checks it and derives the lattice set-up.
+
+use serde::{Deserialize, Serialize};
+
+fn default_name() -> String {
+    "scenario".into()
+}
+
+/// A whole scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text naming the run (used in titles).
+    #[serde(default = "default_name")]
+    pub name: String,
+    pub domain: Domain,
+    pub resolution: Resolution,
+    #[serde(default)]
+    pub fluid: Fluid,
+    #[serde(default)]
+    pub numerics: Numerics,
+    pub boundaries: Boundaries,
+    #[serde(default)]
+    pub initial: Initial,
+    #[serde(default)]
+    pub obstacles: Obstacles,
+    pub run: Run,
+    #[serde(default)]
+    pub output: Output,
+}
+
+/// The rectangular fluid domain [0, length] × [0, height]; x is the channel axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Extent along x, m.
+    pub length_m: f64,
+    /// Extent along y, m.
+    pub height_m: f64,
+}
+
+/// Lattice spacing: `h_m`, or `cells_per_length` cells across `reference_length_m`.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Resolution {
+    /// Lattice spacing h, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub h_m: Option<f64>,
+    /// Number of lattice cells across the reference length (e.g. 17 per grain diameter).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cells_per_length: Option<f64>,
+    /// Reference length, m: sets h with `cells_per_length`, and the Reynolds number.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_length_m: Option<f64>,
+}
+
+/// The fluid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// Reference density ρ₀, kg/m³.
+    #[serde(default = "Fluid::default_density")]
+    pub density_kg_m3: f64,
+    /// Kinematic viscosity ν, m²/s.
+    #[serde(default = "Fluid::default_viscosity")]
+    pub kinematic_viscosity_m2_s: f64,
+    /// Uniform body force per unit volume (x, y), N/m³.
+    #[serde(default)]
+    pub body_force_n_m3: [f64; 2],
+}
+
+impl Fluid {
+    fn default_density() -> f64 {
+        1000.0
+    }
+    fn default_viscosity() -> f64 {
+        1e-6
+    }
+}
+
+impl Default for Fluid {
+    fn default() -> Self {
+        Fluid {
+            density_kg_m3: Self::default_density(),
+            kinematic_viscosity_m2_s: Self::default_viscosity(),
+            body_force_n_m3: [0.0; 2],
+        }
+    }
+}
+
+/// Collision operator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionKind {
+    Bgk,
+    Trt,
+}
+
+/// Storage precision of the populations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    F64,
+    F32,
+}
+
+/// Numerical set-up (lattice-level choices).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Numerics {
+    /// `bgk` or `trt`.
+    #[serde(default = "Numerics::default_collision")]
+    pub collision: CollisionKind,
+    /// TRT magic parameter Λ = (τ⁺ − ½)(τ⁻ − ½), dimensionless.
+    #[serde(default = "Numerics::default_magic")]
+    pub magic_parameter: f64,
+    /// Relaxation time τ (dimensionless). Give `tau` or `time_step_s`, not both; neither: 0.8.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tau: Option<f64>,
+    /// Lattice time step Δt, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_step_s: Option<f64>,
+    /// `f64` or `f32` storage.
+    #[serde(default = "Numerics::default_precision")]
+    pub precision: Precision,
+    /// Largest accepted estimate of the Mach number.
+    #[serde(default = "Numerics::default_max_mach")]
+    pub max_mach: f64,
+    /// Worker threads; 0 = all cores.
+    #[serde(default)]
+    pub threads: usize,
+}
+
+impl Numerics {
+    fn default_collision() -> CollisionKind {
+        CollisionKind::Trt
+    }
+    fn default_magic() -> f64 {
+        3.0 / 16.0
+    }
+    fn default_precision() -> Precision {
+        Precision::F64
+    }
+    fn default_max_mach() -> f64 {
+        0.1
+    }
+    /// τ used when neither `tau` nor `time_step_s` is given.
+    pub const DEFAULT_TAU: f64 = 0.8;
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            collision: Self::default_collision(),
+            magic_parameter: Self::default_magic(),
+            tau: None,
+            time_step_s: None,
+            precision: Self::default_precision(),
+            max_mach: Self::default_max_mach(),
+            threads: 0,
+        }
+    }
+}
+
+/// Inflow velocity profile across an open side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    #[default]
+    Uniform,
+    /// Plane Poiseuille parabola between the two adjacent walls.
+    Parabolic,
+}
+
+/// What one side of the domain is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SideSpec {
+    /// No-slip wall, optionally sliding along itself at `velocity_m_s` (x, y), m/s.
+    Wall {
+        #[serde(default)]
+        velocity_m_s: [f64; 2],
+    },
+    /// Periodic with the opposite side.
+    Periodic,
+    /// Imposed gauge pressure, Pa.
+    Pressure { pressure_pa: f64 },
+    /// Imposed inflow velocity normal to the side (positive into the domain), m/s: give
+    /// `mean_m_s` or `max_m_s` (equal for a uniform profile).
+    Velocity {
+        #[serde(default)]
+        profile: Profile,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        mean_m_s: Option<f64>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        max_m_s: Option<f64>,
+    },
+}
+
+/// The four sides.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Boundaries {
+    pub left: SideSpec,
+    pub right: SideSpec,
+    pub bottom: SideSpec,
+    pub top: SideSpec,
+}
+
+/// Initial state of the fluid (uniform).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    /// Gauge pressure, Pa.
+    #[serde(default)]
+    pub pressure_pa: f64,
+    /// Velocity (x, y), m/s.
+    #[serde(default)]
+    pub velocity_m_s: [f64; 2],
+}
+
+/// A fixed disk (a cylinder of 1 m depth) in the flow.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disk {
+    /// Centre x, m.
+    pub x_m: f64,
+    /// Centre y, m.
+    pub y_m: f64,
+    /// Radius, m.
+    pub radius_m: f64,
+}
+
+/// Fixed obstacles: disks listed inline and/or read from a CSV file with header
+/// `x_m,y_m,radius_m` (path relative to the scenario file).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacles {
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub disks: Vec<Disk>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<String>,
+}
+
+/// Run length: `duration_s` (physical time, s) or `steps` (lattice steps).
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steps: Option<u64>,
+}
+
+/// How often one kind of output is written: `every_s` (s) or `every_steps`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Every {
+    /// Write this output at all.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub every_s: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub every_steps: Option<u64>,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Default for Every {
+    fn default() -> Self {
+        Every {
+            enabled: true,
+            every_s: None,
+            every_steps: None,
+        }
+    }
+}
+
+/// Outputs. Without an interval the time series gets 200 rows over the run and the fields
+/// and pictures are written at the end only.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    #[serde(default)]
+    pub time_series: Every,
+    /// VTK image data of the fields.
+    #[serde(default)]
+    pub vtk: Every,
+    /// PNG picture of the velocity magnitude.
+    #[serde(default)]
+    pub png: Every,
+}

@@ -5,6 +5,9 @@
 //! [`scenario`] (SI input, validation, derived quantities), [`simulation`] (the staged
 //! time step), [`diagnostics`] (what a run measures), [`io`] (files).
 
+// Index loops mirror the index notation of the equations (Σ_i f_i c_iα c_iβ …).
+#![allow(clippy::needless_range_loop)]
+
 pub mod bench;
 pub mod cli;
 pub mod diagnostics;

@@ -148,7 +148,7 @@ impl Outputs {
 }
 
 fn due(step: u64, every: Option<u64>) -> bool {
-    every.is_some_and(|e| step % e == 0)
+    every.is_some_and(|e| step.is_multiple_of(e))
 }
 
 fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {

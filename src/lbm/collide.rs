@@ -89,93 +89,88 @@ impl Variant {
     }
 }
 
-/// Relaxes one pair of opposite directions (i, ī) with c_i·u = `cu`, c_i·F = `cf`.
-/// `sym` = w_i(δρ + ρ(4.5 cu² − 1.5 u²)) and `asym` = 3 w_i ρ cu are the even and odd parts
-/// of the shifted equilibrium.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn relax_pair<T: Real, const TRT: bool, const FORCED: bool>(
-    m: &Model<T>,
-    gi: T,
-    gj: T,
-    wi: T,
-    sym: T,
-    asym: T,
-    cf: T,
-    src_sym: T,
-) -> (T, T) {
-    let half = T::from_f64(0.5);
-    let three = T::from_f64(3.0);
-    if TRT {
-        let gp = half * (gi + gj);
-        let gm = half * (gi - gj);
-        let mut dp = m.omega_plus * (sym - gp);
-        let mut dm = m.omega_minus * (asym - gm);
-        if FORCED {
-            dp += (T::from_f64(1.0) - half * m.omega_plus) * src_sym;
-            dm += (T::from_f64(1.0) - half * m.omega_minus) * (three * wi * cf);
-        }
-        (gi + dp + dm, gj + dp - dm)
-    } else {
-        let mut di = m.omega_plus * (sym + asym - gi);
-        let mut dj = m.omega_plus * (sym - asym - gj);
-        if FORCED {
-            let k = T::from_f64(1.0) - half * m.omega_plus;
-            let s_asym = three * wi * cf;
-            di += k * (src_sym + s_asym);
-            dj += k * (src_sym - s_asym);
-        }
-        (gi + di, gj + dj)
-    }
-}
-
 /// Collides one node: shifted populations in, shifted post-collision populations out.
+///
+/// Written for few operations: with t = 3 c_i·u and the weight-scaled density r_w = w ρ,
+/// the shifted equilibrium of a pair (i, ī) is g^eq = b_w + ½ r_w t² ± r_w t, where
+/// b_w = w δρ − r_w (3/2) u² is its isotropic part (b_w of the diagonals is ¼ of the axes',
+/// the rest population's is 4×). Products are fused (FMA).
 #[inline(always)]
 pub fn collide<T: Real, const TRT: bool, const FORCED: bool>(m: &Model<T>, g: [T; 9]) -> [T; 9] {
     let c = |x: f64| T::from_f64(x);
     let [g0, g1, g2, g3, g4, g5, g6, g7, g8] = g;
     let drho = ((g0 + g1) + (g2 + g3)) + ((g4 + g5) + (g6 + g7)) + g8;
     let rho = c(1.0) + drho;
-    let inv_rho = c(1.0) / rho;
-    let mut jx = (g1 - g3) + (g5 - g7) + (g8 - g6);
-    let mut jy = (g2 - g4) + (g5 - g7) + (g6 - g8);
-    if FORCED {
-        jx += c(0.5) * m.force[0];
-        jy += c(0.5) * m.force[1];
-    }
-    let ux = jx * inv_rho;
-    let uy = jy * inv_rho;
-    let usq15 = c(1.5) * (ux * ux + uy * uy);
-    let (w0, w1, w5) = (c(4.0 / 9.0), c(1.0 / 9.0), c(1.0 / 36.0));
+    let d57 = g5 - g7;
+    let mut jx = (g1 - g3) + d57 + (g8 - g6);
+    let mut jy = (g2 - g4) + d57 + (g6 - g8);
     let (fx, fy) = (m.force[0], m.force[1]);
-    // Symmetric part of the Guo source without its weight: 9 (c·u)(c·F) − 3 u·F.
+    if FORCED {
+        jx = c(0.5).mul_add(fx, jx);
+        jy = c(0.5).mul_add(fy, jy);
+    }
+    let three_inv_rho = c(3.0) / rho;
+    // t = 3 c·u for the four pair directions E, N, NE, NW.
+    let tx = jx * three_inv_rho;
+    let ty = jy * three_inv_rho;
+    let t5 = tx + ty;
+    let t6 = ty - tx;
+    let q = tx.mul_add(tx, ty * ty); // 9 u²
+    let r1 = c(1.0 / 9.0) * rho;
+    let r5 = c(0.25) * r1;
+    // b_1 = w₁ δρ − r₁ (3/2) u² = w₁ δρ − (r₁/6) q.
+    let b1 = (c(-1.0 / 6.0) * r1).mul_add(q, c(1.0 / 9.0) * drho);
+    let b5 = c(0.25) * b1;
+    let b0 = c(4.0) * b1;
+    let (h1, h5) = (c(0.5) * r1, c(0.5) * r5);
+    let wp = m.omega_plus;
+
+    // Guo source (shifted weights absorbed): S_i = w_i [3 c_i·F + 9 (c_i·u)(c_i·F) − 3 u·F];
+    // with t = 3 c·u: antisymmetric part 3 w (c·F), symmetric part w (t (c·F) · 3 − 3 u·F).
     let uf3 = if FORCED {
-        c(3.0) * (ux * fx + uy * fy)
+        tx.mul_add(fx, ty * fy)
     } else {
         c(0.0)
     };
+    let kp = c(1.0) - c(0.5) * wp;
+    let km = c(1.0) - c(0.5) * m.omega_minus;
 
-    // Rest population: only a symmetric part.
-    let sym0 = w0 * (drho - rho * usq15);
-    let mut n0 = g0 + m.omega_plus * (sym0 - g0);
+    let mut n0 = wp.mul_add(b0 - g0, g0);
     if FORCED {
-        n0 += (c(1.0) - c(0.5) * m.omega_plus) * (w0 * (-uf3));
+        n0 = (kp * c(4.0 / 9.0)).mul_add(-uf3, n0);
     }
 
-    let pair = |cu: T, cf: T, wi: T, gi: T, gj: T| {
-        let sym = wi * (drho + rho * (c(4.5) * cu * cu - usq15));
-        let asym = wi * rho * c(3.0) * cu;
-        let src_sym = if FORCED {
-            wi * (c(9.0) * cu * cf - uf3)
+    // One pair: t = 3 c_i·u, cf = c_i·F, w = weight, r = w ρ, h = r/2, b = isotropic part.
+    let pair = |t: T, cf: T, w: T, r: T, h: T, b: T, gi: T, gj: T| -> (T, T) {
+        let sym = (h * t).mul_add(t, b);
+        let asym = r * t;
+        if TRT {
+            let s = gi + gj;
+            let d = gi - gj;
+            let mut dp = wp.mul_add(sym, -(c(0.5) * wp) * s);
+            let mut dm = m.omega_minus.mul_add(asym, -(c(0.5) * m.omega_minus) * d);
+            if FORCED {
+                dp = (kp * w).mul_add(c(3.0).mul_add(t * cf, -uf3), dp);
+                dm = (km * w).mul_add(c(3.0) * cf, dm);
+            }
+            (gi + dp + dm, gj + dp - dm)
         } else {
-            c(0.0)
-        };
-        relax_pair::<T, TRT, FORCED>(m, gi, gj, wi, sym, asym, cf, src_sym)
+            let mut ni = wp.mul_add((sym + asym) - gi, gi);
+            let mut nj = wp.mul_add((sym - asym) - gj, gj);
+            if FORCED {
+                let ss = w * c(3.0).mul_add(t * cf, -uf3);
+                let sa = w * c(3.0) * cf;
+                ni = kp.mul_add(ss + sa, ni);
+                nj = kp.mul_add(ss - sa, nj);
+            }
+            (ni, nj)
+        }
     };
-    let (n1, n3) = pair(ux, fx, w1, g1, g3);
-    let (n2, n4) = pair(uy, fy, w1, g2, g4);
-    let (n5, n7) = pair(ux + uy, fx + fy, w5, g5, g7);
-    let (n6, n8) = pair(uy - ux, fy - fx, w5, g6, g8);
+    let (w1, w5) = (c(1.0 / 9.0), c(1.0 / 36.0));
+    let (n1, n3) = pair(tx, fx, w1, r1, h1, b1, g1, g3);
+    let (n2, n4) = pair(ty, fy, w1, r1, h1, b1, g2, g4);
+    let (n5, n7) = pair(t5, fx + fy, w5, r5, h5, b5, g5, g7);
+    let (n6, n8) = pair(t6, fy - fx, w5, r5, h5, b5, g6, g8);
     [n0, n1, n2, n3, n4, n5, n6, n7, n8]
 }
 

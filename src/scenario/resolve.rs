@@ -526,6 +526,20 @@ pub fn resolve(
                 ),
             ));
         }
+        // Open sides carry Zou–He nodes: keep a clearance of one lattice spacing so that no
+        // boundary node is solid or closed in by a solid.
+        let clear = [
+            (Side::Left, cx - rad),
+            (Side::Right, eff[0] - cx - rad),
+            (Side::Bottom, cy - rad),
+            (Side::Top, eff[1] - cy - rad),
+        ];
+        if let Some((s, gap)) = clear
+            .iter()
+            .find(|(s, gap)| is_open(spec_of(b, *s)) && *gap < h)
+        {
+            return Err(invalid(key, format!("{{ x_m = {cx}, y_m = {cy}, radius_m = {rad} }}"), format!("the disk is {gap:.3e} m from the open side `{}`: keep obstacles at least one lattice spacing (h = {h:e} m) away from pressure/velocity boundaries", side_key(*s))));
+        }
         let mut covered = 0;
         let (x0, x1) = (
             ((cx - rad - first[0]) / h).floor().max(0.0) as usize,
@@ -539,13 +553,6 @@ pub fn resolve(
             for x in x0..=x1 {
                 let (px, py) = (first[0] + x as f64 * h, first[1] + y as f64 * h);
                 if (px - cx).powi(2) + (py - cy).powi(2) < rad * rad {
-                    let on_open = (x == 0 && is_open(&b.left))
-                        || (x == nx - 1 && is_open(&b.right))
-                        || (y == 0 && is_open(&b.bottom))
-                        || (y == ny - 1 && is_open(&b.top));
-                    if on_open {
-                        return Err(invalid(key, format!("{{ x_m = {cx}, y_m = {cy}, radius_m = {rad} }}"), "the disk covers nodes of a pressure/velocity boundary: keep obstacles at least one lattice spacing away from open sides"));
-                    }
                     solid[y * nx + x] = k as u32;
                     covered += 1;
                 }
@@ -555,6 +562,11 @@ pub fn resolve(
             return Err(invalid(format!("{key}.radius_m"), rad, format!("the disk covers no lattice node at h = {h:e} m: use a radius of at least h or refine the resolution")));
         }
     }
+    // The filled scenario lists every disk inline, so it re-runs from any folder.
+    sc.obstacles = Obstacles {
+        disks: disks.clone(),
+        csv: None,
+    };
     let fluid_nodes = solid.iter().filter(|&&o| o == FLUID).count();
     if fluid_nodes == 0 {
         return Err(invalid(

@@ -1,0 +1,203 @@
+//! End-to-end tests of the `erosim` binary: the commands a user types, their files, their
+//! errors, and determinism across thread counts.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+
+fn erosim() -> Command {
+    Command::cargo_bin("erosim").unwrap()
+}
+
+fn tiny() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/tiny.toml")
+}
+
+#[test]
+fn help_documents_every_command() {
+    erosim().arg("--help").assert().success().stdout(
+        predicate::str::contains("run")
+            .and(predicate::str::contains("check"))
+            .and(predicate::str::contains("bench")),
+    );
+    erosim()
+        .args(["bench", "lbm", "--help"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("--precision").and(predicate::str::contains("--threads")));
+}
+
+#[test]
+fn check_prints_derived_quantities() {
+    erosim().arg("check").arg(tiny()).assert().success().stdout(
+        predicate::str::contains("time step Δt")
+            .and(predicate::str::contains("lattice spacing h"))
+            .and(predicate::str::contains("Mach"))
+            .and(predicate::str::contains("Reynolds"))
+            .and(predicate::str::contains("memory"))
+            .and(predicate::str::contains("41 × 20 nodes")),
+    );
+}
+
+#[test]
+fn invalid_scenario_fails_with_the_key_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(tiny())
+        .unwrap()
+        .replace("tau = 0.9", "tau = 0.45");
+    std::fs::write(&bad, text).unwrap();
+    erosim()
+        .arg("check")
+        .arg(&bad)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("numerics.tau").and(predicate::str::contains("0.45")));
+    erosim()
+        .arg("run")
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("numerics.tau"));
+    erosim()
+        .arg("check")
+        .arg(dir.path().join("missing.toml"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("missing.toml"));
+}
+
+#[test]
+fn run_writes_every_output_and_refuses_to_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    erosim()
+        .arg("run")
+        .arg(tiny())
+        .arg("--out")
+        .arg(&out)
+        .arg("--threads")
+        .arg("2")
+        .assert()
+        .success();
+    for f in [
+        "scenario.toml",
+        "derived.toml",
+        "time_series.csv",
+        "fields.pvd",
+        "fields_000000150.vti",
+        "fields_000000300.vti",
+        "speed_000000300.png",
+    ] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    // Time series: header with units, one row per 20 steps plus the initial one.
+    let mut rdr = csv::Reader::from_path(out.join("time_series.csv")).unwrap();
+    let header = rdr.headers().unwrap().clone();
+    assert_eq!(&header[0], "time_s");
+    assert!(header.iter().any(|h| h == "fx_disk0_n_m"));
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 300 / 20 + 1);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let last = rows.last().unwrap();
+    let q: f64 = last[col("flow_rate_in_m2_s")].parse().unwrap();
+    assert!(q > 0.0, "flow runs from the high-pressure side: Q = {q}");
+    let fx: f64 = last[col("fx_disk0_n_m")].parse().unwrap();
+    assert!(fx > 0.0, "drag points downstream: {fx}");
+    // The VTK file is valid XML image data that a VTK reader loads.
+    let vtk = vtkio::Vtk::import(out.join("fields_000000300.vti")).expect("readable VTK");
+    match vtk.data {
+        vtkio::model::DataSet::ImageData { pieces, .. } => assert_eq!(pieces.len(), 1),
+        other => panic!("expected image data, got {other:?}"),
+    }
+    let png = std::fs::read(out.join("speed_000000300.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    // The resolved scenario re-runs as it is.
+    erosim()
+        .arg("check")
+        .arg(out.join("scenario.toml"))
+        .assert()
+        .success();
+    // A folder holding a run is refused without --overwrite.
+    erosim()
+        .arg("run")
+        .arg(tiny())
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--overwrite"));
+    erosim()
+        .arg("run")
+        .arg(tiny())
+        .arg("--out")
+        .arg(&out)
+        .arg("--overwrite")
+        .arg("-q")
+        .assert()
+        .success();
+}
+
+#[test]
+fn results_do_not_depend_on_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut series = Vec::new();
+    for threads in ["1", "2", "3"] {
+        let out = dir.path().join(format!("t{threads}"));
+        erosim()
+            .arg("run")
+            .arg(tiny())
+            .arg("--out")
+            .arg(&out)
+            .arg("--threads")
+            .arg(threads)
+            .arg("-q")
+            .assert()
+            .success();
+        series.push(std::fs::read(out.join("time_series.csv")).unwrap());
+    }
+    assert_eq!(series[0], series[1], "1 vs 2 threads");
+    assert_eq!(series[0], series[2], "1 vs 3 threads");
+}
+
+#[test]
+fn no_arguments_runs_the_builtin_default() {
+    let dir = tempfile::tempdir().unwrap();
+    erosim()
+        .current_dir(dir.path())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("done"));
+    assert!(dir.path().join("out/default/time_series.csv").exists());
+    assert!(dir.path().join("out/default/speed_000030000.png").exists());
+}
+
+#[test]
+fn bench_prints_mlups() {
+    erosim()
+        .args([
+            "bench",
+            "lbm",
+            "--nx",
+            "64",
+            "--ny",
+            "32",
+            "--steps",
+            "20",
+            "--repeat",
+            "1",
+            "--precision",
+            "f32",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("MLUPS"));
+    erosim()
+        .args(["bench", "lbm", "--nx", "1", "--ny", "32"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--nx"));
+}

@@ -1,0 +1,403 @@
+//! Invalid scenarios: one test per rule, each checking that the error names the offending
+//! key (and, for parse errors, the unknown field). Valid variants check the rule is not
+//! over-eager.
+
+use std::path::Path;
+
+use erosim::scenario::{resolve, Resolved, Scenario, ScenarioError, DEFAULT_SCENARIO};
+
+fn edited(edit: impl FnOnce(&mut toml::Table)) -> Result<Resolved, ScenarioError> {
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    edit(&mut t);
+    let text = toml::to_string(&t).unwrap();
+    let sc = Scenario::from_toml_str(&text, "test")?;
+    resolve(&sc, Path::new("."), Some(1))
+}
+
+fn table<'a>(t: &'a mut toml::Table, path: &[&str]) -> &'a mut toml::Table {
+    let mut cur = t;
+    for p in path {
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()))
+            .as_table_mut()
+            .unwrap();
+    }
+    cur
+}
+
+fn set(t: &mut toml::Table, path: &[&str], key: &str, v: impl Into<toml::Value>) {
+    table(t, path).insert(key.into(), v.into());
+}
+
+fn side(t: &mut toml::Table, s: &str, text: &str) {
+    let v: toml::Value =
+        toml::from_str::<toml::Table>(&format!("x = {text}")).unwrap()["x"].clone();
+    table(t, &["boundaries"]).insert(s.into(), v);
+}
+
+#[track_caller]
+fn expect_key(r: Result<Resolved, ScenarioError>, key: &str) -> String {
+    match r {
+        Ok(_) => panic!("expected an error naming `{key}`, the scenario was accepted"),
+        Err(e) => {
+            let msg = e.to_string();
+            assert_eq!(e.key(), Some(key), "error names the wrong key: {msg}");
+            assert!(msg.contains(key), "message does not name `{key}`: {msg}");
+            msg
+        }
+    }
+}
+
+#[track_caller]
+fn expect_parse_error(r: Result<Resolved, ScenarioError>, word: &str) {
+    match r {
+        Err(e @ ScenarioError::Parse { .. }) => assert!(
+            e.to_string().contains(word),
+            "parse error does not mention `{word}`: {e}"
+        ),
+        Err(e) => panic!("expected a parse error, got {e}"),
+        Ok(_) => panic!("expected a parse error mentioning `{word}`"),
+    }
+}
+
+#[test]
+fn builtin_default_is_valid() {
+    let r = edited(|_| {}).unwrap();
+    assert_eq!((r.derived.nx, r.derived.ny), (251, 100));
+    assert_eq!(r.disks.len(), 3);
+}
+
+#[test]
+fn unknown_top_level_key() {
+    expect_parse_error(edited(|t| set(t, &[], "viscosity", 1.0)), "viscosity");
+}
+
+#[test]
+fn unknown_key_in_a_section() {
+    expect_parse_error(edited(|t| set(t, &["domain"], "lenght_m", 1.0)), "lenght_m");
+}
+
+#[test]
+fn unknown_side_type() {
+    expect_parse_error(edited(|t| side(t, "top", "{ type = \"slip\" }")), "slip");
+}
+
+#[test]
+fn unknown_key_in_a_side() {
+    expect_parse_error(
+        edited(|t| side(t, "top", "{ type = \"wall\", speed = 1.0 }")),
+        "speed",
+    );
+}
+
+#[test]
+fn tau_must_exceed_one_half() {
+    let msg = expect_key(
+        edited(|t| set(t, &["numerics"], "tau", 0.5)),
+        "numerics.tau",
+    );
+    assert!(msg.contains("> 0.5"), "{msg}");
+}
+
+#[test]
+fn time_step_must_be_positive() {
+    expect_key(
+        edited(|t| {
+            table(t, &["numerics"]).remove("tau");
+            set(t, &["numerics"], "time_step_s", -1e-4);
+        }),
+        "numerics.time_step_s",
+    );
+}
+
+#[test]
+fn tau_and_time_step_are_exclusive() {
+    expect_key(
+        edited(|t| set(t, &["numerics"], "time_step_s", 1e-4)),
+        "numerics.time_step_s",
+    );
+}
+
+#[test]
+fn time_step_sets_tau() {
+    let r = edited(|t| {
+        table(t, &["numerics"]).remove("tau");
+        set(t, &["numerics"], "time_step_s", 8e-4 / 3.0);
+    })
+    .unwrap();
+    assert!((r.derived.tau - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn viscosity_must_be_positive() {
+    expect_key(
+        edited(|t| set(t, &["fluid"], "kinematic_viscosity_m2_s", -1e-6)),
+        "fluid.kinematic_viscosity_m2_s",
+    );
+}
+
+#[test]
+fn density_must_be_positive() {
+    expect_key(
+        edited(|t| set(t, &["fluid"], "density_kg_m3", 0.0)),
+        "fluid.density_kg_m3",
+    );
+}
+
+#[test]
+fn domain_length_must_be_positive() {
+    expect_key(
+        edited(|t| set(t, &["domain"], "length_m", -0.01)),
+        "domain.length_m",
+    );
+}
+
+#[test]
+fn resolution_too_coarse() {
+    expect_key(
+        edited(|t| {
+            set(t, &["resolution"], "h_m", 0.003);
+            t.remove("obstacles");
+        }),
+        "domain.height_m",
+    );
+}
+
+#[test]
+fn h_and_cells_per_length_are_exclusive() {
+    expect_key(
+        edited(|t| set(t, &["resolution"], "cells_per_length", 17.0)),
+        "resolution.cells_per_length",
+    );
+}
+
+#[test]
+fn cells_per_length_needs_reference_length() {
+    expect_key(
+        edited(|t| {
+            table(t, &["resolution"]).remove("h_m");
+            set(t, &["resolution"], "cells_per_length", 20.0);
+        }),
+        "resolution.reference_length_m",
+    );
+}
+
+#[test]
+fn cells_per_length_sets_h() {
+    let r = edited(|t| {
+        table(t, &["resolution"]).remove("h_m");
+        set(t, &["resolution"], "cells_per_length", 20.0);
+        set(t, &["resolution"], "reference_length_m", 8e-4);
+    })
+    .unwrap();
+    assert!((r.units.h - 4e-5).abs() < 1e-18);
+    assert!((r.derived.reynolds_length_m - 8e-4).abs() < 1e-18);
+}
+
+#[test]
+fn magic_parameter_must_be_positive() {
+    expect_key(
+        edited(|t| set(t, &["numerics"], "magic_parameter", 0.0)),
+        "numerics.magic_parameter",
+    );
+}
+
+#[test]
+fn max_mach_must_be_below_one() {
+    expect_key(
+        edited(|t| set(t, &["numerics"], "max_mach", 1.5)),
+        "numerics.max_mach",
+    );
+}
+
+#[test]
+fn mach_estimate_above_limit_is_refused() {
+    let msg = expect_key(
+        edited(|t| side(t, "left", "{ type = \"pressure\", pressure_pa = 1.0 }")),
+        "numerics.max_mach",
+    );
+    assert!(msg.contains("Mach"), "{msg}");
+}
+
+#[test]
+fn mach_limit_can_be_raised_explicitly() {
+    let r = edited(|t| {
+        side(t, "left", "{ type = \"pressure\", pressure_pa = 1.0 }");
+        set(t, &["numerics"], "max_mach", 0.9);
+    });
+    assert!(r.is_ok());
+}
+
+#[test]
+fn periodic_sides_come_in_pairs() {
+    expect_key(
+        edited(|t| side(t, "left", "{ type = \"periodic\" }")),
+        "boundaries.left.type",
+    );
+}
+
+#[test]
+fn adjacent_open_sides_are_refused() {
+    expect_key(
+        edited(|t| side(t, "bottom", "{ type = \"pressure\", pressure_pa = 0.0 }")),
+        "boundaries.bottom.type",
+    );
+}
+
+#[test]
+fn wall_may_only_slide_along_itself() {
+    expect_key(
+        edited(|t| side(t, "top", "{ type = \"wall\", velocity_m_s = [0.0, 0.001] }")),
+        "boundaries.top.velocity_m_s[1]",
+    );
+}
+
+#[test]
+fn velocity_side_needs_mean_or_max() {
+    expect_key(
+        edited(|t| side(t, "left", "{ type = \"velocity\" }")),
+        "boundaries.left.mean_m_s",
+    );
+}
+
+#[test]
+fn velocity_side_mean_and_max_are_exclusive() {
+    expect_key(
+        edited(|t| {
+            side(
+                t,
+                "left",
+                "{ type = \"velocity\", mean_m_s = 1e-3, max_m_s = 2e-3 }",
+            )
+        }),
+        "boundaries.left.max_m_s",
+    );
+}
+
+#[test]
+fn parabolic_profile_needs_walls() {
+    expect_key(
+        edited(|t| {
+            side(
+                t,
+                "left",
+                "{ type = \"velocity\", profile = \"parabolic\", mean_m_s = 1e-3 }",
+            );
+            side(t, "top", "{ type = \"periodic\" }");
+            side(t, "bottom", "{ type = \"periodic\" }");
+        }),
+        "boundaries.left.profile",
+    );
+}
+
+#[test]
+fn parabolic_profile_between_walls_is_valid() {
+    let r = edited(|t| {
+        side(
+            t,
+            "left",
+            "{ type = \"velocity\", profile = \"parabolic\", mean_m_s = 1e-3 }",
+        )
+    })
+    .unwrap();
+    assert!((r.derived.max_velocity_estimate_m_s - 1.5e-3).abs() < 1e-15);
+}
+
+#[test]
+fn obstacle_outside_domain() {
+    expect_key(
+        edited(|t| {
+            let d = &mut table(t, &["obstacles"])["disks"].as_array_mut().unwrap()[0];
+            d.as_table_mut()
+                .unwrap()
+                .insert("x_m".into(), 0.0099.into());
+        }),
+        "obstacles.disks[0]",
+    );
+}
+
+#[test]
+fn obstacle_too_small_to_be_resolved() {
+    expect_key(
+        edited(|t| {
+            let d = &mut table(t, &["obstacles"])["disks"].as_array_mut().unwrap()[0];
+            d.as_table_mut()
+                .unwrap()
+                .insert("radius_m".into(), 1e-6.into());
+        }),
+        "obstacles.disks[0].radius_m",
+    );
+}
+
+#[test]
+fn obstacle_on_open_boundary() {
+    expect_key(
+        edited(|t| {
+            let d = &mut table(t, &["obstacles"])["disks"].as_array_mut().unwrap()[0];
+            d.as_table_mut()
+                .unwrap()
+                .insert("x_m".into(), 0.00042.into());
+        }),
+        "obstacles.disks[0]",
+    );
+}
+
+#[test]
+fn obstacle_csv_missing_column() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("d.csv"), "x_m,y_m,r\n0.003,0.002,0.0004\n").unwrap();
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    set(&mut t, &["obstacles"], "csv", "d.csv");
+    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
+    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    assert_eq!(e.key(), Some("obstacles.csv"));
+    assert!(e.to_string().contains("radius_m"), "{e}");
+}
+
+#[test]
+fn obstacle_csv_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("d.csv"),
+        "x_m,y_m,radius_m\n0.008,0.002,0.0003\n0.009,0.001,0.0002\n",
+    )
+    .unwrap();
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    set(&mut t, &["obstacles"], "csv", "d.csv");
+    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
+    let r = resolve(&sc, dir.path(), Some(1)).unwrap();
+    assert_eq!(r.disks.len(), 5);
+    assert!(r.solid.contains(&4));
+}
+
+#[test]
+fn run_length_is_required() {
+    expect_key(
+        edited(|t| {
+            t.insert("run".into(), toml::Value::Table(Default::default()));
+        }),
+        "run",
+    );
+}
+
+#[test]
+fn duration_and_steps_are_exclusive() {
+    expect_key(edited(|t| set(t, &["run"], "steps", 10)), "run.steps");
+}
+
+#[test]
+fn output_interval_in_seconds_or_steps_not_both() {
+    expect_key(
+        edited(|t| set(t, &["output", "vtk"], "every_steps", 10)),
+        "output.vtk.every_steps",
+    );
+}
+
+#[test]
+fn output_interval_must_be_positive() {
+    expect_key(
+        edited(|t| set(t, &["output", "png"], "every_s", -1.0)),
+        "output.png.every_s",
+    );
+}

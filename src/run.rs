@@ -147,6 +147,22 @@ impl Outputs {
     }
 }
 
+/// The first step after `step` at which something is written or reported: the next
+/// multiple of an output interval, of `report_every`, or the end of the run.
+fn next_event(step: u64, d: &crate::scenario::Derived, report_every: u64) -> u64 {
+    let next_multiple = |every: u64| (step / every + 1) * every;
+    [
+        Some(d.time_series_every_steps),
+        d.vtk_every_steps,
+        d.png_every_steps,
+        Some(report_every),
+    ]
+    .into_iter()
+    .flatten()
+    .map(next_multiple)
+    .fold(d.steps, u64::min)
+}
+
 fn due(step: u64, every: Option<u64>) -> bool {
     every.is_some_and(|e| step.is_multiple_of(e))
 }
@@ -203,31 +219,33 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     let fluid_nodes = sim.fluid.fluid_nodes() as f64;
     let start = Instant::now();
     let mut next_line = d.steps.div_ceil(10);
-    for _ in 0..d.steps {
-        sim.step();
-        let step = sim.steps();
+    // Advance from event to event (the next output or progress report), so the solver can
+    // fuse pairs of steps in between.
+    let mut step = 0u64;
+    while step < d.steps {
+        let target = next_event(step, &d, d.steps.div_ceil(1000).max(64));
+        sim.advance(target - step);
+        step = sim.steps();
         let last = step == d.steps;
-        let ts = out_cfg.time_series.enabled && (step % d.time_series_every_steps == 0 || last);
+        let ts =
+            out_cfg.time_series.enabled && (step.is_multiple_of(d.time_series_every_steps) || last);
         let vtk = vtk_on && (due(step, d.vtk_every_steps) || last);
         let png = png_on && (due(step, d.png_every_steps) || last);
         if ts || vtk || png {
             let fields = sim.fluid.fields();
+            if fields.rho.iter().any(|r| !r.is_finite()) {
+                anyhow::bail!("the fluid diverged (non-finite density) at step {step}, t = {:.4e} s: reduce the velocity (Mach number), move τ away from 0.5, or refine the resolution", sim.time_s());
+            }
             if ts {
-                let row = diagnostics::sample(&sim, &fields);
-                if row.iter().any(|v| !v.is_finite()) && fields.rho.iter().any(|r| !r.is_finite()) {
-                    anyhow::bail!("the fluid diverged (non-finite density) at step {step}, t = {:.4e} s: lower `numerics.tau` towards 0.5 only with care, reduce the velocity (Mach) or refine the resolution", sim.time_s());
-                }
-                out.series.push(&row)?;
+                out.series.push(&diagnostics::sample(&sim, &fields))?;
             }
             out.fields(&sim, vtk, png, &fields)?;
         }
         let elapsed = start.elapsed().as_secs_f64().max(1e-9);
         let mlups = fluid_nodes * step as f64 / elapsed / 1e6;
         if let Some(pb) = &bar {
-            if step % 64 == 0 || last {
-                pb.set_position(step);
-                pb.set_message(format!("{mlups:.0} MLUPS  t = {:.3} s", sim.time_s()));
-            }
+            pb.set_position(step);
+            pb.set_message(format!("{mlups:.0} MLUPS  t = {:.3} s", sim.time_s()));
         } else if plain && (step >= next_line || last) {
             eprintln!(
                 "step {step}/{} ({:.0} %), t = {:.4} s, {mlups:.0} MLUPS, {:.1} s elapsed",

@@ -27,6 +27,12 @@ impl<T: Real> Simulation<T> {
         self.fluid.step();
     }
 
+    /// Advances `n` steps. Without grains the fluid may fuse pairs of steps (bit-identical
+    /// to single steps, see `Solver::run`).
+    pub fn advance(&mut self, n: u64) {
+        self.fluid.run(n);
+    }
+
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.fluid.steps()

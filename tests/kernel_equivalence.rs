@@ -167,3 +167,46 @@ fn aa_kernel_equals_reference_kernel_f64() {
 fn aa_kernel_f32_tracks_reference_kernel() {
     compare::<f32>(1e-6);
 }
+
+/// Fused pairs of steps (temporal blocking, one band of rows per thread) give bit-identical
+/// populations and forces to single steps, for 1 to 4 threads (4 bands on 23 rows leaves
+/// bands of 5–6 rows, including the periodic wrap between the first and last band).
+#[test]
+fn fused_double_steps_equal_single_steps_bitwise() {
+    for (name, cfg) in configs() {
+        let mut single = Solver::<f64>::new(cfg.clone()).unwrap();
+        single.initialize(initial);
+        single.run_unfused(30);
+        for threads in 1..=4 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let fused = pool.install(|| {
+                let mut s = Solver::<f64>::new(cfg.clone()).unwrap();
+                s.initialize(initial);
+                s.run(30);
+                s
+            });
+            let g = single.grid();
+            for y in 0..g.ny {
+                for x in 0..g.nx {
+                    if single.is_fluid(x, y) {
+                        assert_eq!(
+                            single.populations(x, y),
+                            fused.populations(x, y),
+                            "{name}, {threads} threads, node ({x}, {y})"
+                        );
+                    }
+                }
+            }
+            for k in 0..single.n_obstacles() {
+                assert_eq!(
+                    single.obstacle_force(k),
+                    fused.obstacle_force(k),
+                    "{name}: force on {k}"
+                );
+            }
+        }
+    }
+}

@@ -151,6 +151,8 @@ pub struct Solver<T: Real> {
     open: Vec<ZouHeNode>,
     /// Runs of fluid nodes: (flat index of the first node, length), row by row.
     spans: Vec<(u32, u32)>,
+    /// Per-row ranges of spans and links (for the fused double step).
+    rows: RowIndex,
     /// Momentum exchanged in the last step, per owner: obstacles, then the four sides.
     forces: Vec<[f64; 2]>,
     steps: u64,
@@ -206,6 +208,7 @@ impl<T: Real> Solver<T> {
             periodic: Vec::new(),
             open: Vec::new(),
             spans: Vec::new(),
+            rows: RowIndex::default(),
             forces: vec![[0.0; 2]; n_obstacles + 4],
             steps: 0,
         };
@@ -407,6 +410,19 @@ impl<T: Real> Solver<T> {
                 });
             }
         }
+        self.open.sort_by_key(|n| n.cell);
+        let row_of = |cell: u32| g.coords(cell as usize).1 as usize;
+        let index = |cells: Vec<u32>| -> Vec<u32> {
+            (0..=g.ny)
+                .map(|y| cells.partition_point(|&c| row_of(c) < y) as u32)
+                .collect()
+        };
+        self.rows = RowIndex {
+            spans: index(self.spans.iter().map(|s| s.0).collect()),
+            bounce: index(self.bounce.iter().map(|l| l.cell).collect()),
+            periodic: index(self.periodic.iter().map(|l| l.cell).collect()),
+            open: index(self.open.iter().map(|n| n.cell).collect()),
+        };
         Ok(())
     }
 
@@ -453,58 +469,103 @@ impl<T: Real> Solver<T> {
         self.steps += 1;
     }
 
-    /// Runs `n` steps.
+    /// Runs `n` steps. With the AA kernel, pairs of steps are fused into one sweep over
+    /// memory (`double_step_aa`); the results are bit-identical to `n` single steps.
     pub fn run(&mut self, n: u64) {
+        let mut left = n;
+        while left > 0 {
+            if left >= 2 && self.kernel == Kernel::AaPattern && self.layout == Layout::AaNextEven {
+                self.double_step_aa();
+                left -= 2;
+            } else {
+                self.step();
+                left -= 1;
+            }
+        }
+    }
+
+    /// Runs `n` steps one at a time (no fusion), e.g. to compare against [`Self::run`].
+    pub fn run_unfused(&mut self, n: u64) {
         for _ in 0..n {
             self.step();
         }
     }
 
     fn stream_collide_aa(&mut self) {
-        let n = self.grid.len;
-        let offs = self.grid.offsets();
         let even = self.layout == Layout::AaNextEven;
-        let base = SharedPtr(self.f.as_mut_ptr());
-        let model = self.model;
-        let variant = self.variant;
+        let kernel = self.aa_kernel();
+        // SAFETY: spans are disjoint node sets (see `AaKernel::spans`).
         self.spans
-            .par_iter()
-            .with_min_len(4)
-            .for_each(move |&(start, len)| {
-                let base = base;
-                // Slice t_i holds the incoming f_i of the span's nodes: slot i in place (even
-                // step) or slot ī shifted by −c_i (odd step); the kernel writes f*_i to t_ī.
-                // SAFETY: in either parity each fluid node reads and writes exactly the nine
-                // storage cells {incoming(x, i)} = {outgoing(x, i)}, and distinct nodes own
-                // distinct cells; spans are disjoint sets of nodes, so the nine slices of one
-                // span are disjoint from each other and from every other span's. All offsets
-                // stay inside the haloed grid since spans hold interior nodes only.
-                let t: [&mut [T]; 9] = std::array::from_fn(|i| unsafe {
-                    let (slot, off) = if even { (i, 0) } else { (OPP[i], offs[OPP[i]]) };
-                    let p = base.0.add(slot * n).offset(start as isize + off);
-                    std::slice::from_raw_parts_mut(p, len as usize)
-                });
-                let [t0, t1, t2, t3, t4, t5, t6, t7, t8] = t;
-                match variant {
-                    Variant::Bgk => {
-                        span_kernel::<T, false, false>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
-                    }
-                    Variant::BgkForced => {
-                        span_kernel::<T, false, true>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
-                    }
-                    Variant::Trt => {
-                        span_kernel::<T, true, false>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
-                    }
-                    Variant::TrtForced => {
-                        span_kernel::<T, true, true>(&model, t0, t1, t2, t3, t4, t5, t6, t7, t8)
-                    }
-                }
-            });
+            .par_chunks(16)
+            .for_each(|chunk| unsafe { kernel.spans(chunk, even) });
         self.layout = if even {
             Layout::AaNextOdd
         } else {
             Layout::AaNextEven
         };
+    }
+
+    fn aa_kernel(&mut self) -> AaKernel<T> {
+        AaKernel {
+            base: SharedPtr(self.f.as_mut_ptr()),
+            n: self.grid.len,
+            offs: self.grid.offsets(),
+            model: self.model,
+            variant: self.variant,
+        }
+    }
+
+    /// Two steps (even then odd) in one sweep over memory ("temporal blocking"): the rows
+    /// are processed as a wavefront, the odd step of row y right after the even step of row
+    /// y + 1, while the three rows it reads are still in cache. The domain is cut into one
+    /// band of rows per thread; the first and last row of every band get their even step
+    /// before the wavefronts start, so no band waits for another. Every node sees exactly
+    /// the operations of two single steps, so the results are bit-identical to them.
+    fn double_step_aa(&mut self) {
+        debug_assert_eq!(self.layout, Layout::AaNextEven);
+        let ny = self.grid.ny;
+        let bands_n = rayon::current_num_threads().clamp(1, ny);
+        let bands: Vec<(usize, usize)> = (0..bands_n)
+            .map(|b| (b * ny / bands_n, (b + 1) * ny / bands_n - 1))
+            .collect();
+        let kernel = self.aa_kernel();
+        let stride = self.grid.stride;
+        let rows = &self.rows;
+        let spans = &self.spans;
+        let row_spans = |y: usize| &spans[rows.spans[y] as usize..rows.spans[y + 1] as usize];
+        // Phase 1: even step of the band edges. SAFETY: distinct rows are disjoint spans.
+        bands.par_iter().for_each(|&(first, last)| unsafe {
+            kernel.spans(row_spans(first), true);
+            if last != first {
+                kernel.spans(row_spans(last), true);
+            }
+        });
+        // Phase 2: wavefronts. SAFETY: see `AaKernel::spans` for the kernels; the boundary
+        // links of row y write only storage cells owned by solid or ghost nodes or by row
+        // y's own open nodes, and read cells that no kernel of this double step overwrites;
+        // odd(y) runs after even(y − 1), even(y) and even(y + 1), whose outputs it reads,
+        // and even(y + 1) has read the row-(y + 1) cells that odd(y) writes.
+        let links = BoundaryLinks {
+            grid: self.grid,
+            bounce: &self.bounce,
+            periodic: &self.periodic,
+            open: &self.open,
+            body_force: self.body_force,
+        };
+        bands.par_iter().for_each(|&(first, last)| {
+            for y in first..=last {
+                unsafe {
+                    if y + 1 < last {
+                        kernel.spans_prefetching(row_spans(y + 1), stride);
+                    }
+                    links.apply_rows(kernel.base, Layout::AaNextOdd, rows, y);
+                    kernel.spans(row_spans(y), false);
+                }
+            }
+        });
+        self.layout = Layout::AaNextEven;
+        self.apply_boundaries();
+        self.steps += 2;
     }
 
     /// The plain reference step: pull from `f`, collide with the textbook formulas in f64,
@@ -528,36 +589,210 @@ impl<T: Real> Solver<T> {
     }
 
     fn apply_boundaries(&mut self) {
-        let g = self.grid;
-        let layout = self.layout;
         for f in self.forces.iter_mut() {
             *f = [0.0; 2];
         }
-        for link in &self.bounce {
+        let links = BoundaryLinks {
+            grid: self.grid,
+            bounce: &self.bounce,
+            periodic: &self.periodic,
+            open: &self.open,
+            body_force: self.body_force,
+        };
+        // SAFETY: exclusive access through `&mut self`.
+        unsafe {
+            links.apply(
+                SharedPtr(self.f.as_mut_ptr()),
+                self.layout,
+                Some(&mut self.forces),
+            );
+        }
+    }
+}
+
+/// The AA kernel's view of the populations, shareable across threads.
+struct AaKernel<T> {
+    base: SharedPtr<T>,
+    n: usize,
+    offs: [isize; 9],
+    model: Model<T>,
+    variant: Variant,
+}
+
+// SAFETY: the kernel only reaches the populations through `AaKernel::spans`, whose callers
+// guarantee disjoint access.
+unsafe impl<T> Sync for AaKernel<T> {}
+
+impl<T: Real> AaKernel<T> {
+    /// Runs the even (`even`) or odd step over `spans`.
+    ///
+    /// # Safety
+    /// Slice t_i holds the incoming f_i of the span's nodes: slot i in place (even step) or
+    /// slot ī shifted by −c_i (odd step); the kernel writes f*_i to t_ī. In either parity
+    /// each fluid node reads and writes exactly the nine storage cells
+    /// {incoming(x, i)} = {outgoing(x, i)}, and distinct nodes own distinct cells, so the
+    /// nine slices of a span are disjoint from each other and from any other span's. The
+    /// caller must not run this concurrently with anything else touching those cells. All
+    /// offsets stay inside the haloed grid since spans hold interior nodes only.
+    unsafe fn spans(&self, spans: &[(u32, u32)], even: bool) {
+        for &(start, len) in spans {
+            let t: [&mut [T]; 9] = std::array::from_fn(|i| {
+                let (slot, off) = if even {
+                    (i, 0)
+                } else {
+                    (OPP[i], self.offs[OPP[i]])
+                };
+                let p = self.base.0.add(slot * self.n).offset(start as isize + off);
+                std::slice::from_raw_parts_mut(p, len as usize)
+            });
+            let [t0, t1, t2, t3, t4, t5, t6, t7, t8] = t;
+            let m = &self.model;
+            match self.variant {
+                Variant::Bgk => {
+                    span_kernel::<T, false, false>(m, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                }
+                Variant::BgkForced => {
+                    span_kernel::<T, false, true>(m, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                }
+                Variant::Trt => {
+                    span_kernel::<T, true, false>(m, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                }
+                Variant::TrtForced => {
+                    span_kernel::<T, true, true>(m, t0, t1, t2, t3, t4, t5, t6, t7, t8)
+                }
+            }
+        }
+    }
+}
+
+impl<T: Real> AaKernel<T> {
+    /// The even step over `spans` in pieces of 512 B per array (64 f64 or 128 f32 nodes), each piece first prefetching the
+    /// storage `ahead` nodes further on (the next row, for the wavefront of the fused step).
+    ///
+    /// # Safety
+    /// As [`Self::spans`]; prefetches stay inside the population array.
+    unsafe fn spans_prefetching(&self, spans: &[(u32, u32)], ahead: usize) {
+        let piece_len = (512 / std::mem::size_of::<T>()) as u32;
+        let line = 64 / std::mem::size_of::<T>();
+        for &(start, len) in spans {
+            let mut done = 0;
+            while done < len {
+                let piece = piece_len.min(len - done);
+                let first = start as usize + done as usize + ahead;
+                for slot in 0..9 {
+                    let base = self.base.0.add(slot * self.n);
+                    let mut k = 0;
+                    while k < piece as usize {
+                        let idx = first + k;
+                        if idx < self.n {
+                            prefetch(base.add(idx));
+                        }
+                        k += line;
+                    }
+                }
+                self.spans(&[(start + done, piece)], true);
+                done += piece;
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is only a hint; it never faults or changes memory.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(p as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+/// Where each row's spans and links start in their (row-ordered) lists; entry y + 1 ends
+/// row y.
+#[derive(Clone, Debug, Default)]
+struct RowIndex {
+    spans: Vec<u32>,
+    bounce: Vec<u32>,
+    periodic: Vec<u32>,
+    open: Vec<u32>,
+}
+
+/// The boundary passes over (part of) the link lists.
+struct BoundaryLinks<'a> {
+    grid: Grid,
+    bounce: &'a [BounceLink],
+    periodic: &'a [PeriodicLink],
+    open: &'a [ZouHeNode],
+    body_force: [f64; 2],
+}
+
+impl BoundaryLinks<'_> {
+    /// The passes for the links of row `y` only, without force accounting.
+    ///
+    /// # Safety
+    /// As [`Self::apply`]; rows may be processed concurrently (their links write disjoint
+    /// storage cells) once the kernels whose outputs they read are done.
+    unsafe fn apply_rows<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        rows: &RowIndex,
+        y: usize,
+    ) {
+        let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
+        let part = BoundaryLinks {
+            grid: self.grid,
+            bounce: &self.bounce[r(&rows.bounce)],
+            periodic: &self.periodic[r(&rows.periodic)],
+            open: &self.open[r(&rows.open)],
+            body_force: self.body_force,
+        };
+        part.apply(f, layout, None);
+    }
+
+    /// Bounce-back (with momentum exchange into `forces`, if given), periodic, then Zou–He.
+    ///
+    /// # Safety
+    /// `f` must point to the population array of the grid, with no other access to the
+    /// storage cells these links read or write while this runs.
+    unsafe fn apply<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        mut forces: Option<&mut [[f64; 2]]>,
+    ) {
+        let g = &self.grid;
+        let f = f.0;
+        for link in self.bounce {
             let (cell, i) = (link.cell as usize, link.dir as usize);
-            let out = self.f[layout.outgoing(&g, cell, OPP[i])].to_f64();
+            let out = f.add(layout.outgoing(g, cell, OPP[i])).read().to_f64();
             let incoming = out + link.moving_term;
-            self.f[layout.incoming(&g, cell, i)] = T::from_f64(incoming);
-            // Momentum given to the solid: (f*_ī + f_i) c_ī, with full populations.
-            let m = out + incoming + 2.0 * W[i];
-            let fo = &mut self.forces[link.owner as usize];
-            fo[0] -= m * C[i][0] as f64;
-            fo[1] -= m * C[i][1] as f64;
+            f.add(layout.incoming(g, cell, i))
+                .write(T::from_f64(incoming));
+            if let Some(forces) = forces.as_deref_mut() {
+                // Momentum given to the solid: (f*_ī + f_i) c_ī, with full populations.
+                let m = out + incoming + 2.0 * W[i];
+                let fo = &mut forces[link.owner as usize];
+                fo[0] -= m * C[i][0] as f64;
+                fo[1] -= m * C[i][1] as f64;
+            }
         }
-        for link in &self.periodic {
+        for link in self.periodic {
             let (cell, i) = (link.cell as usize, link.dir as usize);
-            let v = self.f[layout.outgoing(&g, link.source as usize, i)];
-            self.f[layout.incoming(&g, cell, i)] = v;
+            let v = f.add(layout.outgoing(g, link.source as usize, i)).read();
+            f.add(layout.incoming(g, cell, i)).write(v);
         }
-        for node in &self.open {
+        for node in self.open {
             let cell = node.cell as usize;
-            let mut f: [f64; 9] =
-                std::array::from_fn(|i| self.f[layout.incoming(&g, cell, i)].to_f64() + W[i]);
-            zou_he(&mut f, node.side, node.target, self.body_force);
+            let mut pop: [f64; 9] =
+                std::array::from_fn(|i| f.add(layout.incoming(g, cell, i)).read().to_f64() + W[i]);
+            zou_he(&mut pop, node.side, node.target, self.body_force);
             let n = node.side.inward_normal();
             for i in 0..9 {
                 if C[i][0] * n[0] + C[i][1] * n[1] == 1 {
-                    self.f[layout.incoming(&g, cell, i)] = T::from_f64(f[i] - W[i]);
+                    f.add(layout.incoming(g, cell, i))
+                        .write(T::from_f64(pop[i] - W[i]));
                 }
             }
         }

@@ -14,6 +14,19 @@ fn tiny() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/tiny.toml")
 }
 
+/// `erosim run tiny.toml --out OUT --threads N` plus `extra` arguments.
+fn run_tiny(out: &Path, threads: &str, extra: &[&str]) -> assert_cmd::assert::Assert {
+    erosim()
+        .arg("run")
+        .arg(tiny())
+        .arg("--out")
+        .arg(out)
+        .arg("--threads")
+        .arg(threads)
+        .args(extra)
+        .assert()
+}
+
 #[test]
 fn help_documents_every_command() {
     erosim().arg("--help").assert().success().stdout(
@@ -74,15 +87,7 @@ fn invalid_scenario_fails_with_the_key_named() {
 fn run_writes_every_output_and_refuses_to_overwrite() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    erosim()
-        .arg("run")
-        .arg(tiny())
-        .arg("--out")
-        .arg(&out)
-        .arg("--threads")
-        .arg("2")
-        .assert()
-        .success();
+    run_tiny(&out, "2", &[]).success();
     for f in [
         "scenario.toml",
         "derived.toml",
@@ -147,16 +152,7 @@ fn results_do_not_depend_on_thread_count() {
     let mut series = Vec::new();
     for threads in ["1", "2", "3"] {
         let out = dir.path().join(format!("t{threads}"));
-        erosim()
-            .arg("run")
-            .arg(tiny())
-            .arg("--out")
-            .arg(&out)
-            .arg("--threads")
-            .arg(threads)
-            .arg("-q")
-            .assert()
-            .success();
+        run_tiny(&out, threads, &["-q"]).success();
         series.push(std::fs::read(out.join("time_series.csv")).unwrap());
     }
     assert_eq!(series[0], series[1], "1 vs 2 threads");

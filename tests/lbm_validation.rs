@@ -421,3 +421,109 @@ fn mass_is_conserved_in_closed_and_periodic_boxes() {
         );
     }
 }
+
+/// Momentum balance of the momentum-exchange force (Ladd 1994): in a periodic box driven by
+/// a body force F past an obstacle, the steady state holds when the obstacle takes all the
+/// momentum the force puts in, F per fluid node per step. Exact in steady state; 1e-9 is
+/// the steady-state convergence left after the run.
+#[test]
+fn momentum_exchange_balances_body_force_on_obstacle() {
+    let (nx, ny) = (40usize, 30usize);
+    let mut solid = vec![FLUID; nx * ny];
+    for y in 0..ny {
+        for x in 0..nx {
+            let (dx, dy) = (x as f64 - 19.5, y as f64 - 14.5);
+            if dx * dx + dy * dy < 36.0 {
+                solid[y * nx + x] = 0;
+            }
+        }
+    }
+    let fluid = solid.iter().filter(|&&o| o == FLUID).count() as f64;
+    let force = [2e-7, -5e-8];
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Trt {
+            tau: 1.0,
+            magic: TRT_MAGIC,
+        },
+        body_force: force,
+        sides: Sides::periodic(),
+        solid,
+        kernel: Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    run_to_steady(&mut s, 0, 1e-12, 2_000_000);
+    let f = s.obstacle_force(0);
+    for a in 0..2 {
+        let expected = force[a] * fluid;
+        let err = (f[a] - expected).abs() / expected.abs();
+        eprintln!("force balance, component {a}: relative error {err:e}");
+        assert!(
+            err < 1e-9,
+            "component {a}: force {} vs F·N = {expected}",
+            f[a]
+        );
+    }
+}
+
+/// Zou–He velocity inlet with a parabolic profile, pressure outlet, walls: the steady flow
+/// is plane Poiseuille everywhere, so the profile at mid-channel equals the imposed one.
+/// With TRT Λ = 3/16 the wall error vanishes and what is left is compressibility: the
+/// density falls by δρ = 3 G L ≈ 7.5e-3 from inlet to outlet and ρu is conserved, so at
+/// mid-channel u is higher by ≈ δρ/2 ≈ 3.8e-3 of u_max; the tolerance is 5e-3 of u_max.
+#[test]
+fn parabolic_velocity_inlet_gives_poiseuille_flow() {
+    let (nx, ny) = (41usize, 16usize);
+    let umax = 0.02;
+    let profile: Vec<[f64; 2]> = (0..ny)
+        .map(|j| {
+            let y = j as f64 + 0.5;
+            [4.0 * umax * y * (ny as f64 - y) / (ny * ny) as f64, 0.0]
+        })
+        .collect();
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = wall();
+    *sides.get_mut(Side::Top) = wall();
+    *sides.get_mut(Side::Left) = SideCondition::Velocity {
+        profile: profile.clone(),
+    };
+    *sides.get_mut(Side::Right) = SideCondition::Pressure { density: 1.0 };
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Trt {
+            tau: 0.8,
+            magic: TRT_MAGIC,
+        },
+        body_force: [0.0; 2],
+        sides,
+        solid: vec![FLUID; nx * ny],
+        kernel: Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let u = run_to_steady(&mut s, nx / 2, 1e-12, 2_000_000);
+    let worst = u
+        .iter()
+        .zip(&profile)
+        .map(|(a, b)| (a - b[0]).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "velocity inlet: max profile deviation at mid-channel / u_max = {:e}",
+        worst / umax
+    );
+    assert!(worst < 5e-3 * umax, "max deviation {worst:e}");
+    // Mass flux is conserved from inlet to outlet (steady state, exact up to convergence).
+    let flux = |x: usize| {
+        (0..ny)
+            .map(|y| {
+                let m = s.moments(x, y);
+                m.rho * m.u[0]
+            })
+            .sum::<f64>()
+    };
+    let (q0, q1) = (flux(0), flux(nx - 1));
+    assert!((q0 - q1).abs() < 1e-9 * q0, "mass flux in {q0}, out {q1}");
+}

@@ -505,6 +505,16 @@ impl<T: Real> Solver<T> {
         };
     }
 
+    fn links(&self) -> BoundaryLinks<'_> {
+        BoundaryLinks {
+            grid: self.grid,
+            bounce: &self.bounce,
+            periodic: &self.periodic,
+            open: &self.open,
+            body_force: self.body_force,
+        }
+    }
+
     fn aa_kernel(&mut self) -> AaKernel<T> {
         AaKernel {
             base: SharedPtr(self.f.as_mut_ptr()),
@@ -545,13 +555,7 @@ impl<T: Real> Solver<T> {
         // y's own open nodes, and read cells that no kernel of this double step overwrites;
         // odd(y) runs after even(y − 1), even(y) and even(y + 1), whose outputs it reads,
         // and even(y + 1) has read the row-(y + 1) cells that odd(y) writes.
-        let links = BoundaryLinks {
-            grid: self.grid,
-            bounce: &self.bounce,
-            periodic: &self.periodic,
-            open: &self.open,
-            body_force: self.body_force,
-        };
+        let links = self.links();
         bands.par_iter().for_each(|&(first, last)| {
             for y in first..=last {
                 unsafe {
@@ -589,24 +593,12 @@ impl<T: Real> Solver<T> {
     }
 
     fn apply_boundaries(&mut self) {
-        for f in self.forces.iter_mut() {
-            *f = [0.0; 2];
-        }
-        let links = BoundaryLinks {
-            grid: self.grid,
-            bounce: &self.bounce,
-            periodic: &self.periodic,
-            open: &self.open,
-            body_force: self.body_force,
-        };
+        let mut forces = std::mem::take(&mut self.forces);
+        forces.iter_mut().for_each(|f| *f = [0.0; 2]);
+        let f = SharedPtr(self.f.as_mut_ptr());
         // SAFETY: exclusive access through `&mut self`.
-        unsafe {
-            links.apply(
-                SharedPtr(self.f.as_mut_ptr()),
-                self.layout,
-                Some(&mut self.forces),
-            );
-        }
+        unsafe { self.links().apply(f, self.layout, Some(&mut forces)) };
+        self.forces = forces;
     }
 }
 

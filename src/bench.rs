@@ -17,6 +17,9 @@ pub struct LbmBench {
     /// Timed steps (after `warmup` untimed ones).
     pub steps: u64,
     pub warmup: u64,
+    /// Fuse pairs of steps (temporal blocking) where the kernel allows it; `false` times
+    /// single steps, the mode a coupled run with moving grains uses.
+    pub fused: bool,
 }
 
 /// Result of one benchmark.
@@ -51,7 +54,11 @@ pub fn run_lbm_bench<T: Real>(b: &LbmBench) -> anyhow::Result<LbmBenchResult> {
         let mut s = periodic_box::<T>(b.nx, b.ny, b.collision, b.kernel);
         s.run(b.warmup);
         let t0 = Instant::now();
-        s.run(b.steps);
+        if b.fused {
+            s.run(b.steps);
+        } else {
+            s.run_unfused(b.steps);
+        }
         let seconds = t0.elapsed().as_secs_f64();
         let node_updates = (b.nx * b.ny) as f64 * b.steps as f64;
         Ok(LbmBenchResult {

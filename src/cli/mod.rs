@@ -101,6 +101,10 @@ pub struct LbmBenchArgs {
     /// Timed steps [default: about 2·10⁸ node updates].
     #[arg(long)]
     pub steps: Option<u64>,
+    /// Time single steps instead of fused pairs of steps (a coupled run with moving grains
+    /// steps one at a time).
+    #[arg(long)]
+    pub single_steps: bool,
     /// Repetitions; the best is reported with the spread.
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
@@ -326,6 +330,7 @@ fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
         kernel,
         steps,
         warmup: 4,
+        fused: !a.single_steps && kernel == Kernel::AaPattern,
     };
     let mut results = Vec::new();
     for _ in 0..a.repeat.max(1) {
@@ -344,8 +349,10 @@ fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
     } * 9.0
         * 2.0;
     println!(
-        "lbm {}x{} periodic, {:?}, {:?}, {:?} kernel, {} thread(s), {} steps × {} runs: {:.1} MLUPS (slowest run {:.1}), ≈ {:.1} GB/s of population traffic",
-        a.nx, a.ny, a.collision, a.precision, a.kernel, threads, steps, results.len(), best, worst, best * bytes / 1e3
+        "lbm {}x{} periodic, {:?}, {:?}, {:?} kernel, {}, {} thread(s), {} steps × {} runs: {:.1} MLUPS (slowest run {:.1}); {:.1} GB/s if every step moved all populations through memory",
+        a.nx, a.ny, a.collision, a.precision, a.kernel,
+        if b.fused { "fused pairs of steps" } else { "single steps" },
+        threads, steps, results.len(), best, worst, best * bytes / 1e3
     );
     Ok(())
 }

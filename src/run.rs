@@ -209,7 +209,7 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         let pb = ProgressBar::new(d.steps);
         pb.set_style(
             ProgressStyle::with_template(
-                "{bar:40.cyan/blue} {pos}/{len} steps  {per_sec}  {msg}  ETA {eta}",
+                "{bar:40.cyan/blue} {pos}/{len} steps  {msg}  ETA {eta}",
             )
             .expect("valid template"),
         );
@@ -245,7 +245,11 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         let mlups = fluid_nodes * step as f64 / elapsed / 1e6;
         if let Some(pb) = &bar {
             pb.set_position(step);
-            pb.set_message(format!("{mlups:.0} MLUPS  t = {:.3} s", sim.time_s()));
+            pb.set_message(format!(
+                "{:.0} steps/s  {mlups:.0} MLUPS  t = {:.4} s",
+                step as f64 / elapsed,
+                sim.time_s()
+            ));
         } else if plain && (step >= next_line || last) {
             eprintln!(
                 "step {step}/{} ({:.0} %), t = {:.4} s, {mlups:.0} MLUPS, {:.1} s elapsed",

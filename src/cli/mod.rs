@@ -15,7 +15,11 @@ use crate::scenario::{resolve, Resolved, Scenario};
 /// coupled with a lattice Boltzmann fluid. Scenario files are TOML in SI units
 /// (docs/scenario.md); outputs are CSV, VTK (ParaView) and PNG (docs/outputs.md).
 #[derive(Parser, Debug)]
-#[command(name = "erosim", version, about, long_about = None)]
+#[command(
+    name = "erosim",
+    version,
+    after_help = "Examples:\n  erosim                                   run the built-in default scenario into out/default\n  erosim run scenarios/small.toml --out out/small\n  erosim check scenarios/small.toml        validate and print the derived quantities\n  erosim bench lbm --threads 2 --precision f32\n\nDocumentation: docs/scenario.md (keys and units), docs/outputs.md (files and columns)."
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
@@ -177,13 +181,13 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
     if !a.quiet {
         println!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
-        let names: Vec<String> = summary
-            .files
-            .iter()
-            .filter_map(|f| f.file_name())
-            .map(|n| n.to_string_lossy().into_owned())
-            .collect();
-        println!("  {}", names.join(", "));
+        let names: Vec<String> = summary.files.iter().filter_map(|f| f.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+        let count = |prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
+        println!(
+            "  time_series.csv, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × speed_*.png",
+            count("fields_"),
+            count("speed_")
+        );
     }
     Ok(())
 }

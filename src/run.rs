@@ -208,10 +208,8 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     let bar = (opts.progress == ProgressMode::Auto && std::io::stderr().is_terminal()).then(|| {
         let pb = ProgressBar::new(d.steps);
         pb.set_style(
-            ProgressStyle::with_template(
-                "{bar:40.cyan/blue} {pos}/{len} steps  {msg}  ETA {eta}",
-            )
-            .expect("valid template"),
+            ProgressStyle::with_template("{bar:40.cyan/blue} {pos}/{len} steps  {msg}  ETA {eta}")
+                .expect("valid template"),
         );
         pb
     });

@@ -181,7 +181,12 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
     if !a.quiet {
         println!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
-        let names: Vec<String> = summary.files.iter().filter_map(|f| f.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+        let names: Vec<String> = summary
+            .files
+            .iter()
+            .filter_map(|f| f.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .collect();
         let count = |prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
         println!(
             "  time_series.csv, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × speed_*.png",

@@ -1,0 +1,317 @@
+//! The contact law between two grains, or a grain and a wall (SCIENCE.md §2; Cundall &
+//! Strack 1979), composed of independent parts:
+//!
+//! * **normal spring**: F_n = k_n (δ − δ₀), δ the overlap, δ₀ the overlap at which the
+//!   contact carries no force (0 for a contact made by touching; the separation at bonding
+//!   for a bond, so bonds are stress-free);
+//! * **tangential spring**, incremental: F_s ← F_s − k_s v_t Δt (v_t the relative tangential
+//!   velocity at the contact point);
+//! * **Mohr–Coulomb limit**: |F_s| ≤ C_s + F_n tan φ_c (F_n > 0 in compression);
+//! * **brittle cohesion**: a bond holds tension down to F_n = −C_n; when |F_s| exceeds its
+//!   limit or F_n falls below −C_n it breaks for good (C_n = C_s = 0). A frictional contact
+//!   whose normal force would be tensile is lost (removed); contacts made later are never
+//!   cohesive;
+//! * **viscous damping** (optional, off by default): dashpots c = 2ζ√(m* k) in the normal
+//!   and tangential directions, ζ from the normal restitution coefficient e of a linear
+//!   spring–dashpot, ζ = −ln e / √(π² + ln² e). The dashpot force is not part of the
+//!   thresholds above (they test the elastic forces);
+//!
+//! Per-contact parameters follow the paper's size-normalised form with the pair diameter
+//! d_ij = 2 d_i d_j/(d_i + d_j) (d_i for a grain–wall contact): k_n = (k_n/d) d_ij,
+//! k_s = (k_s/k_n) k_n, C_n = (C_n/d) d_ij, C_s = (C_s/d) d_ij. Each contact counts the
+//! energy it dissipates by friction (sliding) and by the dashpots.
+
+/// The contact law's parameters (per metre of depth).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaw {
+    /// k_n / d, N/m² (paper: 150·10⁶).
+    pub kn_per_d: f64,
+    /// k_s / k_n (paper: 0.4).
+    pub ks_over_kn: f64,
+    /// tan φ_c (paper: φ_c = 20°).
+    pub tan_friction: f64,
+    /// C_n / d, N/m.
+    pub cohesion_n_per_d: f64,
+    /// C_s / d, N/m.
+    pub cohesion_s_per_d: f64,
+    /// Damping ratio ζ of the dashpots (0 = none).
+    pub damping_ratio: f64,
+}
+
+impl ContactLaw {
+    /// The paper's Table 1 values with cohesion C/d (N/m), no damping.
+    pub fn paper(cohesion_per_d: f64) -> Self {
+        ContactLaw {
+            kn_per_d: 150e6,
+            ks_over_kn: 0.4,
+            tan_friction: 20f64.to_radians().tan(),
+            cohesion_n_per_d: cohesion_per_d,
+            cohesion_s_per_d: cohesion_per_d,
+            damping_ratio: 0.0,
+        }
+    }
+
+    /// ζ for a normal restitution coefficient e ∈ (0, 1] (linear spring–dashpot).
+    pub fn damping_ratio_for_restitution(e: f64) -> f64 {
+        if e >= 1.0 {
+            0.0
+        } else {
+            let l = e.ln();
+            -l / (std::f64::consts::PI * std::f64::consts::PI + l * l).sqrt()
+        }
+    }
+
+    /// Normal and tangential stiffness for pair diameter `d_ij`, N/m per metre of depth.
+    pub fn stiffness(&self, d_ij: f64) -> (f64, f64) {
+        let kn = self.kn_per_d * d_ij;
+        (kn, self.ks_over_kn * kn)
+    }
+}
+
+/// Pair diameter d_ij = 2 d_i d_j / (d_i + d_j).
+pub fn pair_diameter(d_i: f64, d_j: f64) -> f64 {
+    2.0 * d_i * d_j / (d_i + d_j)
+}
+
+/// The state a contact carries from step to step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactState {
+    /// The grains touch (or are bonded).
+    pub active: bool,
+    /// Cohesive and not yet broken.
+    pub bonded: bool,
+    pub kn: f64,
+    pub ks: f64,
+    /// Tensile strength C_n (0 once broken), N/m.
+    pub cn: f64,
+    /// Shear cohesion C_s (0 once broken), N/m.
+    pub cs: f64,
+    /// Overlap at zero normal force δ₀, m.
+    pub overlap0: f64,
+    /// Elastic tangential force along t, N/m.
+    pub fs: f64,
+    /// Elastic normal force of the last update, N/m (> 0 compression).
+    pub fn_: f64,
+    /// Energy dissipated by sliding so far, J/m.
+    pub friction_energy: f64,
+    /// Energy dissipated by the dashpots so far, J/m.
+    pub damping_energy: f64,
+}
+
+impl ContactState {
+    /// A stress-free bond at the current overlap (negative for a gap).
+    pub fn bond(law: &ContactLaw, d_ij: f64, overlap: f64) -> Self {
+        let (kn, ks) = law.stiffness(d_ij);
+        ContactState {
+            active: true,
+            bonded: true,
+            kn,
+            ks,
+            cn: law.cohesion_n_per_d * d_ij,
+            cs: law.cohesion_s_per_d * d_ij,
+            overlap0: overlap,
+            ..Default::default()
+        }
+    }
+
+    /// Elastic energy stored in the springs, J/m.
+    pub fn elastic_energy(&self) -> f64 {
+        if !self.active {
+            return 0.0;
+        }
+        0.5 * self.fn_ * self.fn_ / self.kn
+            + if self.ks > 0.0 {
+                0.5 * self.fs * self.fs / self.ks
+            } else {
+                0.0
+            }
+    }
+}
+
+/// Relative kinematics of a contact: unit normal n (from grain a to b), overlap, the
+/// velocity of b's contact point relative to a's along n and along t = (−n_y, n_x), the
+/// branch lengths (0 for a wall), the effective mass and the pair diameter (used when the
+/// contact is created).
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics {
+    pub normal: [f64; 2],
+    pub overlap: f64,
+    pub vn: f64,
+    pub vt: f64,
+    pub branch_a: f64,
+    pub branch_b: f64,
+    pub m_eff: f64,
+    pub d_ij: f64,
+}
+
+/// What one update of a contact produces.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outcome {
+    /// Force on b (on a: the opposite), N/m.
+    pub force_on_b: [f64; 2],
+    /// Torque on a and on b, N.
+    pub torque_a: f64,
+    pub torque_b: f64,
+    pub friction_work: f64,
+    pub damping_work: f64,
+    /// The bond broke during this update.
+    pub broke: bool,
+}
+
+/// Advances a contact by one step of length `dt`.
+#[inline]
+pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -> Outcome {
+    let (ra, rb, m_eff, d_ij) = (k.branch_a, k.branch_b, k.m_eff, k.d_ij);
+    let mut out = Outcome::default();
+    if !s.active {
+        if k.overlap <= 0.0 {
+            return out;
+        }
+        let (kn, ks) = law.stiffness(d_ij);
+        *s = ContactState {
+            active: true,
+            kn,
+            ks,
+            friction_energy: s.friction_energy,
+            damping_energy: s.damping_energy,
+            ..Default::default()
+        };
+    }
+    let delta = k.overlap - s.overlap0;
+    if !s.bonded && delta < 0.0 {
+        lose(s);
+        return out;
+    }
+    let fn_el = s.kn * delta;
+    if s.bonded && fn_el < -s.cn {
+        out.broke = true;
+        lose(s);
+        return out;
+    }
+    let mut fs = s.fs - s.ks * k.vt * dt;
+    if fs.abs() > s.cs + fn_el * law.tan_friction {
+        if s.bonded {
+            out.broke = true;
+            s.bonded = false;
+            s.cn = 0.0;
+            s.cs = 0.0;
+            if fn_el < 0.0 {
+                lose(s);
+                return out;
+            }
+        }
+        let limit = fn_el * law.tan_friction;
+        if fs.abs() > limit {
+            let slid = fs.abs() - limit;
+            out.friction_work = limit * slid / s.ks;
+            fs = limit.copysign(fs);
+        }
+    }
+    s.fs = fs;
+    s.fn_ = fn_el;
+    let (mut fn_tot, mut ft_tot) = (fn_el, fs);
+    if law.damping_ratio > 0.0 {
+        let cn = 2.0 * law.damping_ratio * (m_eff * s.kn).sqrt();
+        let ct = 2.0 * law.damping_ratio * (m_eff * s.ks).sqrt();
+        fn_tot -= cn * k.vn;
+        ft_tot -= ct * k.vt;
+        out.damping_work = (cn * k.vn * k.vn + ct * k.vt * k.vt) * dt;
+    }
+    s.friction_energy += out.friction_work;
+    s.damping_energy += out.damping_work;
+    let [nx, ny] = k.normal;
+    out.force_on_b = [fn_tot * nx - ft_tot * ny, fn_tot * ny + ft_tot * nx];
+    out.torque_a = -ra * ft_tot;
+    out.torque_b = -rb * ft_tot;
+    out
+}
+
+fn lose(s: &mut ContactState) {
+    *s = ContactState {
+        friction_energy: s.friction_energy,
+        damping_energy: s.damping_energy,
+        ..Default::default()
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bonded_pair() -> (ContactLaw, ContactState) {
+        let law = ContactLaw::paper(1.27);
+        let d = 4.72e-4;
+        (law, ContactState::bond(&law, d, 0.0))
+    }
+
+    fn still(overlap: f64) -> Kinematics {
+        Kinematics {
+            normal: [1.0, 0.0],
+            overlap,
+            vn: 0.0,
+            vt: 0.0,
+        }
+    }
+
+    /// A bond holds exactly down to F_n = −C_n and breaks strictly beyond (SCIENCE.md §2).
+    #[test]
+    fn bond_tension_threshold_is_exact() {
+        let (law, s0) = bonded_pair();
+        let stretch = |f: f64| -f / s0.kn;
+        let mut s = s0;
+        let o = update(&mut s, &law, &still(stretch(s0.cn * (1.0 - 1e-9))), 1e-6);
+        assert!(!o.broke && s.bonded && s.active);
+        assert!((s.fn_ + s0.cn * (1.0 - 1e-9)).abs() < 1e-12 * s0.cn);
+        let mut s = s0;
+        let o = update(&mut s, &law, &still(stretch(s0.cn * (1.0 + 1e-9))), 1e-6);
+        assert!(
+            o.broke && !s.active,
+            "a bond past −C_n breaks and, in tension, is lost"
+        );
+    }
+
+    /// Shear: the bond holds while |F_s| ≤ C_s + F_n tan φ, breaks above; after breaking
+    /// the contact slides at the frictional limit F_n tan φ.
+    #[test]
+    fn bond_shear_threshold_is_exact() {
+        let (law, s0) = bonded_pair();
+        let fn_ = 0.3 * s0.cn;
+        let overlap = fn_ / s0.kn;
+        let limit = s0.cs + fn_ * law.tan_friction;
+        let dt = 1e-6;
+        // One update with the tangential displacement that loads F_s to a fraction of the limit.
+        let shear = |frac: f64| Kinematics {
+            vt: -frac * limit / (s0.ks * dt),
+            ..still(overlap)
+        };
+        let mut s = s0;
+        let o = update(&mut s, &law, &shear(1.0 - 1e-9), dt);
+        assert!(!o.broke && s.bonded);
+        let mut s = s0;
+        let o = update(&mut s, &law, &shear(1.0 + 1e-9), dt);
+        assert!(o.broke && !s.bonded && s.active && s.cn == 0.0 && s.cs == 0.0);
+        assert!(
+            (s.fs.abs() - fn_ * law.tan_friction).abs() < 1e-12 * limit,
+            "slides at the frictional limit"
+        );
+        assert!(o.friction_work > 0.0);
+    }
+
+    /// A frictional (broken) contact carries no tension: pulled apart it is lost, and a
+    /// new contact made later is frictional.
+    #[test]
+    fn broken_contact_is_frictional() {
+        let law = ContactLaw::paper(1.27);
+        let mut s = ContactState::default();
+        let o = update(&mut s, &law, &still(1e-9), 1e-6);
+        assert!(s.active && !s.bonded && s.cn == 0.0 && o.force_on_b[0] > 0.0);
+        update(&mut s, &law, &still(-1e-12), 1e-6);
+        assert!(!s.active);
+    }
+
+    #[test]
+    fn pair_diameter_is_harmonic_mean() {
+        assert!((pair_diameter(1.0, 1.0) - 1.0).abs() < 1e-15);
+        assert!((pair_diameter(1.0, 3.0) - 1.5).abs() < 1e-15);
+    }
+}

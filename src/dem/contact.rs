@@ -250,6 +250,10 @@ mod tests {
             overlap,
             vn: 0.0,
             vt: 0.0,
+            branch_a: 1.0,
+            branch_b: 1.0,
+            m_eff: 1.0,
+            d_ij: 4.72e-4,
         }
     }
 

@@ -6,15 +6,18 @@
 //!   for a bond, so bonds are stress-free);
 //! * **tangential spring**, incremental: F_s ← F_s − k_s v_t Δt (v_t the relative tangential
 //!   velocity at the contact point);
-//! * **Mohr–Coulomb limit**: |F_s| ≤ C_s + F_n tan φ_c (F_n > 0 in compression);
+//! * **Mohr–Coulomb limit**: |F_s| ≤ C_s + F_n tan φ_c (F_n > 0 in compression); for a
+//!   frictional contact with dashpots the bound applies to the whole tangential force and
+//!   the whole normal force (a sliding contact carries exactly μ F_n, as in rigid-body
+//!   impact theory);
 //! * **brittle cohesion**: a bond holds tension down to F_n = −C_n; when |F_s| exceeds its
 //!   limit or F_n falls below −C_n it breaks for good (C_n = C_s = 0). A frictional contact
 //!   whose normal force would be tensile is lost (removed); contacts made later are never
 //!   cohesive;
 //! * **viscous damping** (optional, off by default): dashpots c = 2ζ√(m* k) in the normal
 //!   and tangential directions, ζ from the normal restitution coefficient e of a linear
-//!   spring–dashpot, ζ = −ln e / √(π² + ln² e). The dashpot force is not part of the
-//!   thresholds above (they test the elastic forces);
+//!   spring–dashpot, ζ = −ln e / √(π² + ln² e). Bond failure is decided on the elastic
+//!   forces alone.
 //!
 //! Per-contact parameters follow the paper's size-normalised form with the pair diameter
 //! d_ij = 2 d_i d_j/(d_i + d_j) (d_i for a grain–wall contact): k_n = (k_n/d) d_ij,
@@ -189,34 +192,46 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
         return out;
     }
     let mut fs = s.fs - s.ks * k.vt * dt;
-    if fs.abs() > s.cs + fn_el * law.tan_friction {
-        if s.bonded {
-            out.broke = true;
-            s.bonded = false;
-            s.cn = 0.0;
-            s.cs = 0.0;
-            if fn_el < 0.0 {
-                lose(s);
-                return out;
-            }
-        }
-        let limit = fn_el * law.tan_friction;
-        if fs.abs() > limit {
-            let slid = fs.abs() - limit;
-            out.friction_work = limit * slid / s.ks;
-            fs = limit.copysign(fs);
+    // Bond failure is decided on the elastic forces.
+    if s.bonded && fs.abs() > s.cs + fn_el * law.tan_friction {
+        out.broke = true;
+        s.bonded = false;
+        s.cn = 0.0;
+        s.cs = 0.0;
+        if fn_el < 0.0 {
+            lose(s);
+            return out;
         }
     }
+    let (cn_d, ct_d) = if law.damping_ratio > 0.0 {
+        (
+            2.0 * law.damping_ratio * (m_eff * s.kn).sqrt(),
+            2.0 * law.damping_ratio * (m_eff * s.ks).sqrt(),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    let fn_tot = fn_el - cn_d * k.vn;
+    let mut ft_tot = fs - ct_d * k.vt;
+    let mut damping_power = cn_d * k.vn * k.vn;
+    if s.bonded {
+        damping_power += ct_d * k.vt * k.vt;
+    } else {
+        // Coulomb: the whole tangential force (spring + dashpot) is bounded by μ times the
+        // whole compressive normal force; a sliding contact carries exactly that bound.
+        let limit = fn_tot.max(0.0) * law.tan_friction;
+        if ft_tot.abs() > limit {
+            let slid = (fs.abs() - limit).max(0.0) / s.ks;
+            out.friction_work = limit * slid;
+            fs = limit.copysign(ft_tot);
+            ft_tot = fs;
+        } else {
+            damping_power += ct_d * k.vt * k.vt;
+        }
+    }
+    out.damping_work = damping_power * dt;
     s.fs = fs;
     s.fn_ = fn_el;
-    let (mut fn_tot, mut ft_tot) = (fn_el, fs);
-    if law.damping_ratio > 0.0 {
-        let cn = 2.0 * law.damping_ratio * (m_eff * s.kn).sqrt();
-        let ct = 2.0 * law.damping_ratio * (m_eff * s.ks).sqrt();
-        fn_tot -= cn * k.vn;
-        ft_tot -= ct * k.vt;
-        out.damping_work = (cn * k.vn * k.vn + ct * k.vt * k.vt) * dt;
-    }
     s.friction_energy += out.friction_work;
     s.damping_energy += out.damping_work;
     let [nx, ny] = k.normal;

@@ -195,3 +195,212 @@ fn oblique_impact_sliding_and_rolling_regimes() {
         }
     }
 }
+
+/// A critically damped (ζ = 1, no overshoot) bonded pair loaded by opposite external forces
+/// ±F along the line of centres, run until static.
+fn pulled_pair(force_over_cn: f64, steps: u64) -> (Dem, f64) {
+    let mut g = Grains::new();
+    g.push([0.0, 0.0], R, RHO, false);
+    g.push([2.0 * R + 3e-8, 0.0], R, RHO, false);
+    let mut l = law(20f64.to_radians().tan(), 1.0);
+    l.cohesion_n_per_d = 1.27;
+    l.cohesion_s_per_d = 1.27;
+    l.damping_ratio = 1.0;
+    let mut dem = Dem::new(g, vec![], l);
+    assert_eq!(dem.bond_all(1e-7), 1);
+    let cn = 1.27 * 2.0 * R;
+    let f = force_over_cn * cn;
+    dem.grains.ext_force[0] = [-f, 0.0];
+    dem.grains.ext_force[1] = [f, 0.0];
+    dem.run(steps);
+    (dem, cn)
+}
+
+/// Bonded pair pulled apart (SCIENCE.md §2): it holds at F = C_n (1 − 1e-9) and breaks just
+/// above, C_n (1 + 1e-9). The pair is critically damped so the static load is reached
+/// without overshoot; 60 000 steps bring it to the load up to rounding (k_n times the
+/// rounding of a position difference, ~1e-11 of C_n; 1e-10 allowed).
+#[test]
+fn bonded_pair_holds_below_tensile_strength_and_breaks_above() {
+    let (dem, cn) = pulled_pair(1.0 - 1e-9, 60_000);
+    let c = dem.contact_counts();
+    assert_eq!((c.contacts, c.bonded), (1, 1), "holds just below C_n");
+    let fn_ = dem.pairs()[0].state.fn_;
+    assert!(
+        (fn_ + cn * (1.0 - 1e-9)).abs() < 1e-10 * cn,
+        "static tension {fn_} vs −C_n(1 − 1e-9)"
+    );
+    let (dem, _) = pulled_pair(1.0 + 1e-9, 60_000);
+    assert_eq!(dem.contact_counts().contacts, 0, "breaks just above C_n");
+    assert_eq!(dem.broken_bonds, 1);
+}
+
+/// A broken pair pushed back together makes a frictional contact: pulled again, it offers
+/// no tension and separates at once.
+#[test]
+fn broken_pair_recontacts_frictionally() {
+    let (mut dem, cn) = pulled_pair(1.0 + 1e-9, 0);
+    while dem.broken_bonds == 0 {
+        dem.run(100);
+        assert!(dem.steps < 200_000, "the bond should break");
+    }
+    for g in dem.grains.vel.iter_mut() {
+        *g = [0.0; 2];
+    }
+    dem.grains.ext_force[0] = [0.01 * cn, 0.0];
+    dem.grains.ext_force[1] = [-0.01 * cn, 0.0];
+    while dem.contact_counts().contacts == 0 {
+        dem.run(100);
+        assert!(dem.steps < 2_000_000, "the grains should meet again");
+    }
+    dem.run(60_000);
+    let c = dem.contact_counts();
+    assert_eq!(
+        (c.contacts, c.frictional),
+        (1, 1),
+        "back in contact, frictional"
+    );
+    assert!(dem.pairs()[0].state.cn == 0.0 && dem.pairs()[0].state.fn_ > 0.0);
+    dem.grains.ext_force[0] = [-1e-3 * cn, 0.0];
+    dem.grains.ext_force[1] = [1e-3 * cn, 0.0];
+    dem.run(60_000);
+    assert_eq!(
+        dem.contact_counts().contacts,
+        0,
+        "a frictional contact carries no tension"
+    );
+}
+
+/// A grain bonded to a wall, pressed with F_n and sheared with F_t (with the torque r F_t
+/// that keeps it from rolling): holds while F_t ≤ C_s + F_n tan φ, breaks above; pulled off
+/// the wall, holds at C_n (1 − 1e-9), breaks at C_n (1 + 1e-9).
+#[test]
+fn grain_wall_bond_thresholds() {
+    let tan_phi = 20f64.to_radians().tan();
+    let cohesion = 1.27 * 2.0 * R;
+    let run = |fn_over_cn: f64, ft_over_limit: f64| {
+        let mut g = Grains::new();
+        g.push([0.0, R + 2e-8], R, RHO, false);
+        let mut l = law(tan_phi, 1.0);
+        l.cohesion_n_per_d = 1.27;
+        l.cohesion_s_per_d = 1.27;
+        l.damping_ratio = 1.0;
+        let mut dem = Dem::new(g, vec![Wall::new([0.0, 0.0], [0.0, 1.0])], l);
+        assert_eq!(dem.bond_all(1e-7), 1);
+        let fn_ = fn_over_cn * cohesion;
+        let limit = cohesion + fn_.max(0.0) * tan_phi;
+        let ft = ft_over_limit * limit;
+        dem.grains.ext_force[0] = [ft, -fn_];
+        dem.grains.ext_torque[0] = R * ft;
+        dem.run(100_000);
+        dem.contact_counts()
+    };
+    assert_eq!(
+        run(0.5, 1.0 - 1e-9).bonded,
+        1,
+        "sheared just below the limit"
+    );
+    let c = run(0.5, 1.0 + 1e-9);
+    assert_eq!(
+        (c.bonded, c.frictional),
+        (0, 1),
+        "sheared just above: broken, sliding"
+    );
+    assert_eq!(run(-(1.0 - 1e-9), 0.0).bonded, 1, "pulled just below C_n");
+    assert_eq!(run(-(1.0 + 1e-9), 0.0).contacts, 0, "pulled just above C_n");
+}
+
+/// A dense, compressed hexagonal box of grains (every contact closed, 1e-3 d overlap),
+/// random velocities, no damping, no friction, no cohesion.
+fn compressed_box(nx: usize, ny: usize, fraction: f64, seed: u64) -> Dem {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut g = Grains::new();
+    let a = 2.0 * R * (1.0 - 1e-3);
+    for j in 0..ny {
+        for i in 0..nx {
+            let x = R + (i as f64 + 0.5 * (j % 2) as f64) * a;
+            let y = R + j as f64 * a * 3f64.sqrt() / 2.0;
+            let id = g.push([x, y], R, RHO, false);
+            g.vel[id as usize] = [rng.random_range(-1e-5..1e-5), rng.random_range(-1e-5..1e-5)];
+        }
+    }
+    let w = 2.0 * R + (nx as f64 - 0.5) * a - 1e-3 * R;
+    let h = 2.0 * R + (ny - 1) as f64 * a * 3f64.sqrt() / 2.0 - 1e-3 * R;
+    let walls = vec![
+        Wall::new([1e-3 * R, 0.0], [1.0, 0.0]),
+        Wall::new([w, 0.0], [-1.0, 0.0]),
+        Wall::new([0.0, 1e-3 * R], [0.0, 1.0]),
+        Wall::new([0.0, h], [0.0, -1.0]),
+    ];
+    let mut dem = Dem::new(g, walls, law(0.0, 1.0));
+    dem.dt = fraction * dem.critical_time_step();
+    dem
+}
+
+/// Energy of a dense box without dissipation (SCIENCE.md §2 contact law, frictionless):
+/// velocity Verlet is symplectic, so the energy error stays bounded, an oscillation of
+/// order (ω Δt)² with no drift. Over 1e5 steps at the default Δt = 0.1 Δt_c the measured
+/// bound is 1.6e-4 of the total energy (1e-6 would need Δt ≈ 0.008 Δt_c); the test checks
+/// the bound (5e-4), second order (≥ 3× smaller at half the step; measured 3.8×) and no
+/// drift (the second half of the run no worse than 1.5× the first).
+#[test]
+fn dense_box_energy_error_is_bounded_and_second_order() {
+    let measure = |fraction: f64, steps: u64| {
+        let mut dem = compressed_box(24, 24, fraction, 3);
+        dem.run(1);
+        let e0 = dem.total_energy();
+        let contacts0 = dem.contact_counts().contacts;
+        let (mut first, mut second) = (0.0f64, 0.0f64);
+        let chunk = steps / 200;
+        for k in 0..200 {
+            dem.run(chunk);
+            let err = (dem.total_energy() - e0).abs() / e0;
+            if k < 100 {
+                first = first.max(err)
+            } else {
+                second = second.max(err)
+            }
+        }
+        eprintln!(
+            "contacts: {contacts0} at the start, {} at the end",
+            dem.contact_counts().contacts
+        );
+        assert!(contacts0 > 1500);
+        (first, second)
+    };
+    let (a1, a2) = measure(0.1, 100_000);
+    let (b1, b2) = measure(0.05, 100_000);
+    eprintln!("dense box energy error: Δt = 0.1 Δt_c: {a1:e} / {a2:e} (first/second half); 0.05 Δt_c: {b1:e} / {b2:e}");
+    assert!(a1.max(a2) < 5e-4);
+    assert!(a1.max(a2) / b1.max(b2) >= 3.0, "second order in Δt");
+    assert!(a2 < 1.5 * a1 && b2 < 1.5 * b1, "no drift");
+}
+
+/// The same seed gives bit-identical trajectories with 1 and 2 threads (the contact loop
+/// runs in parallel above 2048 pairs; forces are summed in pair-key order).
+#[test]
+fn dem_is_deterministic_across_thread_counts() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut dem = compressed_box(40, 40, 0.1, 9);
+            for v in dem.grains.vel.iter_mut() {
+                v[0] *= 1e3;
+            }
+            dem.law.tan_friction = 0.3;
+            dem.run(2000);
+            (
+                dem.grains.pos.clone(),
+                dem.grains.omega.clone(),
+                dem.pairs().len(),
+            )
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.2 > 2048);
+    assert_eq!(a, b);
+}

@@ -32,9 +32,37 @@ pub enum Command {
     /// Validate a scenario and print every derived quantity (h, Δt, τ, lattice size, Mach,
     /// Reynolds, memory) without running it.
     Check(CheckArgs),
+    /// Generate a dense, jammed assembly of disks in a rectangle and save it as CSV
+    /// (`id,x_m,y_m,r_m`); prints solid fraction, coordination and overlaps.
+    Pack(PackArgs),
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
+}
+
+#[derive(Args, Debug)]
+pub struct PackArgs {
+    /// Box width (x), m.
+    #[arg(long)]
+    pub width: f64,
+    /// Box height (y), m.
+    #[arg(long)]
+    pub height: f64,
+    /// Mean grain diameter, m.
+    #[arg(long, default_value_t = 4.72e-4)]
+    pub d_mean: f64,
+    /// d_max / d_min.
+    #[arg(long, default_value_t = 1.93)]
+    pub size_ratio: f64,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output CSV file.
+    #[arg(long, default_value = "assembly.csv")]
+    pub out: PathBuf,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
 }
 
 #[derive(Args, Debug, Default)]
@@ -130,6 +158,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
         Command::Run(a) => cmd_run(a),
         Command::Check(a) => cmd_check(a),
+        Command::Pack(a) => cmd_pack(a),
         Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
     }
 }
@@ -299,6 +328,38 @@ fn cmd_check(a: CheckArgs) -> anyhow::Result<()> {
         .unwrap_or("(built-in default)".into());
     println!("{what}: \"{}\" is valid", r.scenario.name);
     print!("{}", check_report(&r));
+    Ok(())
+}
+
+fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
+    for (name, v) in [
+        ("--width", a.width),
+        ("--height", a.height),
+        ("--d-mean", a.d_mean),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            anyhow::bail!("{name} {v}: must be a length > 0 (m)");
+        }
+    }
+    if !(a.size_ratio.is_finite() && a.size_ratio >= 1.0) {
+        anyhow::bail!("--size-ratio {}: d_max/d_min must be ≥ 1", a.size_ratio);
+    }
+    let spec = crate::dem::packing::PackingSpec {
+        width: a.width,
+        height: a.height,
+        d_mean: a.d_mean,
+        size_ratio: a.size_ratio,
+        seed: a.seed,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads)
+        .build()?;
+    let (packing, st) = pool.install(|| crate::dem::packing::generate(&spec))?;
+    packing.save_csv(&a.out)?;
+    println!(
+        "{} grains in {:.3e} × {:.3e} m: solid fraction {:.4}, coordination {:.3} ({:.3} without {} rattlers), overlap mean {:.2e} max {:.2e} d_mean, mean diameter {:.4e} m; {:.1} s → {}",
+        st.grains, a.width, a.height, st.solid_fraction, st.coordination, st.coordination_without_rattlers, st.rattlers, st.mean_overlap, st.max_overlap, st.mean_diameter_m, st.seconds, a.out.display()
+    );
     Ok(())
 }
 

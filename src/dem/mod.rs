@@ -6,6 +6,7 @@
 pub mod contact;
 pub mod grains;
 pub mod neighbors;
+pub mod packing;
 pub mod system;
 pub mod walls;
 

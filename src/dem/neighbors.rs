@@ -39,7 +39,7 @@ pub fn candidates(grains: &Grains, walls: &[Wall], skin: f64) -> Vec<Candidate> 
     if n == 0 {
         return out;
     }
-    let cell = 2.0 * grains.max_radius() + skin;
+    let mut cell = 2.0 * grains.max_radius() + skin;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in &grains.pos {
         for a in 0..2 {
@@ -47,6 +47,9 @@ pub fn candidates(grains: &Grains, walls: &[Wall], skin: f64) -> Vec<Candidate> 
             hi[a] = hi[a].max(p[a]);
         }
     }
+    // Keep the grid to a few cells per grain even for a sparse cloud.
+    let span = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(0.0);
+    cell = cell.max((span / (4.0 * n as f64)).sqrt());
     let dims = [
         (((hi[0] - lo[0]) / cell) as usize + 1).min(1 << 15),
         (((hi[1] - lo[1]) / cell) as usize + 1).min(1 << 15),

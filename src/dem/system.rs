@@ -68,6 +68,7 @@ pub struct Dem {
     pub steps: u64,
     pairs: Vec<Pair>,
     ref_pos: Vec<[f64; 2]>,
+    ref_radius: Vec<f64>,
     forces_valid: bool,
     needs_rebuild: bool,
 }
@@ -91,6 +92,7 @@ impl Dem {
             steps: 0,
             pairs: Vec::new(),
             ref_pos: Vec::new(),
+            ref_radius: Vec::new(),
             forces_valid: false,
             needs_rebuild: true,
         };
@@ -149,14 +151,19 @@ impl Dem {
             .collect();
         // A contact dropped here is out of reach: its springs were already released.
         self.ref_pos = self.grains.pos.clone();
+        self.ref_radius = self.grains.radius.clone();
         self.needs_rebuild = false;
     }
 
+    /// Whether some pair may have come within reach unseen: a grain moved, plus grew, by
+    /// more than half the skin since the last build.
     fn moved_beyond_half_skin(&self) -> bool {
-        let lim = 0.25 * self.skin * self.skin;
-        self.grains.pos.iter().zip(&self.ref_pos).any(|(p, q)| {
-            let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
-            dx * dx + dy * dy > lim
+        let half = 0.5 * self.skin;
+        let g = &self.grains;
+        (0..g.len()).any(|i| {
+            let (p, q) = (g.pos[i], self.ref_pos[i]);
+            let moved = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+            moved + (g.radius[i] - self.ref_radius[i]).max(0.0) > half
         })
     }
 
@@ -264,12 +271,12 @@ impl Dem {
                 for a in 0..2 {
                     let f = g.force[i][a];
                     let v = g.vel[i][a];
-                    let d = -alpha * f.abs() * v.signum();
+                    let d = -alpha * f.abs() * sign(v);
                     g.force[i][a] += d;
                     work -= d * v * self.dt;
                 }
                 let t = g.torque[i];
-                let d = -alpha * t.abs() * g.omega[i].signum();
+                let d = -alpha * t.abs() * sign(g.omega[i]);
                 g.torque[i] += d;
                 work -= d * g.omega[i] * self.dt;
             }
@@ -376,5 +383,16 @@ impl Dem {
     /// Kinetic + elastic + gravitational energy, J/m.
     pub fn total_energy(&self) -> f64 {
         self.grains.kinetic_energy() + self.elastic_energy() + self.gravity_energy()
+    }
+}
+
+/// Sign with sign(0) = 0 (f64::signum(0.0) is 1).
+fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
     }
 }

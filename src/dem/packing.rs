@@ -367,7 +367,17 @@ impl Packing {
                 k + 1,
                 row.r_m
             );
-            anyhow::ensure!(row.x_m - row.r_m >= -1e-12 * width && row.x_m + row.r_m <= width * (1.0 + 1e-12) && row.y_m - row.r_m >= -1e-12 * height && row.y_m + row.r_m <= height * (1.0 + 1e-12), "{}: row {}: grain at ({}, {}) m of radius {} m lies outside the box [0, {width}] × [0, {height}] m", path.display(), k + 1, row.x_m, row.y_m, row.r_m);
+            // Generated assemblies press on their walls by up to ~1e-3 d: allow 1 % of r.
+            let tol = 1e-2 * row.r_m;
+            anyhow::ensure!(
+                row.x_m - row.r_m >= -tol && row.x_m + row.r_m <= width + tol && row.y_m - row.r_m >= -tol && row.y_m + row.r_m <= height + tol,
+                "{}: row {}: grain at ({}, {}) m of radius {} m lies outside the box [0, {width}] × [0, {height}] m",
+                path.display(),
+                k + 1,
+                row.x_m,
+                row.y_m,
+                row.r_m
+            );
             p.pos.push([row.x_m, row.y_m]);
             p.radius.push(row.r_m);
         }

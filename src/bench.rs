@@ -68,3 +68,67 @@ pub fn run_lbm_bench<T: Real>(b: &LbmBench) -> anyhow::Result<LbmBenchResult> {
         })
     })
 }
+
+/// A dense, bonded assembly of about `n` grains for the DEM benchmark: a hexagonal
+/// arrangement (spacing d = 4.72e-4 m, radii uniform in [0.95, 1] d/2), walls on four
+/// sides, every neighbour pair bonded (paper's parameters, C/d = 1.27 N/m), small random
+/// velocities so the contacts work. Built directly rather than generated, so the benchmark
+/// starts at once.
+pub fn dense_bonded_assembly(n: usize, seed: u64) -> crate::dem::Dem {
+    use crate::dem::{ContactLaw, Dem, Grains, Wall};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let side = (n as f64).sqrt().ceil() as usize;
+    let d = 4.72e-4;
+    let row = d * 3f64.sqrt() / 2.0;
+    let mut g = Grains::new();
+    for j in 0..side {
+        for i in 0..side {
+            let r = 0.5 * d * rng.random_range(0.95..1.0);
+            let x = 0.5 * d + (i as f64 + 0.5 * (j % 2) as f64) * d;
+            let y = 0.5 * d + j as f64 * row;
+            let id = g.push([x, y], r, 2600.0, false);
+            g.vel[id as usize] = [rng.random_range(-1e-4..1e-4), rng.random_range(-1e-4..1e-4)];
+        }
+    }
+    let (w, h) = ((side as f64 + 0.5) * d, d + (side - 1) as f64 * row);
+    let walls = vec![
+        Wall::new([0.0, 0.0], [1.0, 0.0]),
+        Wall::new([w, 0.0], [-1.0, 0.0]),
+        Wall::new([0.0, 0.0], [0.0, 1.0]),
+        Wall::new([0.0, h], [0.0, -1.0]),
+    ];
+    let mut dem = Dem::new(g, walls, ContactLaw::paper(1.27));
+    dem.bond_all(0.06 * d);
+    dem
+}
+
+/// Result of the DEM benchmark.
+#[derive(Clone, Copy, Debug)]
+pub struct DemBenchResult {
+    pub grains: usize,
+    pub contacts: usize,
+    pub seconds_per_step: f64,
+    pub grain_steps_per_s: f64,
+}
+
+/// Times `steps` DEM steps of [`dense_bonded_assembly`] on `threads` threads.
+pub fn run_dem_bench(n: usize, threads: usize, steps: u64) -> anyhow::Result<DemBenchResult> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    pool.install(|| {
+        let mut dem = dense_bonded_assembly(n, 1);
+        dem.run(10);
+        let t0 = Instant::now();
+        dem.run(steps);
+        let s = t0.elapsed().as_secs_f64();
+        let grains = dem.grains.len();
+        Ok(DemBenchResult {
+            grains,
+            contacts: dem.contact_counts().contacts,
+            seconds_per_step: s / steps as f64,
+            grain_steps_per_s: grains as f64 * steps as f64 / s,
+        })
+    })
+}

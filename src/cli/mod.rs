@@ -94,6 +94,25 @@ pub enum BenchCommand {
     /// Throughput of the bare fluid step on a periodic box, in MLUPS (million lattice
     /// node updates per second).
     Lbm(LbmBenchArgs),
+    /// Throughput of the grains: a dense, bonded assembly (paper's contact parameters),
+    /// time per step and grain-steps per second.
+    Dem(DemBenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct DemBenchArgs {
+    /// Number of grains (rounded to a square arrangement).
+    #[arg(long, default_value_t = 10_000)]
+    pub grains: usize,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Timed steps.
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u64,
+    /// Repetitions; the best is reported.
+    #[arg(long, default_value_t = 3)]
+    pub repeat: usize,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -160,6 +179,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Check(a) => cmd_check(a),
         Command::Pack(a) => cmd_pack(a),
         Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
+        Command::Bench(BenchCommand::Dem(a)) => cmd_bench_dem(a),
     }
 }
 
@@ -359,6 +379,32 @@ fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
     println!(
         "{} grains in {:.3e} × {:.3e} m: solid fraction {:.4}, coordination {:.3} ({:.3} without {} rattlers), overlap mean {:.2e} max {:.2e} d_mean, mean diameter {:.4e} m; {:.1} s → {}",
         st.grains, a.width, a.height, st.solid_fraction, st.coordination, st.coordination_without_rattlers, st.rattlers, st.mean_overlap, st.max_overlap, st.mean_diameter_m, st.seconds, a.out.display()
+    );
+    Ok(())
+}
+
+fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
+    if a.grains < 4 {
+        anyhow::bail!("--grains {}: need at least 4 grains", a.grains);
+    }
+    let threads = if a.threads == 0 {
+        std::thread::available_parallelism()
+            .map(|p| p.get())
+            .unwrap_or(1)
+    } else {
+        a.threads
+    };
+    let mut best: Option<crate::bench::DemBenchResult> = None;
+    for _ in 0..a.repeat.max(1) {
+        let r = crate::bench::run_dem_bench(a.grains, threads, a.steps.max(1))?;
+        if best.is_none_or(|b| r.grain_steps_per_s > b.grain_steps_per_s) {
+            best = Some(r);
+        }
+    }
+    let r = best.expect("at least one run");
+    println!(
+        "dem: {} grains, {} bonded contacts, {} thread(s), {} steps × {} runs: {:.2} µs per step, {:.1} M grain-steps/s (best run)",
+        r.grains, r.contacts, threads, a.steps, a.repeat.max(1), r.seconds_per_step * 1e6, r.grain_steps_per_s / 1e6
     );
     Ok(())
 }

@@ -69,6 +69,8 @@ pub struct Dem {
     pairs: Vec<Pair>,
     ref_pos: Vec<[f64; 2]>,
     ref_radius: Vec<f64>,
+    /// Per-pair results of the last force evaluation (kept to avoid reallocating).
+    outcomes: Vec<Outcome>,
     forces_valid: bool,
     needs_rebuild: bool,
 }
@@ -93,6 +95,7 @@ impl Dem {
             pairs: Vec::new(),
             ref_pos: Vec::new(),
             ref_radius: Vec::new(),
+            outcomes: Vec::new(),
             forces_valid: false,
             needs_rebuild: true,
         };
@@ -160,13 +163,18 @@ impl Dem {
     fn moved_beyond_half_skin(&self) -> bool {
         let half = 0.5 * self.skin;
         let g = &self.grains;
-        (0..g.len()).any(|i| {
-            let (p, q) = (g.pos[i], self.ref_pos[i]);
-            let moved = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
-            moved + (g.radius[i] - self.ref_radius[i]).max(0.0) > half
-        })
+        g.pos
+            .iter()
+            .zip(&self.ref_pos)
+            .zip(g.radius.iter().zip(&self.ref_radius))
+            .any(|((p, q), (r, r0))| {
+                let room = half - (r - r0).max(0.0);
+                let moved2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                room <= 0.0 || moved2 > room * room
+            })
     }
 
+    #[inline]
     fn kinematics(&self, p: &Pair) -> Kinematics {
         let g = &self.grains;
         let a = p.a as usize;
@@ -227,18 +235,26 @@ impl Dem {
         let dt = self.dt;
         let law = self.law;
         let mut pairs = std::mem::take(&mut self.pairs);
-        let outcomes: Vec<Outcome> = {
+        let mut outcomes = std::mem::take(&mut self.outcomes);
+        outcomes.resize(pairs.len(), Outcome::default());
+        {
             let this = &*self;
-            let f = |p: &mut Pair| {
-                let k = this.kinematics(p);
-                update(&mut p.state, &law, &k, dt)
+            let work = |ps: &mut [Pair], os: &mut [Outcome]| {
+                for (p, o) in ps.iter_mut().zip(os.iter_mut()) {
+                    let k = this.kinematics(p);
+                    *o = update(&mut p.state, &law, &k, dt);
+                }
             };
-            if pairs.len() > 2048 {
-                pairs.par_iter_mut().with_min_len(512).map(f).collect()
+            const CHUNK: usize = 1024;
+            if pairs.len() > 2 * CHUNK && rayon::current_num_threads() > 1 {
+                pairs
+                    .par_chunks_mut(CHUNK)
+                    .zip(outcomes.par_chunks_mut(CHUNK))
+                    .for_each(|(ps, os)| work(ps, os));
             } else {
-                pairs.iter_mut().map(f).collect()
+                work(&mut pairs, &mut outcomes);
             }
-        };
+        }
         self.pairs = pairs;
         let g = &mut self.grains;
         for i in 0..g.len() {
@@ -249,21 +265,29 @@ impl Dem {
             g.torque[i] = g.ext_torque[i];
         }
         // Serial accumulation in key order: the sums do not depend on the thread count.
-        for (p, o) in self.pairs.iter().zip(&outcomes) {
-            let a = p.a as usize;
-            g.force[a][0] -= o.force_on_b[0];
-            g.force[a][1] -= o.force_on_b[1];
-            g.torque[a] += o.torque_a;
-            if !p.wall {
-                let b = p.b as usize;
-                g.force[b][0] += o.force_on_b[0];
-                g.force[b][1] += o.force_on_b[1];
-                g.torque[b] += o.torque_b;
+        {
+            let (force, torque) = (&mut g.force[..], &mut g.torque[..]);
+            let (mut friction, mut viscous, mut broke) = (0.0, 0.0, 0u64);
+            for (p, o) in self.pairs.iter().zip(outcomes.iter()) {
+                let a = p.a as usize;
+                force[a][0] -= o.force_on_b[0];
+                force[a][1] -= o.force_on_b[1];
+                torque[a] += o.torque_a;
+                if !p.wall {
+                    let b = p.b as usize;
+                    force[b][0] += o.force_on_b[0];
+                    force[b][1] += o.force_on_b[1];
+                    torque[b] += o.torque_b;
+                }
+                friction += o.friction_work;
+                viscous += o.damping_work;
+                broke += o.broke as u64;
             }
-            self.dissipation.friction += o.friction_work;
-            self.dissipation.viscous += o.damping_work;
-            self.broken_bonds += o.broke as u64;
+            self.dissipation.friction += friction;
+            self.dissipation.viscous += viscous;
+            self.broken_bonds += broke;
         }
+        self.outcomes = outcomes;
         if self.local_damping > 0.0 {
             let alpha = self.local_damping;
             let mut work = 0.0;

@@ -9,7 +9,10 @@ fn dem_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("dem_step_bonded_10k");
     group.sample_size(20);
     for threads in [1usize, 2] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         let mut dem = dense_bonded_assembly(10_000, 1);
         group.throughput(Throughput::Elements(dem.grains.len() as u64));
         group.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, _| {

@@ -181,9 +181,18 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     let out_cfg = resolved.scenario.output.clone();
     let title = resolved.scenario.name.clone();
     let mut sim = Simulation::<T>::new(resolved)?;
+    if let (Some(dem), ProgressMode::Auto) = (&sim.grains, opts.progress) {
+        let c = dem.contact_counts();
+        eprintln!(
+            "grains: {} grains, {} contacts, {} bonds made at the start",
+            dem.grains.len(),
+            c.contacts,
+            sim.initial_bonds
+        );
+    }
     let series = CsvSeries::create(
         &dir.join(RUN_MARKER),
-        &diagnostics::header(sim.fluid.n_obstacles()),
+        &diagnostics::header(sim.fluid.n_obstacles(), sim.grains.is_some()),
     )?;
     let mut out = Outputs {
         dir: dir.clone(),

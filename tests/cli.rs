@@ -197,3 +197,49 @@ fn bench_prints_mlups() {
         .failure()
         .stderr(predicate::str::contains("--nx"));
 }
+
+#[test]
+fn grains_scenario_runs_and_reports_contacts() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/grains_box.toml");
+    erosim()
+        .arg("check")
+        .arg(&scenario)
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("DEM time step, substeps")
+                .and(predicate::str::contains("DEM critical time step")),
+        );
+    let out = dir.path().join("g");
+    erosim()
+        .arg("run")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("bonds made at the start"));
+    let mut rdr = csv::Reader::from_path(out.join("time_series.csv")).unwrap();
+    let header = rdr.headers().unwrap().clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("column {name}"))
+    };
+    let rows: Vec<csv::StringRecord> = rdr.records().map(Result::unwrap).collect();
+    let first = &rows[0];
+    let bonds: f64 = first[col("bonds")].parse().unwrap();
+    let contacts: f64 = first[col("contacts")].parse().unwrap();
+    assert!(
+        bonds > 50.0 && bonds == contacts,
+        "all initial contacts bonded: {bonds} of {contacts}"
+    );
+    let ratio: f64 = rows.last().unwrap()[col("frictional_ratio")]
+        .parse()
+        .unwrap();
+    // Under gravity the weight of a grain (~4e-3 N/m) is far above C_n (~6e-4 N/m): most
+    // bonds break at once, as the paper's water hammer does at low cohesion.
+    assert!(ratio > 0.5 && ratio <= 1.0, "frictional ratio {ratio}");
+}

@@ -92,3 +92,41 @@ fn band_removal_takes_out_the_hole() {
     let share = removed as f64 / n as f64;
     assert!((share - 0.2).abs() < 0.05, "share {share}");
 }
+
+/// Bonds are stress-free: a generated assembly (residual overlaps up to ~5e-4 d) bonded
+/// with the paper's weakest cohesion (C/d = 0.152 N/m, breaking displacement
+/// C/k_n ≈ 1e-9 m) stays intact and at rest with no load; had the bonds kept the residual
+/// overlaps as forces, they would break in cascade at once.
+#[test]
+fn bonded_generated_assembly_is_stress_free() {
+    use erosim::dem::{ContactLaw, Dem, Grains, Wall};
+    let s = spec(4);
+    let (p, _) = generate(&s).unwrap();
+    let mut g = Grains::new();
+    for (q, r) in p.pos.iter().zip(&p.radius) {
+        g.push(*q, *r, 2600.0, false);
+    }
+    let walls = vec![
+        Wall::new([0.0, 0.0], [0.0, 1.0]),
+        Wall::new([0.0, s.height], [0.0, -1.0]),
+    ];
+    let mut dem = Dem::new(g, walls, ContactLaw::paper(0.152));
+    let bonds = dem.bond_all(1e-3 * s.d_mean);
+    assert!(
+        bonds as f64 > 1.8 * p.len() as f64,
+        "{bonds} bonds for {} grains",
+        p.len()
+    );
+    dem.run(3000);
+    assert_eq!(dem.broken_bonds, 0);
+    let vmax = dem
+        .grains
+        .vel
+        .iter()
+        .map(|v| v[0].hypot(v[1]))
+        .fold(0.0, f64::max);
+    assert!(
+        vmax < 1e-12,
+        "the bonded assembly stays at rest: max speed {vmax:e} m/s"
+    );
+}

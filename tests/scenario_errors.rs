@@ -401,3 +401,158 @@ fn output_interval_must_be_positive() {
         "output.png.every_s",
     );
 }
+
+// ----- [grains] -----
+
+const GRAINS: &str = r#"
+[grains]
+assembly = { x_m = 0.001, y_m = 0.0, width_m = 0.002, height_m = 0.001, d_mean_m = 4.72e-4 }
+"#;
+
+fn with_grains(edit: impl FnOnce(&mut toml::Table)) -> Result<Resolved, ScenarioError> {
+    edited(|t| {
+        let g: toml::Table = toml::from_str(GRAINS).unwrap();
+        t.insert("grains".into(), g["grains"].clone());
+        t.remove("obstacles");
+        edit(t);
+    })
+}
+
+#[test]
+fn grains_section_resolves_with_substeps() {
+    let r = with_grains(|_| {}).unwrap();
+    let g = r.derived.grains.unwrap();
+    assert!(g.substeps >= 1 && g.time_step_s * g.substeps as f64 - r.units.dt < 1e-15);
+    assert!(g.time_step_s <= 0.1 * g.critical_time_step_s * (1.0 + 1e-12));
+}
+
+#[test]
+fn grain_density_must_be_positive() {
+    expect_key(
+        with_grains(|t| set(t, &["grains"], "density_kg_m3", -1.0)),
+        "grains.density_kg_m3",
+    );
+}
+
+#[test]
+fn size_ratio_must_be_at_least_one() {
+    expect_key(
+        with_grains(|t| set(t, &["grains", "assembly"], "size_ratio", 0.9)),
+        "grains.assembly.size_ratio",
+    );
+}
+
+#[test]
+fn friction_angle_must_lie_below_ninety() {
+    expect_key(
+        with_grains(|t| set(t, &["grains", "contact"], "friction_angle_deg", 90.0)),
+        "grains.contact.friction_angle_deg",
+    );
+    expect_key(
+        with_grains(|t| set(t, &["grains", "contact"], "friction_angle_deg", -1.0)),
+        "grains.contact.friction_angle_deg",
+    );
+}
+
+#[test]
+fn cohesion_must_not_be_negative() {
+    expect_key(
+        with_grains(|t| set(t, &["grains", "contact"], "cohesion_n_over_d_n_m", -0.1)),
+        "grains.contact.cohesion_n_over_d_n_m",
+    );
+    expect_key(
+        with_grains(|t| set(t, &["grains", "contact"], "cohesion_s_over_d_n_m", -0.1)),
+        "grains.contact.cohesion_s_over_d_n_m",
+    );
+}
+
+#[test]
+fn dt_fraction_must_lie_in_unit_interval() {
+    expect_key(
+        with_grains(|t| set(t, &["grains"], "dt_fraction", 1.5)),
+        "grains.dt_fraction",
+    );
+}
+
+#[test]
+fn restitution_must_lie_in_unit_interval() {
+    expect_key(
+        with_grains(|t| set(t, &["grains"], "restitution", 0.0)),
+        "grains.restitution",
+    );
+}
+
+#[test]
+fn assembly_must_lie_inside_the_domain() {
+    expect_key(
+        with_grains(|t| set(t, &["grains", "assembly"], "x_m", 0.009)),
+        "grains.assembly",
+    );
+    expect_key(
+        with_grains(|t| set(t, &["grains", "assembly"], "y_m", -0.001)),
+        "grains.assembly.y_m",
+    );
+}
+
+#[test]
+fn assembly_needs_a_source() {
+    expect_key(
+        with_grains(|t| {
+            table(t, &["grains", "assembly"]).remove("d_mean_m");
+        }),
+        "grains.assembly.d_mean_m",
+    );
+    expect_key(
+        with_grains(|t| set(t, &["grains", "assembly"], "csv", "a.csv")),
+        "grains.assembly.csv",
+    );
+}
+
+#[test]
+fn negative_radius_in_assembly_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("a.csv"),
+        "id,x_m,y_m,r_m\n0,0.0005,0.0005,-2e-4\n",
+    )
+    .unwrap();
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    let g: toml::Table = toml::from_str(GRAINS).unwrap();
+    t.insert("grains".into(), g["grains"].clone());
+    table(&mut t, &["grains", "assembly"]).remove("d_mean_m");
+    set(&mut t, &["grains", "assembly"], "csv", "a.csv");
+    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
+    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    assert_eq!(e.key(), Some("grains.assembly.csv"));
+    assert!(e.to_string().contains("r_m"), "{e}");
+}
+
+#[test]
+fn grains_overlapping_fixed_disks_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // One grain at (0.003, 0.0018) m in domain coordinates, on top of the first disk.
+    std::fs::write(
+        dir.path().join("a.csv"),
+        "id,x_m,y_m,r_m\n0,0.001,0.0008,2e-4\n",
+    )
+    .unwrap();
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    let g: toml::Table = toml::from_str(GRAINS).unwrap();
+    t.insert("grains".into(), g["grains"].clone());
+    table(&mut t, &["grains", "assembly"]).remove("d_mean_m");
+    set(&mut t, &["grains", "assembly"], "csv", "a.csv");
+    set(&mut t, &["grains", "assembly"], "y_m", 0.001);
+    set(&mut t, &["grains", "assembly"], "x_m", 0.002);
+    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
+    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    assert_eq!(e.key(), Some("grains.assembly"), "{e}");
+    assert!(e.to_string().contains("obstacles.disks[0]"), "{e}");
+}
+
+#[test]
+fn unknown_grain_key_is_refused() {
+    expect_parse_error(
+        with_grains(|t| set(t, &["grains", "contact"], "stiffness", 1.0)),
+        "stiffness",
+    );
+}

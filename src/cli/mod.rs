@@ -332,10 +332,29 @@ pub fn check_report(r: &Resolved) -> String {
             .map(|n| format!("{n} steps"))
             .unwrap_or("end of run only".into()),
     );
-    line(
-        "DEM critical time step, substeps",
-        "— (no grains in this scenario)".into(),
-    );
+    match &d.grains {
+        None => line("grains", "none in this scenario".into()),
+        Some(g) => {
+            line(
+                "grains",
+                format!(
+                    "{}{} (mean diameter {:.4e} m, smallest {:.4e} m)",
+                    if g.grains_is_estimate { "≈ " } else { "" },
+                    g.grains,
+                    g.mean_diameter_m,
+                    g.smallest_diameter_m
+                ),
+            );
+            line(
+                "DEM critical time step √(m/k_n)",
+                format!("{:.4e} s", g.critical_time_step_s),
+            );
+            line(
+                "DEM time step, substeps",
+                format!("{:.4e} s, {} per fluid step", g.time_step_s, g.substeps),
+            );
+        }
+    }
     s
 }
 

@@ -33,9 +33,56 @@ pub const COLUMNS: &[Column] = &[
     Column { name: "force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, y" },
 ];
 
-/// Header of the time series for `n_disks` obstacles.
-pub fn header(n_disks: usize) -> Vec<String> {
+/// Columns added when the scenario has grains (after the fixed columns, before the disks).
+pub const GRAIN_COLUMNS: &[Column] = &[
+    Column {
+        name: "grains",
+        unit: "-",
+        meaning: "number of grains",
+    },
+    Column {
+        name: "contacts",
+        unit: "-",
+        meaning: "N_c, grain–grain and grain–wall contacts",
+    },
+    Column {
+        name: "frictional_contacts",
+        unit: "-",
+        meaning: "N_cφ, contacts without cohesion (broken bonds and new contacts)",
+    },
+    Column {
+        name: "frictional_ratio",
+        unit: "-",
+        meaning: "N_cφ / N_c (the paper's Fig 8)",
+    },
+    Column {
+        name: "bonds",
+        unit: "-",
+        meaning: "intact bonds",
+    },
+    Column {
+        name: "broken_bonds",
+        unit: "-",
+        meaning: "bonds broken since the start",
+    },
+    Column {
+        name: "grain_kinetic_energy_j_m",
+        unit: "J/m",
+        meaning: "Σ ½ m v² + ½ I ω²",
+    },
+    Column {
+        name: "friction_dissipation_j_m",
+        unit: "J/m",
+        meaning: "energy dissipated by sliding since the start",
+    },
+];
+
+/// Header of the time series for `n_disks` obstacles, with the grain columns if `grains`.
+pub fn header(n_disks: usize, grains: bool) -> Vec<String> {
     let mut h: Vec<String> = COLUMNS.iter().map(|c| c.name.to_string()).collect();
+    if grains {
+        h.extend(GRAIN_COLUMNS.iter().map(|c| c.name.to_string()));
+    }
     for k in 0..n_disks {
         h.push(format!("fx_disk{k}_n_m"));
         h.push(format!("fy_disk{k}_n_m"));
@@ -111,6 +158,24 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         total[0],
         total[1],
     ];
+    if let Some(dem) = &sim.grains {
+        let c = dem.contact_counts();
+        let ratio = if c.contacts > 0 {
+            c.frictional as f64 / c.contacts as f64
+        } else {
+            0.0
+        };
+        row.extend_from_slice(&[
+            dem.grains.len() as f64,
+            c.contacts as f64,
+            c.frictional as f64,
+            ratio,
+            c.bonded as f64,
+            dem.broken_bonds as f64,
+            dem.grains.kinetic_energy(),
+            dem.dissipation.friction,
+        ]);
+    }
     for f in forces {
         row.extend_from_slice(&f);
     }

@@ -29,6 +29,9 @@ pub struct Scenario {
     pub run: Run,
     #[serde(default)]
     pub output: Output,
+    /// Grains (discrete elements); absent: no grains.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grains: Option<GrainsSpec>,
 }
 
 /// The rectangular fluid domain [0, length] × [0, height]; x is the channel axis.
@@ -294,4 +297,141 @@ pub struct Output {
     /// PNG picture of the velocity magnitude.
     #[serde(default)]
     pub png: Every,
+}
+
+/// The grains: material, contact law, integration, and the assembly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GrainsSpec {
+    /// Particle density ρ_p, kg/m³ (paper: 2600).
+    #[serde(default = "GrainsSpec::default_density")]
+    pub density_kg_m3: f64,
+    #[serde(default)]
+    pub contact: ContactSpec,
+    /// DEM time step as a fraction of the critical step √(m_min/k_n).
+    #[serde(default = "GrainsSpec::default_dt_fraction")]
+    pub dt_fraction: f64,
+    /// Gravity (x, y), m/s².
+    #[serde(default)]
+    pub gravity_m_s2: [f64; 2],
+    /// Cundall local damping coefficient α, in [0, 1); 0 = off.
+    #[serde(default)]
+    pub local_damping: f64,
+    /// Normal restitution coefficient of the contact dashpots, in (0, 1]; 1 = no dashpots.
+    #[serde(default = "GrainsSpec::default_restitution")]
+    pub restitution: f64,
+    /// Bond every grain–grain and grain–wall pair closer than `bond_gap_over_d` mean
+    /// diameters at the start (stress-free bonds with the cohesion of `contact`).
+    #[serde(default)]
+    pub bond_at_start: bool,
+    /// Bonding gap tolerance, in mean diameters.
+    #[serde(default = "GrainsSpec::default_bond_gap")]
+    pub bond_gap_over_d: f64,
+    pub assembly: AssemblySpec,
+}
+
+impl GrainsSpec {
+    fn default_density() -> f64 {
+        2600.0
+    }
+    fn default_dt_fraction() -> f64 {
+        crate::dem::DEFAULT_DT_FRACTION
+    }
+    fn default_restitution() -> f64 {
+        1.0
+    }
+    fn default_bond_gap() -> f64 {
+        1e-3
+    }
+}
+
+/// The contact law in the paper's size-normalised form (per metre of depth).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// k_n / d, N/m² (paper: 150e6).
+    #[serde(default = "ContactSpec::default_kn")]
+    pub kn_over_d_n_m2: f64,
+    /// k_s / k_n (paper: 0.4).
+    #[serde(default = "ContactSpec::default_ks")]
+    pub ks_over_kn: f64,
+    /// Contact friction angle φ_c, degrees, in [0, 90) (paper: 20).
+    #[serde(default = "ContactSpec::default_phi")]
+    pub friction_angle_deg: f64,
+    /// Tensile cohesion C_n / d, N/m (paper: 0.152 to 12.7).
+    #[serde(default)]
+    pub cohesion_n_over_d_n_m: f64,
+    /// Shear cohesion C_s / d, N/m.
+    #[serde(default)]
+    pub cohesion_s_over_d_n_m: f64,
+}
+
+impl ContactSpec {
+    fn default_kn() -> f64 {
+        150e6
+    }
+    fn default_ks() -> f64 {
+        0.4
+    }
+    fn default_phi() -> f64 {
+        20.0
+    }
+}
+
+impl Default for ContactSpec {
+    fn default() -> Self {
+        ContactSpec {
+            kn_over_d_n_m2: 150e6,
+            ks_over_kn: 0.4,
+            friction_angle_deg: 20.0,
+            cohesion_n_over_d_n_m: 0.0,
+            cohesion_s_over_d_n_m: 0.0,
+        }
+    }
+}
+
+/// Where the assembly sits and where it comes from: generated (`d_mean_m`, `size_ratio`,
+/// `seed`) or read from a CSV file (`csv`, columns `id,x_m,y_m,r_m` relative to the
+/// region's lower-left corner, as written by `erosim pack`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssemblySpec {
+    /// Lower-left corner of the assembly's rectangle, m.
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Size of the rectangle, m.
+    pub width_m: f64,
+    pub height_m: f64,
+    /// Mean diameter of a generated assembly, m (paper: 4.72e-4).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d_mean_m: Option<f64>,
+    /// d_max / d_min of a generated assembly (paper: 1.93).
+    #[serde(default = "AssemblySpec::default_ratio")]
+    pub size_ratio: f64,
+    /// Seed of the generator.
+    #[serde(default = "AssemblySpec::default_seed")]
+    pub seed: u64,
+    /// Assembly file instead of generating one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub csv: Option<String>,
+    /// Remove the grains whose centres lie in this horizontal band (the initial hole).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub remove_band: Option<Band>,
+}
+
+impl AssemblySpec {
+    fn default_ratio() -> f64 {
+        1.93
+    }
+    fn default_seed() -> u64 {
+        1
+    }
+}
+
+/// A horizontal band: centre height and width, m.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Band {
+    pub y_m: f64,
+    pub width_m: f64,
 }

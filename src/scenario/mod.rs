@@ -1,6 +1,7 @@
 //! Scenarios: the user's input (SI, TOML) and its resolution into a checked lattice set-up.
 
 pub mod config;
+pub mod grains;
 pub mod resolve;
 
 pub use config::Scenario;

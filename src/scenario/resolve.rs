@@ -114,6 +114,9 @@ pub struct Derived {
     pub time_series_every_steps: u64,
     pub vtk_every_steps: Option<u64>,
     pub png_every_steps: Option<u64>,
+    /// The grains' derived numbers, when there are grains.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grains: Option<super::grains::GrainsDerived>,
 }
 
 /// A checked scenario with everything the run needs.
@@ -132,6 +135,8 @@ pub struct Resolved {
     pub disks: Vec<Disk>,
     /// Interior solid map: [`FLUID`] or the disk index.
     pub solid: Vec<u32>,
+    /// The checked grains set-up, when there are grains.
+    pub grains: Option<super::grains::ResolvedGrains>,
 }
 
 impl Resolved {
@@ -624,6 +629,28 @@ pub fn resolve(
     let vtk_every = interval("vtk", &out.vtk)?;
     let png_every = interval("png", &out.png)?;
 
+    let grains = match &sc.grains {
+        None => None,
+        Some(spec) => {
+            let mut walls = Vec::new();
+            for s in Side::ALL {
+                if let SideSpec::Wall { velocity_m_s } = spec_of(b, s) {
+                    let (point, normal) = match s {
+                        Side::Left => ([0.0, 0.0], [1.0, 0.0]),
+                        Side::Right => ([eff[0], 0.0], [-1.0, 0.0]),
+                        Side::Bottom => ([0.0, 0.0], [0.0, 1.0]),
+                        Side::Top => ([0.0, eff[1]], [0.0, -1.0]),
+                    };
+                    let mut w = crate::dem::Wall::new(point, normal);
+                    w.velocity = *velocity_m_s;
+                    walls.push(w);
+                }
+            }
+            Some(super::grains::resolve_grains(
+                spec, eff, dt, walls, &disks, base_dir,
+            )?)
+        }
+    };
     let bytes_per = if n.precision == Precision::F32 { 4 } else { 8 };
     let memory_bytes = ((nx + 2) * (ny + 2) * 9 * bytes_per + nx * ny * (4 + 8 * 8)) as u64;
     let (wp, wm) = collision.omegas();
@@ -653,6 +680,7 @@ pub fn resolve(
         time_series_every_steps: ts_every,
         vtk_every_steps: vtk_every,
         png_every_steps: png_every,
+        grains: grains.as_ref().map(|g| g.derived.clone()),
     };
     Ok(Resolved {
         scenario: sc,
@@ -671,6 +699,7 @@ pub fn resolve(
         ],
         disks,
         solid,
+        grains,
     })
 }
 

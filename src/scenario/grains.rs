@@ -1,0 +1,308 @@
+//! Resolution of the `[grains]` section: checks with errors naming the key, the contact
+//! law in per-contact form, the DEM time step and the number of DEM substeps per fluid
+//! step, and the assembly (generated or read from CSV), placed in the domain.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::config::{Disk, GrainsSpec};
+use super::resolve::ScenarioError;
+use crate::dem::packing::{generate, Packing, PackingSpec};
+use crate::dem::{ContactLaw, Dem, Grains, Wall};
+
+fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ScenarioError {
+    ScenarioError::Invalid {
+        key: key.into(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    }
+}
+
+/// Where the assembly comes from.
+#[derive(Clone, Debug)]
+pub enum AssemblySource {
+    Generate(PackingSpec),
+    Loaded(Packing),
+}
+
+/// Derived numbers of the grains, printed by `erosim check`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GrainsDerived {
+    /// Number of grains (an estimate before a generated assembly exists).
+    pub grains: usize,
+    pub grains_is_estimate: bool,
+    pub mean_diameter_m: f64,
+    pub smallest_diameter_m: f64,
+    /// √(m_min / k_n), s.
+    pub critical_time_step_s: f64,
+    /// DEM step actually used: the fluid step divided by `substeps`, s.
+    pub time_step_s: f64,
+    /// DEM substeps per fluid step.
+    pub substeps: u64,
+}
+
+/// The checked grains set-up.
+#[derive(Clone, Debug)]
+pub struct ResolvedGrains {
+    pub spec: GrainsSpec,
+    pub law: ContactLaw,
+    pub derived: GrainsDerived,
+    pub source: AssemblySource,
+    /// Domain walls the grains feel (the sides of the domain that are walls).
+    pub walls: Vec<Wall>,
+}
+
+fn check_range(key: &str, v: f64, ok: bool, allowed: &str) -> Result<f64, ScenarioError> {
+    if v.is_finite() && ok {
+        Ok(v)
+    } else {
+        Err(invalid(key, v, allowed))
+    }
+}
+
+/// Checks `[grains]`; `domain` is the size the lattice represents, `dt_fluid` the fluid
+/// step, `walls` the domain walls, `disks` the fixed obstacles.
+pub fn resolve_grains(
+    spec: &GrainsSpec,
+    domain: [f64; 2],
+    dt_fluid: f64,
+    walls: Vec<Wall>,
+    disks: &[Disk],
+    base_dir: &Path,
+) -> Result<ResolvedGrains, ScenarioError> {
+    let rho = check_range(
+        "grains.density_kg_m3",
+        spec.density_kg_m3,
+        spec.density_kg_m3 > 0.0,
+        "must be > 0",
+    )?;
+    let frac = check_range(
+        "grains.dt_fraction",
+        spec.dt_fraction,
+        spec.dt_fraction > 0.0 && spec.dt_fraction <= 1.0,
+        "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)",
+    )?;
+    check_range(
+        "grains.local_damping",
+        spec.local_damping,
+        (0.0..1.0).contains(&spec.local_damping),
+        "must lie in [0, 1) (Cundall's α; 0 = off)",
+    )?;
+    let e = check_range(
+        "grains.restitution",
+        spec.restitution,
+        spec.restitution > 0.0 && spec.restitution <= 1.0,
+        "must lie in (0, 1] (1 = no dashpots)",
+    )?;
+    for (k, g) in spec.gravity_m_s2.iter().enumerate() {
+        check_range(
+            &format!("grains.gravity_m_s2[{k}]"),
+            *g,
+            true,
+            "must be finite",
+        )?;
+    }
+    check_range(
+        "grains.bond_gap_over_d",
+        spec.bond_gap_over_d,
+        spec.bond_gap_over_d >= 0.0 && spec.bond_gap_over_d < 0.5,
+        "must lie in [0, 0.5) mean diameters",
+    )?;
+    let c = &spec.contact;
+    let kn = check_range(
+        "grains.contact.kn_over_d_n_m2",
+        c.kn_over_d_n_m2,
+        c.kn_over_d_n_m2 > 0.0,
+        "must be > 0 (N/m², paper: 150e6)",
+    )?;
+    check_range(
+        "grains.contact.ks_over_kn",
+        c.ks_over_kn,
+        c.ks_over_kn >= 0.0,
+        "must be ≥ 0 (paper: 0.4)",
+    )?;
+    check_range(
+        "grains.contact.friction_angle_deg",
+        c.friction_angle_deg,
+        (0.0..90.0).contains(&c.friction_angle_deg),
+        "must lie in [0, 90) degrees",
+    )?;
+    check_range(
+        "grains.contact.cohesion_n_over_d_n_m",
+        c.cohesion_n_over_d_n_m,
+        c.cohesion_n_over_d_n_m >= 0.0,
+        "must be ≥ 0 (N/m)",
+    )?;
+    check_range(
+        "grains.contact.cohesion_s_over_d_n_m",
+        c.cohesion_s_over_d_n_m,
+        c.cohesion_s_over_d_n_m >= 0.0,
+        "must be ≥ 0 (N/m)",
+    )?;
+    let law = ContactLaw {
+        kn_per_d: kn,
+        ks_over_kn: c.ks_over_kn,
+        tan_friction: c.friction_angle_deg.to_radians().tan(),
+        cohesion_n_per_d: c.cohesion_n_over_d_n_m,
+        cohesion_s_per_d: c.cohesion_s_over_d_n_m,
+        damping_ratio: ContactLaw::damping_ratio_for_restitution(e),
+    };
+
+    let a = &spec.assembly;
+    for (key, v) in [
+        ("grains.assembly.x_m", a.x_m),
+        ("grains.assembly.y_m", a.y_m),
+    ] {
+        check_range(
+            key,
+            v,
+            v >= 0.0,
+            "must be ≥ 0: the assembly lies inside the domain",
+        )?;
+    }
+    let w = check_range(
+        "grains.assembly.width_m",
+        a.width_m,
+        a.width_m > 0.0,
+        "must be > 0",
+    )?;
+    let h = check_range(
+        "grains.assembly.height_m",
+        a.height_m,
+        a.height_m > 0.0,
+        "must be > 0",
+    )?;
+    let slack = 1e-9 * domain[0].max(domain[1]);
+    if a.x_m + w > domain[0] + slack || a.y_m + h > domain[1] + slack {
+        return Err(invalid(
+            "grains.assembly",
+            format!("[{}, {}] × [{}, {}] m", a.x_m, a.x_m + w, a.y_m, a.y_m + h),
+            format!(
+                "the assembly must lie inside the domain [0, {:.6e}] × [0, {:.6e}] m",
+                domain[0], domain[1]
+            ),
+        ));
+    }
+    let (source, d_mean, d_min, count, estimate) = match (a.d_mean_m, &a.csv) {
+        (Some(_), Some(_)) => return Err(invalid("grains.assembly.csv", a.csv.as_deref().unwrap_or(""), "give either `grains.assembly.d_mean_m` (generate) or `grains.assembly.csv` (load), not both")),
+        (None, None) => return Err(invalid("grains.assembly.d_mean_m", "(missing)", "give `d_mean_m` (m) to generate an assembly, or `csv` to load one")),
+        (Some(d), None) => {
+            let d = check_range("grains.assembly.d_mean_m", d, d > 0.0, "must be > 0 (m)")?;
+            let ratio = check_range("grains.assembly.size_ratio", a.size_ratio, a.size_ratio >= 1.0, "d_max/d_min must be ≥ 1")?;
+            if w < 2.0 * d || h < 2.0 * d {
+                return Err(invalid("grains.assembly.d_mean_m", d, format!("the assembly rectangle {w:e} × {h:e} m must be at least two mean diameters across")));
+            }
+            let d_min = 2.0 * d / (1.0 + ratio);
+            let d_max = ratio * d_min;
+            // E[d²] of the uniform distribution, and the jamming fraction ≈ 0.83.
+            let ed2 = (d_min * d_min + d_min * d_max + d_max * d_max) / 3.0;
+            let n = (0.83 * w * h / (std::f64::consts::PI * ed2 / 4.0)).round() as usize;
+            (AssemblySource::Generate(PackingSpec { width: w, height: h, d_mean: d, size_ratio: ratio, seed: a.seed }), d, d_min, n, true)
+        }
+        (None, Some(csv)) => {
+            let path = base_dir.join(csv);
+            let p = Packing::load_csv(&path, w, h).map_err(|e| invalid("grains.assembly.csv", csv, format!("{e:#}")))?;
+            if p.is_empty() {
+                return Err(invalid("grains.assembly.csv", csv, "the file holds no grains"));
+            }
+            let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+            let d_min = 2.0 * p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            let n = p.len();
+            (AssemblySource::Loaded(p), d_mean, d_min, n, false)
+        }
+    };
+    if let Some(b) = &a.remove_band {
+        check_range(
+            "grains.assembly.remove_band.width_m",
+            b.width_m,
+            b.width_m > 0.0,
+            "must be > 0",
+        )?;
+        check_range(
+            "grains.assembly.remove_band.y_m",
+            b.y_m,
+            b.y_m >= a.y_m && b.y_m <= a.y_m + h,
+            &format!(
+                "the band centre must lie within the assembly, [{}, {}] m",
+                a.y_m,
+                a.y_m + h
+            ),
+        )?;
+    }
+    // √(m/k_n) with m = ρ π d²/4 and k_n = (k_n/d) d is smallest for the smallest grain.
+    let critical = (rho * std::f64::consts::PI * d_min / (4.0 * kn)).sqrt();
+    let substeps = (dt_fluid / (frac * critical)).ceil().max(1.0) as u64;
+    let resolved = ResolvedGrains {
+        spec: spec.clone(),
+        law,
+        derived: GrainsDerived {
+            grains: count,
+            grains_is_estimate: estimate,
+            mean_diameter_m: d_mean,
+            smallest_diameter_m: d_min,
+            critical_time_step_s: critical,
+            time_step_s: dt_fluid / substeps as f64,
+            substeps,
+        },
+        source,
+        walls,
+    };
+    if let AssemblySource::Loaded(p) = &resolved.source {
+        check_fixed_overlaps(&resolved, p, disks)?;
+    }
+    Ok(resolved)
+}
+
+/// Grains must not overlap the fixed obstacles.
+fn check_fixed_overlaps(
+    r: &ResolvedGrains,
+    p: &Packing,
+    disks: &[Disk],
+) -> Result<(), ScenarioError> {
+    let (ox, oy) = (r.spec.assembly.x_m, r.spec.assembly.y_m);
+    for (k, (q, rad)) in p.pos.iter().zip(&p.radius).enumerate() {
+        for (j, d) in disks.iter().enumerate() {
+            let dist = ((q[0] + ox - d.x_m).powi(2) + (q[1] + oy - d.y_m).powi(2)).sqrt();
+            if dist < rad + d.radius_m {
+                return Err(invalid("grains.assembly", format!("grain {k} at ({:.4e}, {:.4e}) m", q[0] + ox, q[1] + oy), format!("overlaps the fixed disk obstacles.disks[{j}]: grains and fixed obstacles must not overlap")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Builds the DEM system: generates the assembly if needed, removes the band, places it in
+/// the domain, adds the domain walls, bonds at start if asked. Returns the packing used.
+pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), ScenarioError> {
+    let mut packing = match &r.source {
+        AssemblySource::Generate(spec) => {
+            generate(spec)
+                .map_err(|e| invalid("grains.assembly", "(generation)", format!("{e:#}")))?
+                .0
+        }
+        AssemblySource::Loaded(p) => p.clone(),
+    };
+    let a = &r.spec.assembly;
+    if let Some(b) = &a.remove_band {
+        packing.remove_band(b.y_m - a.y_m, b.width_m);
+    }
+    check_fixed_overlaps(r, &packing, disks)?;
+    let mut grains = Grains::new();
+    for (q, rad) in packing.pos.iter().zip(&packing.radius) {
+        grains.push(
+            [q[0] + a.x_m, q[1] + a.y_m],
+            *rad,
+            r.spec.density_kg_m3,
+            false,
+        );
+    }
+    let mut dem = Dem::new(grains, r.walls.clone(), r.law);
+    dem.dt = r.derived.time_step_s;
+    dem.gravity = r.spec.gravity_m_s2;
+    dem.local_damping = r.spec.local_damping;
+    if r.spec.bond_at_start {
+        dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
+    }
+    Ok((dem, packing))
+}

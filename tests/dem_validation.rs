@@ -404,3 +404,50 @@ fn dem_is_deterministic_across_thread_counts() {
     assert!(a.2 > 2048);
     assert_eq!(a, b);
 }
+
+/// Contact history survives neighbour-list rebuilds: a bonded, sheared pair translating
+/// together over many skins keeps its bond, its reference overlap and its tangential
+/// spring force.
+#[test]
+fn contact_history_survives_rebuilds() {
+    let mut g = Grains::new();
+    g.push([0.0, 0.0], R, RHO, false);
+    g.push([2.0 * R - 1e-8, 0.0], R, RHO, false);
+    let mut l = law(0.5, 1.0);
+    l.cohesion_n_per_d = 1.27;
+    l.cohesion_s_per_d = 1.27;
+    let mut dem = Dem::new(g, vec![], l);
+    dem.bond_all(1e-9);
+    let before = dem.pairs()[0].state;
+    assert!(before.bonded);
+    for v in dem.grains.vel.iter_mut() {
+        *v = [0.05, 0.02];
+    }
+    let travel = 0.05f64.hypot(0.02) * dem.dt * 20_000.0;
+    dem.run(20_000);
+    assert!(travel > 20.0 * dem.skin, "the pair travelled {travel:e} m, skin {:e} m", dem.skin);
+    let after = dem.pairs()[0].state;
+    assert!(after.bonded && after.active);
+    assert_eq!(after.overlap0, before.overlap0);
+    assert!((after.fn_ - before.fn_).abs() < 1e-9 * before.cn, "rigid translation leaves the bond unloaded");
+}
+
+/// Removing a grain (an eroded grain leaving) takes its contacts with it and keeps the
+/// other grains' ids and contacts.
+#[test]
+fn removing_a_grain_removes_its_contacts() {
+    let mut g = Grains::new();
+    for k in 0..3 {
+        g.push([k as f64 * (2.0 * R - 1e-8), 0.0], R, RHO, false);
+    }
+    let mut dem = Dem::new(g, vec![], law(0.3, 1.0));
+    dem.bond_all(1e-9);
+    assert_eq!(dem.contact_counts().contacts, 2);
+    assert!(dem.remove_grain(0));
+    dem.step();
+    assert_eq!(dem.contact_counts().contacts, 1);
+    assert_eq!(dem.grains.len(), 2);
+    let (i1, i2) = (dem.grains.index(1).unwrap(), dem.grains.index(2).unwrap());
+    assert!((dem.grains.pos[i2][0] - dem.grains.pos[i1][0] - (2.0 * R - 1e-8)).abs() < 1e-12);
+    assert!(!dem.remove_grain(0), "a removed id stays removed");
+}

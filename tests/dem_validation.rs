@@ -425,11 +425,18 @@ fn contact_history_survives_rebuilds() {
     }
     let travel = 0.05f64.hypot(0.02) * dem.dt * 20_000.0;
     dem.run(20_000);
-    assert!(travel > 20.0 * dem.skin, "the pair travelled {travel:e} m, skin {:e} m", dem.skin);
+    assert!(
+        travel > 20.0 * dem.skin,
+        "the pair travelled {travel:e} m, skin {:e} m",
+        dem.skin
+    );
     let after = dem.pairs()[0].state;
     assert!(after.bonded && after.active);
     assert_eq!(after.overlap0, before.overlap0);
-    assert!((after.fn_ - before.fn_).abs() < 1e-9 * before.cn, "rigid translation leaves the bond unloaded");
+    assert!(
+        (after.fn_ - before.fn_).abs() < 1e-9 * before.cn,
+        "rigid translation leaves the bond unloaded"
+    );
 }
 
 /// Removing a grain (an eroded grain leaving) takes its contacts with it and keeps the

@@ -32,6 +32,44 @@ pub struct Pair {
     pub state: ContactState,
 }
 
+/// Sums of the contact loop, in pair-key order.
+struct Accumulator<'a> {
+    force: &'a mut [[f64; 2]],
+    torque: &'a mut [f64],
+    friction: f64,
+    viscous: f64,
+    broke: u64,
+}
+
+impl Accumulator<'_> {
+    #[inline]
+    fn add(&mut self, p: &Pair, o: &Outcome) {
+        let a = p.a as usize;
+        self.force[a][0] -= o.force_on_b[0];
+        self.force[a][1] -= o.force_on_b[1];
+        self.torque[a] += o.torque_a;
+        if !p.wall {
+            let b = p.b as usize;
+            self.force[b][0] += o.force_on_b[0];
+            self.force[b][1] += o.force_on_b[1];
+            self.torque[b] += o.torque_b;
+        }
+        self.friction += o.friction_work;
+        self.viscous += o.damping_work;
+        self.broke += o.broke as u64;
+    }
+}
+
+/// What the contact loop reads of one grain.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    pos: [f64; 2],
+    vel: [f64; 2],
+    omega: f64,
+    radius: f64,
+    mass: f64,
+}
+
 /// Energy dissipated since the start, J per metre of depth.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Dissipation {
@@ -71,6 +109,7 @@ pub struct Dem {
     ref_radius: Vec<f64>,
     /// Per-pair results of the last force evaluation (kept to avoid reallocating).
     outcomes: Vec<Outcome>,
+    bodies: Vec<Body>,
     forces_valid: bool,
     needs_rebuild: bool,
 }
@@ -96,6 +135,7 @@ impl Dem {
             ref_pos: Vec::new(),
             ref_radius: Vec::new(),
             outcomes: Vec::new(),
+            bodies: Vec::new(),
             forces_valid: false,
             needs_rebuild: true,
         };
@@ -174,46 +214,57 @@ impl Dem {
             })
     }
 
+    /// Kinematics of a pair from the compact per-grain copy `bodies`. The effective mass
+    /// is computed only with dashpots and the pair diameter only for a new contact.
     #[inline]
-    fn kinematics(&self, p: &Pair) -> Kinematics {
-        let g = &self.grains;
-        let a = p.a as usize;
-        let (pa, va, wa, ra) = (g.pos[a], g.vel[a], g.omega[a], g.radius[a]);
+    fn kinematics(&self, bodies: &[Body], p: &Pair) -> Kinematics {
+        let ga = bodies[p.a as usize];
+        let damped = self.law.damping_ratio > 0.0;
         if p.wall {
             let wall = &self.walls[p.b as usize];
             let n = [-wall.normal[0], -wall.normal[1]];
-            let overlap = ra - wall.distance(pa);
+            let overlap = ga.radius - wall.distance(ga.pos);
             // Contact point of a at pa + ra n; the wall moves rigidly.
-            let vpa = [va[0] - wa * ra * n[1], va[1] + wa * ra * n[0]];
+            let vpa = [
+                ga.vel[0] - ga.omega * ga.radius * n[1],
+                ga.vel[1] + ga.omega * ga.radius * n[0],
+            ];
             let vrel = [wall.velocity[0] - vpa[0], wall.velocity[1] - vpa[1]];
-            let m_eff = if g.fixed[a] { f64::INFINITY } else { g.mass[a] };
             return Kinematics {
                 normal: n,
                 overlap,
                 vn: vrel[0] * n[0] + vrel[1] * n[1],
                 vt: -vrel[0] * n[1] + vrel[1] * n[0],
-                branch_a: ra,
+                branch_a: ga.radius,
                 branch_b: 0.0,
-                m_eff,
-                d_ij: 2.0 * ra,
+                m_eff: ga.mass,
+                d_ij: 2.0 * ga.radius,
             };
         }
-        let b = p.b as usize;
-        let (pb, vb, wb, rb) = (g.pos[b], g.vel[b], g.omega[b], g.radius[b]);
-        let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
+        let gb = bodies[p.b as usize];
+        let (dx, dy) = (gb.pos[0] - ga.pos[0], gb.pos[1] - ga.pos[1]);
         let dist = (dx * dx + dy * dy).sqrt();
-        let n = [dx / dist, dy / dist];
+        let inv = 1.0 / dist;
+        let n = [dx * inv, dy * inv];
+        let (ra, rb) = (ga.radius, gb.radius);
         // Contact-point velocities: v + ω × r, with r = ra n for a and −rb n for b.
-        let vpa = [va[0] - wa * ra * n[1], va[1] + wa * ra * n[0]];
-        let vpb = [vb[0] + wb * rb * n[1], vb[1] - wb * rb * n[0]];
+        let vpa = [
+            ga.vel[0] - ga.omega * ra * n[1],
+            ga.vel[1] + ga.omega * ra * n[0],
+        ];
+        let vpb = [
+            gb.vel[0] + gb.omega * rb * n[1],
+            gb.vel[1] - gb.omega * rb * n[0],
+        ];
         let vrel = [vpb[0] - vpa[0], vpb[1] - vpa[1]];
-
-        let (ma, mb) = (g.mass[a], g.mass[b]);
-        let m_eff = match (g.fixed[a], g.fixed[b]) {
-            (true, true) => f64::INFINITY,
-            (true, false) => mb,
-            (false, true) => ma,
-            (false, false) => ma * mb / (ma + mb),
+        let m_eff = if !damped {
+            0.0
+        } else if ga.mass.is_infinite() {
+            gb.mass
+        } else if gb.mass.is_infinite() {
+            ga.mass
+        } else {
+            ga.mass * gb.mass / (ga.mass + gb.mass)
         };
         Kinematics {
             normal: n,
@@ -223,8 +274,26 @@ impl Dem {
             branch_a: ra,
             branch_b: rb,
             m_eff,
-            d_ij: pair_diameter(2.0 * ra, 2.0 * rb),
+            d_ij: if p.state.active {
+                0.0
+            } else {
+                pair_diameter(2.0 * ra, 2.0 * rb)
+            },
         }
+    }
+
+    /// Compact copy of what the contact loop reads of each grain (one cache line per grain
+    /// instead of six arrays); fixed grains get an infinite mass.
+    fn fill_bodies(&mut self) {
+        let g = &self.grains;
+        self.bodies.clear();
+        self.bodies.extend((0..g.len()).map(|i| Body {
+            pos: g.pos[i],
+            vel: g.vel[i],
+            omega: g.omega[i],
+            radius: g.radius[i],
+            mass: if g.fixed[i] { f64::INFINITY } else { g.mass[i] },
+        }));
     }
 
     /// Contact, gravity and external forces at the current positions.
@@ -234,60 +303,64 @@ impl Dem {
         }
         let dt = self.dt;
         let law = self.law;
+        self.fill_bodies();
+        let bodies = std::mem::take(&mut self.bodies);
         let mut pairs = std::mem::take(&mut self.pairs);
         let mut outcomes = std::mem::take(&mut self.outcomes);
-        outcomes.resize(pairs.len(), Outcome::default());
+        let n = self.grains.len();
+        let mut force: Vec<[f64; 2]> = std::mem::take(&mut self.grains.force);
+        let mut torque: Vec<f64> = std::mem::take(&mut self.grains.torque);
         {
-            let this = &*self;
-            let work = |ps: &mut [Pair], os: &mut [Outcome]| {
-                for (p, o) in ps.iter_mut().zip(os.iter_mut()) {
-                    let k = this.kinematics(p);
-                    *o = update(&mut p.state, &law, &k, dt);
-                }
-            };
-            const CHUNK: usize = 1024;
-            if pairs.len() > 2 * CHUNK && rayon::current_num_threads() > 1 {
-                pairs
-                    .par_chunks_mut(CHUNK)
-                    .zip(outcomes.par_chunks_mut(CHUNK))
-                    .for_each(|(ps, os)| work(ps, os));
-            } else {
-                work(&mut pairs, &mut outcomes);
+            let g = &self.grains;
+            for i in 0..n {
+                force[i] = [
+                    g.ext_force[i][0] + g.mass[i] * self.gravity[0],
+                    g.ext_force[i][1] + g.mass[i] * self.gravity[1],
+                ];
+                torque[i] = g.ext_torque[i];
             }
         }
+        let mut acc = Accumulator {
+            force: &mut force,
+            torque: &mut torque,
+            friction: 0.0,
+            viscous: 0.0,
+            broke: 0,
+        };
+        const CHUNK: usize = 1024;
+        let this = &*self;
+        if pairs.len() > 2 * CHUNK && rayon::current_num_threads() > 1 {
+            // Contacts in parallel into a buffer, then summed serially in key order.
+            outcomes.resize(pairs.len(), Outcome::default());
+            pairs
+                .par_chunks_mut(CHUNK)
+                .zip(outcomes.par_chunks_mut(CHUNK))
+                .for_each(|(ps, os)| {
+                    for (p, o) in ps.iter_mut().zip(os.iter_mut()) {
+                        let k = this.kinematics(&bodies, p);
+                        *o = update(&mut p.state, &law, &k, dt);
+                    }
+                });
+            for (p, o) in pairs.iter().zip(outcomes.iter()) {
+                acc.add(p, o);
+            }
+        } else {
+            // One thread: the same sums in the same order, without the buffer.
+            for p in pairs.iter_mut() {
+                let k = this.kinematics(&bodies, p);
+                let o = update(&mut p.state, &law, &k, dt);
+                acc.add(p, &o);
+            }
+        }
+        self.dissipation.friction += acc.friction;
+        self.dissipation.viscous += acc.viscous;
+        self.broken_bonds += acc.broke;
         self.pairs = pairs;
-        let g = &mut self.grains;
-        for i in 0..g.len() {
-            g.force[i] = [
-                g.ext_force[i][0] + g.mass[i] * self.gravity[0],
-                g.ext_force[i][1] + g.mass[i] * self.gravity[1],
-            ];
-            g.torque[i] = g.ext_torque[i];
-        }
-        // Serial accumulation in key order: the sums do not depend on the thread count.
-        {
-            let (force, torque) = (&mut g.force[..], &mut g.torque[..]);
-            let (mut friction, mut viscous, mut broke) = (0.0, 0.0, 0u64);
-            for (p, o) in self.pairs.iter().zip(outcomes.iter()) {
-                let a = p.a as usize;
-                force[a][0] -= o.force_on_b[0];
-                force[a][1] -= o.force_on_b[1];
-                torque[a] += o.torque_a;
-                if !p.wall {
-                    let b = p.b as usize;
-                    force[b][0] += o.force_on_b[0];
-                    force[b][1] += o.force_on_b[1];
-                    torque[b] += o.torque_b;
-                }
-                friction += o.friction_work;
-                viscous += o.damping_work;
-                broke += o.broke as u64;
-            }
-            self.dissipation.friction += friction;
-            self.dissipation.viscous += viscous;
-            self.broken_bonds += broke;
-        }
+        self.bodies = bodies;
         self.outcomes = outcomes;
+        self.grains.force = force;
+        self.grains.torque = torque;
+        let g = &mut self.grains;
         if self.local_damping > 0.0 {
             let alpha = self.local_damping;
             let mut work = 0.0;
@@ -361,9 +434,16 @@ impl Dem {
         self.rebuild();
         let law = self.law;
         let mut bonds = 0;
+        self.fill_bodies();
         let mut pairs = std::mem::take(&mut self.pairs);
         for p in pairs.iter_mut() {
-            let k = self.kinematics(p);
+            let k = self.kinematics(
+                &self.bodies,
+                &Pair {
+                    state: ContactState::default(),
+                    ..*p
+                },
+            );
             if -k.overlap < gap_tolerance {
                 p.state = ContactState::bond(&law, k.d_ij, k.overlap);
                 bonds += 1;

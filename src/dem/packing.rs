@@ -142,7 +142,7 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
     let dt_final = (0..diam.len())
         .map(|i| (dem.grains.mass[i] / diam[i]).sqrt())
         .fold(f64::INFINITY, f64::min);
-    dem.dt = 0.2 * dt_final;
+    dem.dt = 0.3 * dt_final;
     dem.skin = 0.05;
     let radii0: Vec<f64> = diam.iter().map(|d| 0.5 * d).collect();
     let mut scale = s0;

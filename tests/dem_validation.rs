@@ -458,3 +458,55 @@ fn removing_a_grain_removes_its_contacts() {
     assert!((dem.grains.pos[i2][0] - dem.grains.pos[i1][0] - (2.0 * R - 1e-8)).abs() < 1e-12);
     assert!(!dem.remove_grain(0), "a removed id stays removed");
 }
+
+/// A moving wall (speed U) drags a grain resting on it by sliding friction: under gravity g
+/// the grain (at rest, pressed with F_n = m g) accelerates at μ g while it slides; friction
+/// also spins it (ω r grows twice as fast as v for a solid disk), so the contact point
+/// moves at 3 v and sliding stops at v = U/3, after which it rolls with the wall (rigid-body
+/// result). The static overlap m g/k_n is set at the start so the normal force is steady.
+/// Tolerances: 1 % on the sliding acceleration (the stick phase before sliding lasts a few
+/// µs of the 0.4 ms window), 2 % on the rolling speed averaged over ~10 periods of the
+/// stuck tangential spring's oscillation.
+#[test]
+fn moving_wall_drags_a_grain_by_sliding_friction() {
+    let mu = 0.4;
+    let g_acc = 9.81;
+    let mut grains = Grains::new();
+    grains.push([0.0, 0.0], R, RHO, false);
+    let m = grains.mass[0];
+    let kn = 150e6 * 2.0 * R;
+    grains.pos[0][1] = R - m * g_acc / kn;
+    let mut wall = Wall::new([0.0, 0.0], [0.0, 1.0]);
+    wall.velocity = [0.01, 0.0];
+    let mut dem = Dem::new(grains, vec![wall], law(mu, 1.0));
+    let wall = dem.walls[0];
+    dem.gravity = [0.0, -g_acc];
+    let t_slide = wall.velocity[0] / 3.0 / (mu * g_acc);
+    while dem.time < 0.5 * t_slide {
+        dem.step();
+    }
+    let a = dem.grains.vel[0][0] / dem.time;
+    eprintln!("dragged grain: a = {a:e} m/s², μ g = {:e}", mu * g_acc);
+    assert!(
+        (a / (mu * g_acc) - 1.0).abs() < 1e-2,
+        "acceleration {a} vs μg {}",
+        mu * g_acc
+    );
+    assert!(dem.dissipation.friction > 0.0);
+    while dem.time < 2.0 * t_slide {
+        dem.step();
+    }
+    // Average over several periods of the stuck tangential spring's oscillation.
+    let (mut sum, mut count) = (0.0, 0);
+    while dem.time < 8.0 * t_slide {
+        dem.step();
+        sum += dem.grains.vel[0][0];
+        count += 1;
+    }
+    let v = sum / count as f64;
+    eprintln!("rolling speed {v:e}, U/3 = {:e}", wall.velocity[0] / 3.0);
+    assert!(
+        (v / (wall.velocity[0] / 3.0) - 1.0).abs() < 2e-2,
+        "rolling speed {v}"
+    );
+}

@@ -22,6 +22,16 @@ use crate::scenario::config::Precision;
 use crate::scenario::Resolved;
 use crate::simulation::Simulation;
 
+/// Worker threads for a request: 0 means all cores.
+pub fn effective_threads(requested: usize) -> usize {
+    match requested {
+        0 => std::thread::available_parallelism()
+            .map(|p| p.get())
+            .unwrap_or(1),
+        t => t,
+    }
+}
+
 /// How progress is shown.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ProgressMode {

@@ -36,6 +36,21 @@ fn side(t: &mut toml::Table, s: &str, text: &str) {
     table(t, &["boundaries"]).insert(s.into(), v);
 }
 
+/// Resolves the default scenario, edited, in a folder holding `files` (name, content).
+fn with_files(
+    files: &[(&str, &str)],
+    edit: impl FnOnce(&mut toml::Table),
+) -> Result<Resolved, ScenarioError> {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.path().join(name), text).unwrap();
+    }
+    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    edit(&mut t);
+    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test")?;
+    resolve(&sc, dir.path(), Some(1))
+}
+
 #[track_caller]
 fn expect_key(r: Result<Resolved, ScenarioError>, key: &str) -> String {
     match r {
@@ -345,28 +360,19 @@ fn obstacle_on_open_boundary() {
 
 #[test]
 fn obstacle_csv_missing_column() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("d.csv"), "x_m,y_m,r\n0.003,0.002,0.0004\n").unwrap();
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
-    set(&mut t, &["obstacles"], "csv", "d.csv");
-    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
-    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    let files = [("d.csv", "x_m,y_m,r\n0.003,0.002,0.0004\n")];
+    let e = with_files(&files, |t| set(t, &["obstacles"], "csv", "d.csv")).unwrap_err();
     assert_eq!(e.key(), Some("obstacles.csv"));
     assert!(e.to_string().contains("radius_m"), "{e}");
 }
 
 #[test]
 fn obstacle_csv_is_read() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("d.csv"),
+    let files = [(
+        "d.csv",
         "x_m,y_m,radius_m\n0.008,0.002,0.0003\n0.009,0.001,0.0002\n",
-    )
-    .unwrap();
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
-    set(&mut t, &["obstacles"], "csv", "d.csv");
-    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
-    let r = resolve(&sc, dir.path(), Some(1)).unwrap();
+    )];
+    let r = with_files(&files, |t| set(t, &["obstacles"], "csv", "d.csv")).unwrap();
     assert_eq!(r.disks.len(), 5);
     assert!(r.solid.contains(&4));
 }
@@ -508,43 +514,32 @@ fn assembly_needs_a_source() {
     );
 }
 
-#[test]
-fn negative_radius_in_assembly_file_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    std::fs::write(
-        dir.path().join("a.csv"),
-        "id,x_m,y_m,r_m\n0,0.0005,0.0005,-2e-4\n",
-    )
-    .unwrap();
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+/// `[grains]` with the assembly read from `a.csv`.
+fn grains_from_csv(t: &mut toml::Table) {
     let g: toml::Table = toml::from_str(GRAINS).unwrap();
     t.insert("grains".into(), g["grains"].clone());
-    table(&mut t, &["grains", "assembly"]).remove("d_mean_m");
-    set(&mut t, &["grains", "assembly"], "csv", "a.csv");
-    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
-    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    table(t, &["grains", "assembly"]).remove("d_mean_m");
+    set(t, &["grains", "assembly"], "csv", "a.csv");
+}
+
+#[test]
+fn negative_radius_in_assembly_file_is_refused() {
+    let files = [("a.csv", "id,x_m,y_m,r_m\n0,0.0005,0.0005,-2e-4\n")];
+    let e = with_files(&files, grains_from_csv).unwrap_err();
     assert_eq!(e.key(), Some("grains.assembly.csv"));
     assert!(e.to_string().contains("r_m"), "{e}");
 }
 
 #[test]
 fn grains_overlapping_fixed_disks_are_refused() {
-    let dir = tempfile::tempdir().unwrap();
     // One grain at (0.003, 0.0018) m in domain coordinates, on top of the first disk.
-    std::fs::write(
-        dir.path().join("a.csv"),
-        "id,x_m,y_m,r_m\n0,0.001,0.0008,2e-4\n",
-    )
-    .unwrap();
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
-    let g: toml::Table = toml::from_str(GRAINS).unwrap();
-    t.insert("grains".into(), g["grains"].clone());
-    table(&mut t, &["grains", "assembly"]).remove("d_mean_m");
-    set(&mut t, &["grains", "assembly"], "csv", "a.csv");
-    set(&mut t, &["grains", "assembly"], "y_m", 0.001);
-    set(&mut t, &["grains", "assembly"], "x_m", 0.002);
-    let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
-    let e = resolve(&sc, dir.path(), Some(1)).unwrap_err();
+    let files = [("a.csv", "id,x_m,y_m,r_m\n0,0.001,0.0008,2e-4\n")];
+    let e = with_files(&files, |t| {
+        grains_from_csv(t);
+        set(t, &["grains", "assembly"], "y_m", 0.001);
+        set(t, &["grains", "assembly"], "x_m", 0.002);
+    })
+    .unwrap_err();
     assert_eq!(e.key(), Some("grains.assembly"), "{e}");
     assert!(e.to_string().contains("obstacles.disks[0]"), "{e}");
 }

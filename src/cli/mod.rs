@@ -406,13 +406,7 @@ fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
     if a.grains < 4 {
         anyhow::bail!("--grains {}: need at least 4 grains", a.grains);
     }
-    let threads = if a.threads == 0 {
-        std::thread::available_parallelism()
-            .map(|p| p.get())
-            .unwrap_or(1)
-    } else {
-        a.threads
-    };
+    let threads = crate::run::effective_threads(a.threads);
     let mut best: Option<crate::bench::DemBenchResult> = None;
     for _ in 0..a.repeat.max(1) {
         let r = crate::bench::run_dem_bench(a.grains, threads, a.steps.max(1))?;
@@ -429,13 +423,7 @@ fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
 }
 
 fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
-    let threads = if a.threads == 0 {
-        std::thread::available_parallelism()
-            .map(|p| p.get())
-            .unwrap_or(1)
-    } else {
-        a.threads
-    };
+    let threads = crate::run::effective_threads(a.threads);
     let collision = match a.collision {
         CollisionArg::Bgk => Collision::Bgk { tau: 0.8 },
         CollisionArg::Trt => Collision::Trt {

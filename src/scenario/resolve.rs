@@ -340,12 +340,7 @@ pub fn resolve(
             "must lie in (0, 1); the weakly compressible LBM needs Ma ≪ 1 (0.1 is the usual limit)",
         ));
     }
-    let threads = match threads_override.unwrap_or(n.threads) {
-        0 => std::thread::available_parallelism()
-            .map(|p| p.get())
-            .unwrap_or(1),
-        t => t,
-    };
+    let threads = crate::run::effective_threads(threads_override.unwrap_or(n.threads));
 
     // Side conditions in lattice units, and the velocity scales they imply.
     let mut u_candidates: Vec<(f64, String)> = Vec::new();

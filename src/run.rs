@@ -3,7 +3,8 @@
 //!
 //! Files written (docs/outputs.md): `scenario.toml` (the scenario with every default
 //! filled), `derived.toml` (derived quantities), `time_series.csv`, `fields_<step>.vti` and
-//! `fields.pvd` (ParaView collection with physical times), `speed_<step>.png`.
+//! `fields.pvd` (ParaView collection with physical times), `speed_<step>.png`, and with
+//! grains `grains_<step>.vtp` + `grains.pvd`.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -16,7 +17,7 @@ use crate::diagnostics;
 use crate::io::atomic::write_string_atomic;
 use crate::io::png::write_speed_png;
 use crate::io::time_series::CsvSeries;
-use crate::io::vtk::write_fields_vti;
+use crate::io::vtk::{collection_xml, write_fields_vti, write_grains_vtp};
 use crate::lbm::Real;
 use crate::scenario::config::Precision;
 use crate::scenario::Resolved;
@@ -68,7 +69,9 @@ fn is_run_output(name: &str) -> bool {
         || name == "scenario.toml"
         || name == "derived.toml"
         || name == "fields.pvd"
+        || name == "grains.pvd"
         || (name.starts_with("fields_") && name.ends_with(".vti"))
+        || (name.starts_with("grains_") && name.ends_with(".vtp"))
         || (name.starts_with("speed_") && name.ends_with(".png"))
 }
 
@@ -106,6 +109,7 @@ struct Outputs {
     dir: PathBuf,
     series: CsvSeries,
     vtk_entries: Vec<(f64, String)>,
+    grain_entries: Vec<(f64, String)>,
     files: Vec<PathBuf>,
     title: String,
 }
@@ -134,14 +138,21 @@ impl Outputs {
             )?;
             self.vtk_entries.push((t, name));
             self.files.push(path);
-            let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n");
-            for (time, file) in &self.vtk_entries {
-                pvd.push_str(&format!(
-                    "    <DataSet timestep=\"{time:e}\" file=\"{file}\"/>\n"
-                ));
+            write_string_atomic(
+                &self.dir.join("fields.pvd"),
+                &collection_xml(&self.vtk_entries),
+            )?;
+            if let Some(dem) = &sim.grains {
+                let name = format!("grains_{step:09}.vtp");
+                let path = self.dir.join(&name);
+                write_grains_vtp(&path, dem, t, &self.title)?;
+                self.grain_entries.push((t, name));
+                self.files.push(path);
+                write_string_atomic(
+                    &self.dir.join("grains.pvd"),
+                    &collection_xml(&self.grain_entries),
+                )?;
             }
-            pvd.push_str("  </Collection>\n</VTKFile>\n");
-            write_string_atomic(&self.dir.join("fields.pvd"), &pvd)?;
         }
         if png {
             let path = self.dir.join(format!("speed_{step:09}.png"));
@@ -208,6 +219,7 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         dir: dir.clone(),
         series,
         vtk_entries: Vec::new(),
+        grain_entries: Vec::new(),
         files: vec![dir.join(RUN_MARKER)],
         title,
     };

@@ -242,4 +242,17 @@ fn grains_scenario_runs_and_reports_contacts() {
     // Under gravity the weight of a grain (~4e-3 N/m) is far above C_n (~6e-4 N/m): most
     // bonds break at once, as the paper's water hammer does at low cohesion.
     assert!(ratio > 0.5 && ratio <= 1.0, "frictional ratio {ratio}");
+    // Grains in VTK poly data, with a ParaView collection.
+    assert!(out.join("grains.pvd").exists());
+    let vtk = vtkio::Vtk::import(out.join("grains_000000040.vtp")).expect("readable VTK poly data");
+    match vtk.data {
+        vtkio::model::DataSet::PolyData { pieces, .. } => match &pieces[0] {
+            vtkio::model::Piece::Inline(p) => assert_eq!(
+                p.num_points(),
+                first[col("grains")].parse::<f64>().unwrap() as usize
+            ),
+            other => panic!("inline piece expected, got {other:?}"),
+        },
+        other => panic!("expected poly data, got {other:?}"),
+    }
 }

@@ -79,3 +79,87 @@ pub fn write_fields_vti(
         Ok(())
     })
 }
+
+/// VTK XML poly data (`.vtp`) of the grains: one vertex per grain, SI units. Arrays: `id`,
+/// `radius_m`, `velocity_m_s` (3 comp.), `angular_velocity_rad_s`, `force_n_m` (3 comp.,
+/// per metre of depth), `bonds` (intact bonds of the grain). In ParaView, a Glyph filter
+/// (sphere, scale by `radius_m`, factor 2) draws the disks.
+pub fn write_grains_vtp(
+    path: &Path,
+    dem: &crate::dem::Dem,
+    time_s: f64,
+    title: &str,
+) -> anyhow::Result<()> {
+    use vtkio::model::{PolyDataPiece, VertexNumbers};
+    let g = &dem.grains;
+    let n = g.len();
+    let mut bonds = vec![0u32; n];
+    for p in dem.pairs() {
+        if p.state.active && p.state.bonded {
+            bonds[p.a as usize] += 1;
+            if !p.wall {
+                bonds[p.b as usize] += 1;
+            }
+        }
+    }
+    let points: Vec<f64> = g.pos.iter().flat_map(|p| [p[0], p[1], 0.0]).collect();
+    let vtk = Vtk {
+        version: Version::new((1, 0)),
+        title: format!("{title} grains t = {time_s:.6e} s"),
+        byte_order: ByteOrder::LittleEndian,
+        file_path: None,
+        data: DataSet::PolyData {
+            meta: None,
+            pieces: vec![Piece::Inline(Box::new(PolyDataPiece {
+                points: points.into(),
+                verts: Some(VertexNumbers::XML {
+                    connectivity: (0..n as u64).collect(),
+                    offsets: (1..=n as u64).collect(),
+                }),
+                lines: None,
+                polys: None,
+                strips: None,
+                data: Attributes {
+                    point: vec![
+                        Attribute::scalars("id", 1).with_data(g.id.clone()),
+                        Attribute::scalars("radius_m", 1).with_data(g.radius.clone()),
+                        Attribute::generic("velocity_m_s", 3).with_data(
+                            g.vel
+                                .iter()
+                                .flat_map(|v| [v[0], v[1], 0.0])
+                                .collect::<Vec<f64>>(),
+                        ),
+                        Attribute::scalars("angular_velocity_rad_s", 1).with_data(g.omega.clone()),
+                        Attribute::generic("force_n_m", 3).with_data(
+                            g.force
+                                .iter()
+                                .flat_map(|f| [f[0], f[1], 0.0])
+                                .collect::<Vec<f64>>(),
+                        ),
+                        Attribute::scalars("bonds", 1).with_data(bonds),
+                    ],
+                    cell: vec![],
+                },
+            }))],
+        },
+    };
+    write_atomic(path, |w| {
+        vtk.write_xml(w)
+            .map_err(|e| anyhow::anyhow!("VTK export failed: {e:?}"))?;
+        Ok(())
+    })
+}
+
+/// A ParaView collection file (`.pvd`) listing `(time, file)` entries.
+pub fn collection_xml(entries: &[(f64, String)]) -> String {
+    let mut pvd = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n",
+    );
+    for (time, file) in entries {
+        pvd.push_str(&format!(
+            "    <DataSet timestep=\"{time:e}\" file=\"{file}\"/>\n"
+        ));
+    }
+    pvd.push_str("  </Collection>\n</VTKFile>\n");
+    pvd
+}

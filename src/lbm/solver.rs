@@ -155,6 +155,10 @@ pub struct Solver<T: Real> {
     rows: RowIndex,
     /// Momentum exchanged in the last step, per owner: obstacles, then the four sides.
     forces: Vec<[f64; 2]>,
+    /// Torque of the last step on each obstacle about its centre (when centres are set).
+    torques: Vec<f64>,
+    /// Centres of the obstacles (lattice coordinates), for the torques.
+    centers: Vec<[f64; 2]>,
     steps: u64,
 }
 
@@ -210,6 +214,8 @@ impl<T: Real> Solver<T> {
             spans: Vec::new(),
             rows: RowIndex::default(),
             forces: vec![[0.0; 2]; n_obstacles + 4],
+            torques: vec![0.0; n_obstacles],
+            centers: Vec::new(),
             steps: 0,
         };
         advise_huge_pages(&mut s.f);
@@ -273,6 +279,18 @@ impl<T: Real> Solver<T> {
     pub fn obstacle_force(&self, id: usize) -> [f64; 2] {
         self.forces[id]
     }
+    /// Torque (lattice units) of the last step on obstacle `id` about the centre given by
+    /// [`Self::set_obstacle_centers`] (0 when no centres are set).
+    pub fn obstacle_torque(&self, id: usize) -> f64 {
+        self.torques.get(id).copied().unwrap_or(0.0)
+    }
+
+    /// Centres (lattice coordinates: node (x, y) is at (x, y)) of the obstacles, used for the
+    /// torques of the momentum exchange.
+    pub fn set_obstacle_centers(&mut self, centers: Vec<[f64; 2]>) {
+        self.centers = centers;
+    }
+
     /// Hydrodynamic force of the last step on the wall of a side (lattice units).
     pub fn wall_force(&self, side: Side) -> [f64; 2] {
         self.forces[self.n_obstacles + side.index()]
@@ -424,6 +442,88 @@ impl<T: Real> Solver<T> {
             open: index(self.open.iter().map(|n| n.cell).collect()),
         };
         Ok(())
+    }
+
+    /// Moves the obstacles: `solid` is the new interior solid map (owners 0..`n_owners`),
+    /// `velocity(owner, position)` the velocity of an obstacle's surface at a point (lattice
+    /// units, node (x, y) at (x, y)). Nodes the obstacles cover leave the fluid and the
+    /// momentum they carried goes to their new owner; nodes they uncover are refilled with
+    /// the equilibrium at the owner's surface velocity and the mean density of the fluid
+    /// neighbours, that momentum being taken from the old owner. The bounce-back links carry
+    /// the surface velocity at their midpoint (Ladd 1994). Returns the momentum (lattice
+    /// units) each owner gained from covering and refilling, to be added to its force.
+    pub fn update_obstacles(
+        &mut self,
+        solid: Vec<u32>,
+        n_owners: usize,
+        velocity: impl Fn(u32, [f64; 2]) -> [f64; 2],
+    ) -> Result<Vec<[f64; 2]>, SolverError> {
+        let g = self.grid;
+        if solid.len() != g.interior_len() {
+            return Err(SolverError::SolidLength(solid.len(), g.interior_len()));
+        }
+        let mut impulse = vec![[0.0; 2]; n_owners];
+        // Covered nodes: their momentum goes to the new owner.
+        for k in 0..solid.len() {
+            if self.solid[k] == FLUID && solid[k] != FLUID {
+                let m = self.moments(k % g.nx, k / g.nx);
+                let o = &mut impulse[solid[k] as usize];
+                o[0] += m.rho * m.u[0];
+                o[1] += m.rho * m.u[1];
+            }
+        }
+        let old = std::mem::replace(&mut self.solid, solid);
+        // Uncovered nodes: equilibrium at the surface velocity, density of the neighbours
+        // that were fluid before and after.
+        for k in 0..old.len() {
+            if old[k] == FLUID || self.solid[k] != FLUID {
+                continue;
+            }
+            let (x, y) = (k % g.nx, k / g.nx);
+            let (mut sum, mut count) = (0.0, 0);
+            for c in C.iter().skip(1) {
+                let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
+                if g.is_interior(nx_, ny_) {
+                    let j = ny_ as usize * g.nx + nx_ as usize;
+                    if old[j] == FLUID && self.solid[j] == FLUID {
+                        sum += self
+                            .populations(nx_ as usize, ny_ as usize)
+                            .iter()
+                            .sum::<f64>();
+                        count += 1;
+                    }
+                }
+            }
+            let rho = if count > 0 { sum / count as f64 } else { 1.0 };
+            let u = velocity(old[k], [x as f64, y as f64]);
+            let u_raw = [
+                u[0] - 0.5 * self.body_force[0] / rho,
+                u[1] - 0.5 * self.body_force[1] / rho,
+            ];
+            self.set_populations(x, y, &equilibrium_shifted(rho, u_raw));
+            if (old[k] as usize) < n_owners {
+                let o = &mut impulse[old[k] as usize];
+                o[0] -= rho * u[0];
+                o[1] -= rho * u[1];
+            }
+        }
+        self.n_obstacles = n_owners;
+        self.forces = vec![[0.0; 2]; n_owners + 4];
+        self.torques = vec![0.0; n_owners];
+        self.build_links()?;
+        for link in self.bounce.iter_mut() {
+            if (link.owner as usize) < n_owners {
+                let i = link.dir as usize;
+                let (x, y) = g.coords(link.cell as usize);
+                let wall = [
+                    x as f64 - 0.5 * C[i][0] as f64,
+                    y as f64 - 0.5 * C[i][1] as f64,
+                ];
+                let uw = velocity(link.owner, wall);
+                link.moving_term = 6.0 * W[i] * (C[i][0] as f64 * uw[0] + C[i][1] as f64 * uw[1]);
+            }
+        }
+        Ok(impulse)
     }
 
     /// Sets every interior node to the equilibrium of the density and velocity returned by
@@ -594,11 +694,19 @@ impl<T: Real> Solver<T> {
 
     fn apply_boundaries(&mut self) {
         let mut forces = std::mem::take(&mut self.forces);
+        let mut torques = std::mem::take(&mut self.torques);
         forces.iter_mut().for_each(|f| *f = [0.0; 2]);
+        torques.iter_mut().for_each(|t| *t = 0.0);
         let f = SharedPtr(self.f.as_mut_ptr());
+        let exchange = Exchange {
+            forces: &mut forces,
+            torques: &mut torques,
+            centers: &self.centers,
+        };
         // SAFETY: exclusive access through `&mut self`.
-        unsafe { self.links().apply(f, self.layout, Some(&mut forces)) };
+        unsafe { self.links().apply(f, self.layout, Some(exchange)) };
         self.forces = forces;
+        self.torques = torques;
     }
 }
 
@@ -710,6 +818,14 @@ struct RowIndex {
     open: Vec<u32>,
 }
 
+/// Where the momentum exchange of the bounce-back links is accumulated: force per owner,
+/// and torque about `centers` for the obstacles that have one.
+struct Exchange<'a> {
+    forces: &'a mut [[f64; 2]],
+    torques: &'a mut [f64],
+    centers: &'a [[f64; 2]],
+}
+
 /// The boundary passes over (part of) the link lists.
 struct BoundaryLinks<'a> {
     grid: Grid,
@@ -752,7 +868,7 @@ impl BoundaryLinks<'_> {
         &self,
         f: SharedPtr<T>,
         layout: Layout,
-        mut forces: Option<&mut [[f64; 2]]>,
+        mut exchange: Option<Exchange<'_>>,
     ) {
         let g = &self.grid;
         let f = f.0;
@@ -762,12 +878,23 @@ impl BoundaryLinks<'_> {
             let incoming = out + link.moving_term;
             f.add(layout.incoming(g, cell, i))
                 .write(T::from_f64(incoming));
-            if let Some(forces) = forces.as_deref_mut() {
+            if let Some(ex) = exchange.as_mut() {
                 // Momentum given to the solid: (f*_ī + f_i) c_ī, with full populations.
                 let m = out + incoming + 2.0 * W[i];
-                let fo = &mut forces[link.owner as usize];
-                fo[0] -= m * C[i][0] as f64;
-                fo[1] -= m * C[i][1] as f64;
+                let force = [-m * C[i][0] as f64, -m * C[i][1] as f64];
+                let o = link.owner as usize;
+                let fo = &mut ex.forces[o];
+                fo[0] += force[0];
+                fo[1] += force[1];
+                if let (Some(c), Some(t)) = (ex.centers.get(o), ex.torques.get_mut(o)) {
+                    // Lever arm from the centre to the link's midpoint x − c_i/2.
+                    let (x, y) = g.coords(cell);
+                    let arm = [
+                        x as f64 - 0.5 * C[i][0] as f64 - c[0],
+                        y as f64 - 0.5 * C[i][1] as f64 - c[1],
+                    ];
+                    *t += arm[0] * force[1] - arm[1] * force[0];
+                }
             }
         }
         for link in self.periodic {

@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod cli;
+pub mod coupling;
 pub mod dem;
 pub mod diagnostics;
 pub mod io;

@@ -213,7 +213,7 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     }
     let series = CsvSeries::create(
         &dir.join(RUN_MARKER),
-        &diagnostics::header(sim.fluid.n_obstacles(), sim.grains.is_some()),
+        &diagnostics::header(sim.resolved.disks.len(), sim.grains.is_some()),
     )?;
     let mut out = Outputs {
         dir: dir.clone(),
@@ -253,7 +253,7 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     let mut step = 0u64;
     while step < d.steps {
         let target = next_event(step, &d, d.steps.div_ceil(1000).max(64));
-        sim.advance(target - step);
+        sim.advance(target - step)?;
         step = sim.steps();
         let last = step == d.steps;
         let ts =

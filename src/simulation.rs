@@ -1,7 +1,8 @@
-//! The simulation: owns the fluid and the grains (and, with the coupling stage, the
-//! coupling state). [`Simulation::step`] is the explicit list of stages of one time step.
-//! A fluid-only run is the same pipeline with no grains attached.
+//! The simulation: owns the fluid, the grains and the coupling. [`Simulation::step`] is the
+//! explicit list of stages of one time step. A fluid-only run is the same pipeline with no
+//! grains attached.
 
+use crate::coupling::Coupling;
 use crate::dem::Dem;
 use crate::lbm::{Real, Solver};
 use crate::scenario::grains::build_dem;
@@ -11,11 +12,12 @@ use crate::scenario::Resolved;
 pub struct Simulation<T: Real> {
     pub resolved: Resolved,
     pub fluid: Solver<T>,
-    /// The grains, if the scenario has any. Not yet coupled to the fluid: both advance on
-    /// the same clock, each on its own (the coupling is the next stage of the project).
+    /// The grains, if the scenario has any.
     pub grains: Option<Dem>,
     /// Bonds made at the start.
     pub initial_bonds: usize,
+    /// The grain–fluid coupling, when the grains are coupled.
+    pub coupling: Option<Coupling>,
 }
 
 impl<T: Real> Simulation<T> {
@@ -30,11 +32,25 @@ impl<T: Real> Simulation<T> {
             None => None,
         };
         let initial_bonds = grains.as_ref().map_or(0, |g| g.contact_counts().bonded);
+        let coupling = resolved
+            .grains
+            .as_ref()
+            .filter(|g| g.spec.coupled)
+            .map(|g| Coupling {
+                units: resolved.units,
+                first_node_m: resolved.derived.first_node_m,
+                radius_ratio: g.spec.hydrodynamic_radius_ratio,
+                fixed_solid: resolved.solid.clone(),
+                n_fixed: resolved.disks.len(),
+                nx: resolved.derived.nx,
+                ny: resolved.derived.ny,
+            });
         Ok(Simulation {
             resolved,
             fluid,
             grains,
             initial_bonds,
+            coupling,
         })
     }
 
@@ -48,27 +64,42 @@ impl<T: Real> Simulation<T> {
     }
 
     /// One time step. Stages:
-    /// 1. fluid: stream and collide, then the boundary passes (walls and obstacles by
-    ///    bounce-back, with the momentum exchanged on each link → hydrodynamic forces);
-    /// 2. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet).
-    pub fn step(&mut self) {
-        self.fluid.step();
+    /// 1. remap (coupled grains): nodes covered and uncovered by the grains, links carrying
+    ///    the grains' surface velocities;
+    /// 2. fluid: stream and collide, then the boundary passes (walls, obstacles and grains by
+    ///    bounce-back, with the momentum exchanged on each link);
+    /// 3. hydrodynamic force and torque → grains (coupled grains);
+    /// 4. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
+    ///    held constant.
+    pub fn step(&mut self) -> anyhow::Result<()> {
         let n = self.substeps();
-        if let Some(dem) = &mut self.grains {
-            dem.run(n);
+        match (&mut self.grains, &self.coupling) {
+            (Some(dem), Some(coupling)) => {
+                let impulse = coupling.map_grains(&mut self.fluid, &dem.grains)?;
+                self.fluid.step();
+                coupling.transfer_forces(&self.fluid, dem, &impulse);
+                dem.run(n);
+            }
+            (Some(dem), None) => {
+                self.fluid.step();
+                dem.run(n);
+            }
+            (None, _) => self.fluid.step(),
         }
+        Ok(())
     }
 
     /// Advances `n` steps. Without grains the fluid may fuse pairs of steps (bit-identical
     /// to single steps, see `Solver::run`).
-    pub fn advance(&mut self, n: u64) {
+    pub fn advance(&mut self, n: u64) -> anyhow::Result<()> {
         if self.grains.is_none() {
             self.fluid.run(n);
         } else {
             for _ in 0..n {
-                self.step();
+                self.step()?;
             }
         }
+        Ok(())
     }
 
     /// Steps taken.

@@ -236,12 +236,15 @@ fn grains_scenario_runs_and_reports_contacts() {
         bonds > 50.0 && bonds == contacts,
         "all initial contacts bonded: {bonds} of {contacts}"
     );
-    let ratio: f64 = rows.last().unwrap()[col("frictional_ratio")]
-        .parse()
-        .unwrap();
-    // Under gravity the weight of a grain (~4e-3 N/m) is far above C_n (~6e-4 N/m): most
-    // bonds break at once, as the paper's water hammer does at low cohesion.
-    assert!(ratio > 0.5 && ratio <= 1.0, "frictional ratio {ratio}");
+    // The lid drags the water over the bonded assembly: the fluid moves, stays at low Mach,
+    // the grains feel it (kinetic energy > 0) and the bonds, far stronger than the viscous
+    // drag, all hold.
+    let last = rows.last().unwrap();
+    let mach: f64 = last[col("max_mach")].parse().unwrap();
+    assert!(mach > 0.01 && mach < 0.1, "max Mach {mach}");
+    let ke: f64 = last[col("grain_kinetic_energy_j_m")].parse().unwrap();
+    assert!(ke > 0.0, "the coupled grains move a little: KE {ke}");
+    assert_eq!(&last[col("broken_bonds")], "0");
     // Grains in VTK poly data, with a ParaView collection.
     assert!(out.join("grains.pvd").exists());
     let vtk = vtkio::Vtk::import(out.join("grains_000000040.vtp")).expect("readable VTK poly data");

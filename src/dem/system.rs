@@ -157,6 +157,21 @@ impl Dem {
         &self.pairs
     }
 
+    /// Sets the external force and torque of the grain at index `k`, held from now on (e.g.
+    /// the hydrodynamic force over the substeps of a fluid step). The force of the last
+    /// evaluation is updated too, so the next half kick already uses it: a force held
+    /// over an interval then gives exactly its impulse.
+    pub fn set_external(&mut self, k: usize, force: [f64; 2], torque: f64) {
+        let g = &mut self.grains;
+        if self.forces_valid {
+            g.force[k][0] += force[0] - g.ext_force[k][0];
+            g.force[k][1] += force[1] - g.ext_force[k][1];
+            g.torque[k] += torque - g.ext_torque[k];
+        }
+        g.ext_force[k] = force;
+        g.ext_torque[k] = torque;
+    }
+
     /// Removes grain `id` (its contacts go with it).
     pub fn remove_grain(&mut self, id: u32) -> bool {
         let removed = self.grains.remove(id);

@@ -137,7 +137,7 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
     };
     let (q_in, p_in, pu_in) = column(0);
     let (q_out, p_out, pu_out) = column(nx - 1);
-    let n_disks = sim.fluid.n_obstacles();
+    let n_disks = sim.resolved.disks.len();
     let forces: Vec<[f64; 2]> = (0..n_disks)
         .map(|k| sim.fluid.obstacle_force(k).map(|f| units.force_to_si(f)))
         .collect();

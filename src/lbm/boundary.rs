@@ -3,7 +3,8 @@
 //!
 //! * **Halfway bounce-back** (no-slip wall midway between x and the solid node x − c_i),
 //!   with Ladd's (1994) moving-wall term: f_i(x) = f*_ī(x) + 2 w_i ρ₀ (c_i·u_w)/c_s².
-//!   The momentum exchanged on the link, (f*_ī + f_i) c_ī, is the force on the solid.
+//!   The momentum exchanged on the link, (f*_ī + f_i) c_ī, is the force on the solid,
+//!   computed with the populations relative to rest (f − w), i.e. with the gauge pressure.
 //! * **Periodic**: f_i(x) = f*_i(image of x − c_i).
 //! * **Zou–He** (Zou & He 1997) pressure or velocity on a straight open side: the three
 //!   unknown populations (c_i·n = +1, n the inward normal) are rebuilt from the known ones

@@ -879,8 +879,11 @@ impl BoundaryLinks<'_> {
             f.add(layout.incoming(g, cell, i))
                 .write(T::from_f64(incoming));
             if let Some(ex) = exchange.as_mut() {
-                // Momentum given to the solid: (f*_ī + f_i) c_ī, with full populations.
-                let m = out + incoming + 2.0 * W[i];
+                // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
+                // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
+                // no net force on a closed surface, but would push grains whose surfaces are
+                // partly hidden by neighbours in contact; only the gauge pressure acts.
+                let m = out + incoming;
                 let force = [-m * C[i][0] as f64, -m * C[i][1] as f64];
                 let o = link.owner as usize;
                 let fo = &mut ex.forces[o];

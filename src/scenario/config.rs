@@ -327,6 +327,13 @@ pub struct GrainsSpec {
     /// Bonding gap tolerance, in mean diameters.
     #[serde(default = "GrainsSpec::default_bond_gap")]
     pub bond_gap_over_d: f64,
+    /// Couple the grains with the fluid (resolved moving boundaries); false: both advance
+    /// side by side without interacting.
+    #[serde(default = "GrainsSpec::default_coupled")]
+    pub coupled: bool,
+    /// Hydrodynamic radius as a fraction of the grain radius, in (0, 1] (YADE's RadFactor).
+    #[serde(default = "GrainsSpec::default_radius_ratio")]
+    pub hydrodynamic_radius_ratio: f64,
     pub assembly: AssemblySpec,
 }
 
@@ -342,6 +349,12 @@ impl GrainsSpec {
     }
     fn default_bond_gap() -> f64 {
         1e-3
+    }
+    fn default_coupled() -> bool {
+        true
+    }
+    fn default_radius_ratio() -> f64 {
+        1.0
     }
 }
 

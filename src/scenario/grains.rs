@@ -109,6 +109,12 @@ pub fn resolve_grains(
         spec.bond_gap_over_d >= 0.0 && spec.bond_gap_over_d < 0.5,
         "must lie in [0, 0.5) mean diameters",
     )?;
+    check_range(
+        "grains.hydrodynamic_radius_ratio",
+        spec.hydrodynamic_radius_ratio,
+        spec.hydrodynamic_radius_ratio > 0.0 && spec.hydrodynamic_radius_ratio <= 1.0,
+        "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid",
+    )?;
     let c = &spec.contact;
     let kn = check_range(
         "grains.contact.kn_over_d_n_m2",

@@ -75,6 +75,9 @@ pub const GRAIN_COLUMNS: &[Column] = &[
         unit: "J/m",
         meaning: "energy dissipated by sliding since the start",
     },
+    Column { name: "hydro_force_x_n_m", unit: "N/m", meaning: "total hydrodynamic force on the grains, x (coupled grains; 0 otherwise)" },
+    Column { name: "hydro_force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on the grains, y" },
+    Column { name: "fluid_to_solid_power_w_m", unit: "W/m", meaning: "I_G = Σ (F·V + T ω) over the grains, hydrodynamic force and torque (the paper's Eq 7 term)" },
 ];
 
 /// Header of the time series for `n_disks` obstacles, with the grain columns if `grains`.
@@ -175,6 +178,15 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
             dem.grains.kinetic_energy(),
             dem.dissipation.friction,
         ]);
+        let g = &dem.grains;
+        let (mut fx, mut fy, mut power) = (0.0, 0.0, 0.0);
+        for k in 0..g.len() {
+            let (f, t) = (g.ext_force[k], g.ext_torque[k]);
+            fx += f[0];
+            fy += f[1];
+            power += f[0] * g.vel[k][0] + f[1] * g.vel[k][1] + t * g.omega[k];
+        }
+        row.extend_from_slice(&[fx, fy, power]);
     }
     for f in forces {
         row.extend_from_slice(&f);

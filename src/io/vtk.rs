@@ -81,8 +81,9 @@ pub fn write_fields_vti(
 }
 
 /// VTK XML poly data (`.vtp`) of the grains: one vertex per grain, SI units. Arrays: `id`,
-/// `radius_m`, `velocity_m_s` (3 comp.), `angular_velocity_rad_s`, `force_n_m` (3 comp.,
-/// per metre of depth), `bonds` (intact bonds of the grain). In ParaView, a Glyph filter
+/// `radius_m`, `velocity_m_s` (3 comp.), `angular_velocity_rad_s`, `force_n_m` (total, 3
+/// comp., per metre of depth), `hydro_force_n_m` and `hydro_torque_n` (from the fluid),
+/// `bonds` (intact bonds of the grain). In ParaView, a Glyph filter
 /// (sphere, scale by `radius_m`, factor 2) draws the disks.
 pub fn write_grains_vtp(
     path: &Path,
@@ -136,6 +137,13 @@ pub fn write_grains_vtp(
                                 .flat_map(|f| [f[0], f[1], 0.0])
                                 .collect::<Vec<f64>>(),
                         ),
+                        Attribute::generic("hydro_force_n_m", 3).with_data(
+                            g.ext_force
+                                .iter()
+                                .flat_map(|f| [f[0], f[1], 0.0])
+                                .collect::<Vec<f64>>(),
+                        ),
+                        Attribute::scalars("hydro_torque_n", 1).with_data(g.ext_torque.clone()),
                         Attribute::scalars("bonds", 1).with_data(bonds),
                     ],
                     cell: vec![],

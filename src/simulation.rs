@@ -72,6 +72,7 @@ impl<T: Real> Simulation<T> {
     /// 4. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
     ///    held constant.
     pub fn step(&mut self) -> anyhow::Result<()> {
+        self.set_ramp();
         let n = self.substeps();
         match (&mut self.grains, &self.coupling) {
             (Some(dem), Some(coupling)) => {
@@ -92,14 +93,33 @@ impl<T: Real> Simulation<T> {
     /// Advances `n` steps. Without grains the fluid may fuse pairs of steps (bit-identical
     /// to single steps, see `Solver::run`).
     pub fn advance(&mut self, n: u64) -> anyhow::Result<()> {
-        if self.grains.is_none() {
-            self.fluid.run(n);
-        } else {
-            for _ in 0..n {
-                self.step()?;
-            }
+        let mut left = n;
+        // Step by step while the open sides are ramped or grains move; then fused.
+        while left > 0 && (self.grains.is_some() || self.steps() < self.resolved.derived.ramp_steps)
+        {
+            self.step()?;
+            left -= 1;
+        }
+        if left > 0 {
+            self.set_ramp();
+            self.fluid.run(left);
         }
         Ok(())
+    }
+
+    /// Open-boundary targets for the coming step: the fraction (step + 1)/ramp_steps of the
+    /// way from the initial state, capped at 1.
+    fn set_ramp(&mut self) {
+        let ramp = self.resolved.derived.ramp_steps;
+        let scale = if ramp == 0 {
+            1.0
+        } else {
+            ((self.steps() + 1) as f64 / ramp as f64).min(1.0)
+        };
+        self.fluid.set_open_ramp(crate::lbm::solver::OpenRamp {
+            scale,
+            reference_density: self.resolved.initial_density,
+        });
     }
 
     /// Steps taken.

@@ -551,3 +551,11 @@ fn unknown_grain_key_is_refused() {
         "stiffness",
     );
 }
+
+#[test]
+fn ramp_time_must_not_be_negative() {
+    expect_key(
+        edited(|t| set(t, &["boundaries"], "ramp_s", -1.0)),
+        "boundaries.ramp_s",
+    );
+}

@@ -315,6 +315,14 @@ pub fn check_report(r: &Resolved) -> String {
             r.precision()
         ),
     );
+    line(
+        "open sides",
+        if d.ramp_steps == 0 {
+            "applied as a step".to_string()
+        } else {
+            format!("ramped over {} steps", d.ramp_steps)
+        },
+    );
     line("threads", d.threads.to_string());
     line(
         "time series every",

@@ -159,6 +159,8 @@ pub struct Solver<T: Real> {
     torques: Vec<f64>,
     /// Centres of the obstacles (lattice coordinates), for the torques.
     centers: Vec<[f64; 2]>,
+    /// Ramp of the open-boundary targets.
+    ramp: OpenRamp,
     steps: u64,
 }
 
@@ -216,6 +218,7 @@ impl<T: Real> Solver<T> {
             forces: vec![[0.0; 2]; n_obstacles + 4],
             torques: vec![0.0; n_obstacles],
             centers: Vec::new(),
+            ramp: OpenRamp::FULL,
             steps: 0,
         };
         advise_huge_pages(&mut s.f);
@@ -289,6 +292,12 @@ impl<T: Real> Solver<T> {
     /// torques of the momentum exchange.
     pub fn set_obstacle_centers(&mut self, centers: Vec<[f64; 2]>) {
         self.centers = centers;
+    }
+
+    /// Scales the pressure/velocity targets of the open sides (a ramp from a reference
+    /// state); [`OpenRamp::FULL`] applies them as given.
+    pub fn set_open_ramp(&mut self, ramp: OpenRamp) {
+        self.ramp = ramp;
     }
 
     /// Hydrodynamic force of the last step on the wall of a side (lattice units).
@@ -612,6 +621,7 @@ impl<T: Real> Solver<T> {
             periodic: &self.periodic,
             open: &self.open,
             body_force: self.body_force,
+            ramp: self.ramp,
         }
     }
 
@@ -833,6 +843,35 @@ struct BoundaryLinks<'a> {
     periodic: &'a [PeriodicLink],
     open: &'a [ZouHeNode],
     body_force: [f64; 2],
+    ramp: OpenRamp,
+}
+
+/// Scaling of the open-boundary targets while they are ramped up: density
+/// ρ_ref + s (ρ − ρ_ref), velocity s u.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpenRamp {
+    pub scale: f64,
+    pub reference_density: f64,
+}
+
+impl OpenRamp {
+    /// Targets applied in full.
+    pub const FULL: OpenRamp = OpenRamp {
+        scale: 1.0,
+        reference_density: 1.0,
+    };
+
+    fn apply(&self, target: OpenTarget) -> OpenTarget {
+        if self.scale == 1.0 {
+            return target;
+        }
+        match target {
+            OpenTarget::Density(rho) => OpenTarget::Density(
+                self.reference_density + self.scale * (rho - self.reference_density),
+            ),
+            OpenTarget::Velocity(u) => OpenTarget::Velocity([self.scale * u[0], self.scale * u[1]]),
+        }
+    }
 }
 
 impl BoundaryLinks<'_> {
@@ -855,6 +894,7 @@ impl BoundaryLinks<'_> {
             periodic: &self.periodic[r(&rows.periodic)],
             open: &self.open[r(&rows.open)],
             body_force: self.body_force,
+            ramp: self.ramp,
         };
         part.apply(f, layout, None);
     }
@@ -909,7 +949,12 @@ impl BoundaryLinks<'_> {
             let cell = node.cell as usize;
             let mut pop: [f64; 9] =
                 std::array::from_fn(|i| f.add(layout.incoming(g, cell, i)).read().to_f64() + W[i]);
-            zou_he(&mut pop, node.side, node.target, self.body_force);
+            zou_he(
+                &mut pop,
+                node.side,
+                self.ramp.apply(node.target),
+                self.body_force,
+            );
             let n = node.side.inward_normal();
             for i in 0..9 {
                 if C[i][0] * n[0] + C[i][1] * n[1] == 1 {

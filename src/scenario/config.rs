@@ -210,6 +210,10 @@ pub struct Boundaries {
     pub right: SideSpec,
     pub bottom: SideSpec,
     pub top: SideSpec,
+    /// Pressure and velocity sides reach their values linearly over this time, s, starting
+    /// from the initial state; 0 applies them as a step (the paper's water hammer).
+    #[serde(default)]
+    pub ramp_s: f64,
 }
 
 /// Initial state of the fluid (uniform).

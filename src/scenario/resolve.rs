@@ -114,6 +114,8 @@ pub struct Derived {
     pub time_series_every_steps: u64,
     pub vtk_every_steps: Option<u64>,
     pub png_every_steps: Option<u64>,
+    /// Steps over which the open sides are ramped up (0: applied as a step).
+    pub ramp_steps: u64,
     /// The grains' derived numbers, when there are grains.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grains: Option<super::grains::GrainsDerived>,
@@ -646,6 +648,15 @@ pub fn resolve(
             )?)
         }
     };
+    let ramp_s = sc.boundaries.ramp_s;
+    if !(ramp_s.is_finite() && ramp_s >= 0.0) {
+        return Err(invalid(
+            "boundaries.ramp_s",
+            ramp_s,
+            "must be ≥ 0 s (0: the pressure or velocity is applied as a step)",
+        ));
+    }
+    let ramp_steps = (ramp_s / dt).round() as u64;
     let bytes_per = if n.precision == Precision::F32 { 4 } else { 8 };
     let memory_bytes = ((nx + 2) * (ny + 2) * 9 * bytes_per + nx * ny * (4 + 8 * 8)) as u64;
     let (wp, wm) = collision.omegas();
@@ -675,6 +686,7 @@ pub fn resolve(
         time_series_every_steps: ts_every,
         vtk_every_steps: vtk_every,
         png_every_steps: png_every,
+        ramp_steps,
         grains: grains.as_ref().map(|g| g.derived.clone()),
     };
     Ok(Resolved {

@@ -132,3 +132,131 @@ pub fn run_dem_bench(n: usize, threads: usize, steps: u64) -> anyhow::Result<Dem
         })
     })
 }
+
+/// Result of the coupled benchmark: throughput counting all lattice nodes, and where the
+/// time goes.
+#[derive(Clone, Copy, Debug)]
+pub struct CoupledBenchResult {
+    pub nodes: usize,
+    pub solid_fraction: f64,
+    pub grains: usize,
+    pub mlups: f64,
+    pub fluid_s: f64,
+    pub remap_s: f64,
+    pub forces_s: f64,
+    pub dem_s: f64,
+}
+
+/// A periodic-in-x channel (walls top and bottom) filled with a hexagonal, bonded assembly
+/// of about `n` grains of diameter `cells` lattice spacings (radii 0.95–1 of d/2) seen by the
+/// fluid with `radius_ratio`, driven by a body force; `moving`: grains free, else all fixed. Times `steps` coupled steps (DEM
+/// substeps included) and splits the time into fluid, remap, force transfer and DEM.
+pub fn run_coupled_bench(
+    n: usize,
+    cells: f64,
+    radius_ratio: f64,
+    moving: bool,
+    threads: usize,
+    steps: u64,
+) -> anyhow::Result<CoupledBenchResult> {
+    use crate::coupling::Coupling;
+    use crate::dem::{ContactLaw, Dem, Grains, Wall};
+    use crate::lbm::{Side, SideCondition, Sides, FLUID};
+    use crate::units::Units;
+    use rand::{Rng, SeedableRng};
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    pool.install(|| {
+        let d = 4.72e-4;
+        let h = d / cells;
+        let side = (n as f64).sqrt().ceil() as usize;
+        let row = d * 3f64.sqrt() / 2.0;
+        let (w, ht) = ((side as f64 + 0.5) * d, d + (side - 1) as f64 * row);
+        let (nx, ny) = ((w / h).round() as usize, (ht / h).round() as usize);
+        let units = Units {
+            h,
+            dt: Units::dt_from_tau(h, 1e-6, 0.8),
+            rho0: 1000.0,
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut g = Grains::new();
+        for j in 0..side {
+            for i in 0..side {
+                let r = 0.5 * d * rng.random_range(0.95..1.0);
+                let x = (0.5 + i as f64 + 0.5 * (j % 2) as f64) * d;
+                g.push(
+                    [x.min(w - r - h), 0.5 * d + j as f64 * row],
+                    r,
+                    2600.0,
+                    !moving,
+                );
+            }
+        }
+        let walls = vec![
+            Wall::new([0.0, 0.0], [0.0, 1.0]),
+            Wall::new([0.0, ht], [0.0, -1.0]),
+        ];
+        let mut dem = Dem::new(g, walls, ContactLaw::paper(1.27));
+        dem.bond_all(0.06 * d);
+        let substeps = (units.dt / dem.critical_time_step().min(1.0) / 0.1)
+            .ceil()
+            .max(1.0) as u64;
+        dem.dt = units.dt / substeps as f64;
+        let mut sides = Sides::periodic();
+        *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+        *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
+        let cfg = crate::lbm::SolverConfig {
+            nx,
+            ny,
+            collision: Collision::Trt {
+                tau: 0.8,
+                magic: 3.0 / 16.0,
+            },
+            body_force: [1e-7, 0.0],
+            sides,
+            solid: vec![FLUID; nx * ny],
+            kernel: Kernel::AaPattern,
+        };
+        let mut fluid = Solver::<f64>::new(cfg)?;
+        fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
+        let coupling = Coupling {
+            units,
+            first_node_m: [0.5 * h, 0.5 * h],
+            radius_ratio,
+            fixed_solid: vec![FLUID; nx * ny],
+            n_fixed: 0,
+            nx,
+            ny,
+        };
+        let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
+        coupling.map_grains(&mut fluid, &dem.grains)?;
+        let solid_fraction = 1.0 - fluid.fluid_nodes() as f64 / (nx * ny) as f64;
+        let total = Instant::now();
+        for _ in 0..steps {
+            let t = Instant::now();
+            let impulse = coupling.map_grains(&mut fluid, &dem.grains)?;
+            remap_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            fluid.step();
+            fluid_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            coupling.transfer_forces(&fluid, &mut dem, &impulse);
+            forces_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            dem.run(substeps);
+            dem_s += t.elapsed().as_secs_f64();
+        }
+        let seconds = total.elapsed().as_secs_f64();
+        Ok(CoupledBenchResult {
+            nodes: nx * ny,
+            solid_fraction,
+            grains: dem.grains.len(),
+            mlups: (nx * ny) as f64 * steps as f64 / seconds / 1e6,
+            fluid_s,
+            remap_s,
+            forces_s,
+            dem_s,
+        })
+    })
+}

@@ -172,6 +172,29 @@ fn no_arguments_runs_the_builtin_default() {
 }
 
 #[test]
+fn coupled_and_dem_benches_run() {
+    erosim()
+        .args([
+            "bench", "coupled", "--grains", "16", "--steps", "2", "--moving",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("MLUPS").and(predicate::str::contains("remap")));
+    erosim()
+        .args([
+            "bench", "dem", "--grains", "100", "--steps", "5", "--repeat", "1",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("grain-steps/s"));
+    erosim()
+        .args(["bench", "coupled", "--radius-ratio", "1.5"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("--radius-ratio"));
+}
+
+#[test]
 fn bench_prints_mlups() {
     erosim()
         .args([

@@ -97,6 +97,31 @@ pub enum BenchCommand {
     /// Throughput of the grains: a dense, bonded assembly (paper's contact parameters),
     /// time per step and grain-steps per second.
     Dem(DemBenchArgs),
+    /// Throughput of the coupled step: a channel filled with a bonded assembly, MLUPS
+    /// counting all nodes, with the share of fluid, remap, forces and DEM.
+    Coupled(CoupledBenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct CoupledBenchArgs {
+    /// Number of grains.
+    #[arg(long, default_value_t = 2000)]
+    pub grains: usize,
+    /// Lattice spacings per grain diameter.
+    #[arg(long, default_value_t = 8.0)]
+    pub cells_per_diameter: f64,
+    /// Hydrodynamic radius ratio r_h/r (0.7 leaves about 40 % of the nodes solid).
+    #[arg(long, default_value_t = 0.7)]
+    pub radius_ratio: f64,
+    /// Let the grains move (default: all fixed).
+    #[arg(long)]
+    pub moving: bool,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Timed coupled steps.
+    #[arg(long, default_value_t = 100)]
+    pub steps: u64,
 }
 
 #[derive(Args, Debug)]
@@ -180,6 +205,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Pack(a) => cmd_pack(a),
         Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
         Command::Bench(BenchCommand::Dem(a)) => cmd_bench_dem(a),
+        Command::Bench(BenchCommand::Coupled(a)) => cmd_bench_coupled(a),
     }
 }
 
@@ -406,6 +432,35 @@ fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
     println!(
         "{} grains in {:.3e} × {:.3e} m: solid fraction {:.4}, coordination {:.3} ({:.3} without {} rattlers), overlap mean {:.2e} max {:.2e} d_mean, mean diameter {:.4e} m; {:.1} s → {}",
         st.grains, a.width, a.height, st.solid_fraction, st.coordination, st.coordination_without_rattlers, st.rattlers, st.mean_overlap, st.max_overlap, st.mean_diameter_m, st.seconds, a.out.display()
+    );
+    Ok(())
+}
+
+fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
+    if !(a.radius_ratio > 0.0 && a.radius_ratio <= 1.0) {
+        anyhow::bail!("--radius-ratio {}: must lie in (0, 1]", a.radius_ratio);
+    }
+    if a.grains < 4 || !(a.cells_per_diameter >= 3.0) {
+        anyhow::bail!(
+            "--grains {} --cells-per-diameter {}: need ≥ 4 grains and ≥ 3 cells per diameter",
+            a.grains,
+            a.cells_per_diameter
+        );
+    }
+    let threads = crate::run::effective_threads(a.threads);
+    let r = crate::bench::run_coupled_bench(
+        a.grains,
+        a.cells_per_diameter,
+        a.radius_ratio,
+        a.moving,
+        threads,
+        a.steps.max(1),
+    )?;
+    let total = r.fluid_s + r.remap_s + r.forces_s + r.dem_s;
+    let pct = |x: f64| 100.0 * x / total;
+    println!(
+        "coupled: {} nodes ({:.0} % solid), {} {} grains, {} thread(s), {} steps: {:.1} MLUPS (all nodes); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
+        r.nodes, 100.0 * r.solid_fraction, r.grains, if a.moving { "moving" } else { "fixed" }, threads, a.steps, r.mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
     );
     Ok(())
 }

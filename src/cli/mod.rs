@@ -440,7 +440,7 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     if !(a.radius_ratio > 0.0 && a.radius_ratio <= 1.0) {
         anyhow::bail!("--radius-ratio {}: must lie in (0, 1]", a.radius_ratio);
     }
-    if a.grains < 4 || !(a.cells_per_diameter >= 3.0) {
+    if a.grains < 4 || a.cells_per_diameter.is_nan() || a.cells_per_diameter < 3.0 {
         anyhow::bail!(
             "--grains {} --cells-per-diameter {}: need ≥ 4 grains and ≥ 3 cells per diameter",
             a.grains,

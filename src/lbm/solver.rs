@@ -355,51 +355,102 @@ impl<T: Real> Solver<T> {
     }
 
     /// Rebuilds links, open nodes and fluid spans from the solid map and the sides.
-    fn build_links(&mut self) -> Result<(), SolverError> {
+    /// Spans and links of interior row `y`, appended to the given lists.
+    fn build_row(
+        &self,
+        y: usize,
+        spans: &mut Vec<(u32, u32)>,
+        bounce: &mut Vec<BounceLink>,
+        periodic: &mut Vec<PeriodicLink>,
+    ) {
         let g = self.grid;
-        self.bounce.clear();
-        self.periodic.clear();
-        self.open.clear();
-        self.spans.clear();
-        for y in 0..g.ny as isize {
-            let mut run_start: Option<isize> = None;
-            for x in 0..=g.nx as isize {
-                let fluid =
-                    x < g.nx as isize && self.solid[y as usize * g.nx + x as usize] == FLUID;
-                match (fluid, run_start) {
-                    (true, None) => run_start = Some(x),
-                    (false, Some(x0)) => {
-                        self.spans.push((g.idx(x0, y) as u32, (x - x0) as u32));
-                        run_start = None;
-                    }
-                    _ => {}
+        let y = y as isize;
+        let mut run_start: Option<isize> = None;
+        for x in 0..=g.nx as isize {
+            let fluid = x < g.nx as isize && self.solid[y as usize * g.nx + x as usize] == FLUID;
+            match (fluid, run_start) {
+                (true, None) => run_start = Some(x),
+                (false, Some(x0)) => {
+                    spans.push((g.idx(x0, y) as u32, (x - x0) as u32));
+                    run_start = None;
                 }
-                if !fluid {
-                    continue;
-                }
-                let cell = g.idx(x, y);
-                for i in 1..9 {
-                    let (sx, sy) = (x - C[i][0] as isize, y - C[i][1] as isize);
-                    match self.classify(sx, sy) {
-                        Source::Fluid | Source::Open => {}
-                        Source::Solid { owner, velocity } => {
-                            let cu = C[i][0] as f64 * velocity[0] + C[i][1] as f64 * velocity[1];
-                            self.bounce.push(BounceLink {
-                                cell: cell as u32,
-                                dir: i as u8,
-                                owner,
-                                moving_term: 6.0 * W[i] * cu,
-                            });
-                        }
-                        Source::Periodic(src) => self.periodic.push(PeriodicLink {
+                _ => {}
+            }
+            if !fluid {
+                continue;
+            }
+            let cell = g.idx(x, y);
+            for i in 1..9 {
+                let (sx, sy) = (x - C[i][0] as isize, y - C[i][1] as isize);
+                match self.classify(sx, sy) {
+                    Source::Fluid | Source::Open => {}
+                    Source::Solid { owner, velocity } => {
+                        let cu = C[i][0] as f64 * velocity[0] + C[i][1] as f64 * velocity[1];
+                        bounce.push(BounceLink {
                             cell: cell as u32,
                             dir: i as u8,
-                            source: src as u32,
-                        }),
+                            owner,
+                            moving_term: 6.0 * W[i] * cu,
+                        });
                     }
+                    Source::Periodic(src) => periodic.push(PeriodicLink {
+                        cell: cell as u32,
+                        dir: i as u8,
+                        source: src as u32,
+                    }),
                 }
             }
         }
+    }
+
+    /// Rebuilds the spans and links of the rows marked in `affected`, copying the others
+    /// (the lists are ordered by row), and the row index.
+    fn rebuild_rows(&mut self, affected: &[bool]) {
+        let ny = self.grid.ny;
+        let (mut spans, mut bounce, mut periodic) = (
+            Vec::with_capacity(self.spans.len()),
+            Vec::with_capacity(self.bounce.len()),
+            Vec::with_capacity(self.periodic.len()),
+        );
+        let (mut rs, mut rb, mut rp) = (vec![0u32; ny + 1], vec![0u32; ny + 1], vec![0u32; ny + 1]);
+        for y in 0..ny {
+            rs[y] = spans.len() as u32;
+            rb[y] = bounce.len() as u32;
+            rp[y] = periodic.len() as u32;
+            if affected[y] {
+                self.build_row(y, &mut spans, &mut bounce, &mut periodic);
+            } else {
+                let r = &self.rows;
+                spans.extend_from_slice(&self.spans[r.spans[y] as usize..r.spans[y + 1] as usize]);
+                bounce.extend_from_slice(
+                    &self.bounce[r.bounce[y] as usize..r.bounce[y + 1] as usize],
+                );
+                periodic.extend_from_slice(
+                    &self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize],
+                );
+            }
+        }
+        rs[ny] = spans.len() as u32;
+        rb[ny] = bounce.len() as u32;
+        rp[ny] = periodic.len() as u32;
+        self.spans = spans;
+        self.bounce = bounce;
+        self.periodic = periodic;
+        self.rows.spans = rs;
+        self.rows.bounce = rb;
+        self.rows.periodic = rp;
+    }
+
+    fn build_links(&mut self) -> Result<(), SolverError> {
+        let g = self.grid;
+        self.open.clear();
+        let (mut spans, mut bounce, mut periodic) = (Vec::new(), Vec::new(), Vec::new());
+        for y in 0..g.ny {
+            self.build_row(y, &mut spans, &mut bounce, &mut periodic);
+        }
+        self.spans = spans;
+        self.bounce = bounce;
+        self.periodic = periodic;
         for side in Side::ALL {
             let cond = self.sides.get(side).clone();
             if !cond.is_open() {
@@ -516,10 +567,48 @@ impl<T: Real> Solver<T> {
                 o[1] -= rho * u[1];
             }
         }
+        // Rows whose spans or links can change: those of changed nodes and their neighbours
+        // (wrapped, for periodic images).
+        let mut affected = vec![false; g.ny];
+        for k in 0..old.len() {
+            if old[k] != self.solid[k] {
+                let (x, y) = (k % g.nx, k / g.nx);
+                let on_open = (x == 0 && self.sides.get(Side::Left).is_open())
+                    || (x == g.nx - 1 && self.sides.get(Side::Right).is_open())
+                    || (y == 0 && self.sides.get(Side::Bottom).is_open())
+                    || (y == g.ny - 1 && self.sides.get(Side::Top).is_open());
+                if on_open && self.solid[k] != FLUID {
+                    let side = if x == 0 {
+                        Side::Left
+                    } else if x == g.nx - 1 {
+                        Side::Right
+                    } else if y == 0 {
+                        Side::Bottom
+                    } else {
+                        Side::Top
+                    };
+                    self.solid = old;
+                    return Err(SolverError::SolidOnOpenSide(
+                        side.name(),
+                        if side.is_x() { y } else { x },
+                    ));
+                }
+                for dy in [-1isize, 0, 1] {
+                    affected[(y as isize + dy).rem_euclid(g.ny as isize) as usize] = true;
+                }
+            }
+        }
+        // Wall links are numbered after the obstacles: a new obstacle count renumbers them
+        // all, so the whole list is rebuilt; otherwise only the affected rows.
+        let count_changed = n_owners != self.n_obstacles;
         self.n_obstacles = n_owners;
         self.forces = vec![[0.0; 2]; n_owners + 4];
         self.torques = vec![0.0; n_owners];
-        self.build_links()?;
+        if count_changed {
+            self.build_links()?;
+        } else {
+            self.rebuild_rows(&affected);
+        }
         for link in self.bounce.iter_mut() {
             if (link.owner as usize) < n_owners {
                 let i = link.dir as usize;
@@ -1075,6 +1164,91 @@ fn advise_huge_pages<T>(v: &mut [T]) {
         // contents, only how the pages are backed.
         unsafe {
             libc::madvise(aligned as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The incremental row rebuild of `update_obstacles` gives exactly the spans and links a
+    /// full rebuild gives, for a disk moving across a periodic edge and along a wall.
+    #[test]
+    fn incremental_rebuild_equals_full_rebuild() {
+        let (nx, ny) = (30usize, 20usize);
+        let mut sides = Sides::periodic();
+        *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+        *sides.get_mut(Side::Top) = SideCondition::Wall {
+            velocity: [0.01, 0.0],
+        };
+        let disk = |cx: f64, cy: f64| {
+            let mut m = vec![FLUID; nx * ny];
+            for y in 0..ny {
+                for x in 0..nx {
+                    let dx =
+                        (x as f64 - cx + nx as f64 / 2.0).rem_euclid(nx as f64) - nx as f64 / 2.0;
+                    if dx * dx + (y as f64 - cy).powi(2) < 16.0 {
+                        m[y * nx + x] = 0;
+                    }
+                }
+            }
+            m
+        };
+        let cfg = SolverConfig {
+            nx,
+            ny,
+            collision: Collision::Bgk { tau: 0.8 },
+            body_force: [0.0; 2],
+            sides,
+            solid: disk(10.0, 5.0),
+            kernel: Kernel::AaPattern,
+        };
+        let mut s = Solver::<f64>::new(cfg).unwrap();
+        s.initialize(|_, _| (1.0, [0.0, 0.0]));
+        for k in 0..40 {
+            let c = (10.0 + 0.7 * k as f64, 4.0 + 0.1 * k as f64);
+            s.update_obstacles(disk(c.0, c.1), 1, |_, _| [0.7, 0.1])
+                .unwrap();
+            s.step();
+            let key = |l: &BounceLink| (l.cell, l.dir, l.owner);
+            let (spans, bounce, periodic) = (
+                s.spans.clone(),
+                s.bounce.iter().map(key).collect::<Vec<_>>(),
+                s.periodic
+                    .iter()
+                    .map(|l| (l.cell, l.dir, l.source))
+                    .collect::<Vec<_>>(),
+            );
+            let rows = (
+                s.rows.spans.clone(),
+                s.rows.bounce.clone(),
+                s.rows.periodic.clone(),
+            );
+            s.build_links().unwrap();
+            assert_eq!(spans, s.spans, "spans at move {k}");
+            assert_eq!(
+                bounce,
+                s.bounce.iter().map(key).collect::<Vec<_>>(),
+                "bounce links at move {k}"
+            );
+            assert_eq!(
+                periodic,
+                s.periodic
+                    .iter()
+                    .map(|l| (l.cell, l.dir, l.source))
+                    .collect::<Vec<_>>(),
+                "periodic links at move {k}"
+            );
+            assert_eq!(
+                rows,
+                (
+                    s.rows.spans.clone(),
+                    s.rows.bounce.clone(),
+                    s.rows.periodic.clone()
+                ),
+                "row index at move {k}"
+            );
         }
     }
 }

@@ -171,3 +171,12 @@ pub fn collection_xml(entries: &[(f64, String)]) -> String {
     pvd.push_str("  </Collection>\n</VTKFile>\n");
     pvd
 }
+
+/// Writes a VTK data set as XML, atomically.
+fn write_vtk_xml(path: &Path, vtk: Vtk) -> anyhow::Result<()> {
+    write_atomic(path, |w| {
+        vtk.write_xml(w)
+            .map_err(|e| anyhow::anyhow!("VTK export failed: {e:?}"))?;
+        Ok(())
+    })
+}

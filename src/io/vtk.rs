@@ -73,11 +73,7 @@ pub fn write_fields_vti(
             }))],
         },
     };
-    write_atomic(path, |w| {
-        vtk.write_xml(w)
-            .map_err(|e| anyhow::anyhow!("VTK export failed: {e:?}"))?;
-        Ok(())
-    })
+    write_vtk_xml(path, vtk)
 }
 
 /// VTK XML poly data (`.vtp`) of the grains: one vertex per grain, SI units. Arrays: `id`,
@@ -151,11 +147,7 @@ pub fn write_grains_vtp(
             }))],
         },
     };
-    write_atomic(path, |w| {
-        vtk.write_xml(w)
-            .map_err(|e| anyhow::anyhow!("VTK export failed: {e:?}"))?;
-        Ok(())
-    })
+    write_vtk_xml(path, vtk)
 }
 
 /// A ParaView collection file (`.pvd`) listing `(time, file)` entries.

@@ -219,16 +219,17 @@ pub fn run_coupled_bench(
             kernel: Kernel::AaPattern,
         };
         let mut fluid = Solver::<f64>::new(cfg)?;
+        fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
-        let coupling = Coupling {
+        let mut coupling = Coupling::new(
             units,
-            first_node_m: [0.5 * h, 0.5 * h],
+            [0.5 * h, 0.5 * h],
             radius_ratio,
-            fixed_solid: vec![FLUID; nx * ny],
-            n_fixed: 0,
+            vec![FLUID; nx * ny],
+            0,
             nx,
             ny,
-        };
+        );
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
         coupling.map_grains(&mut fluid, &dem.grains)?;
         let solid_fraction = 1.0 - fluid.fluid_nodes() as f64 / (nx * ny) as f64;

@@ -31,19 +31,25 @@ impl<T: Real> Simulation<T> {
             Some(g) => Some(build_dem(g, &resolved.disks)?.0),
             None => None,
         };
+        if resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
+            // Dense assemblies cut the rows into short spans (see `DENSE_SPAN_GAP_MAX`).
+            fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
+        }
         let initial_bonds = grains.as_ref().map_or(0, |g| g.contact_counts().bonded);
         let coupling = resolved
             .grains
             .as_ref()
             .filter(|g| g.spec.coupled)
-            .map(|g| Coupling {
-                units: resolved.units,
-                first_node_m: resolved.derived.first_node_m,
-                radius_ratio: g.spec.hydrodynamic_radius_ratio,
-                fixed_solid: resolved.solid.clone(),
-                n_fixed: resolved.disks.len(),
-                nx: resolved.derived.nx,
-                ny: resolved.derived.ny,
+            .map(|g| {
+                Coupling::new(
+                    resolved.units,
+                    resolved.derived.first_node_m,
+                    g.spec.hydrodynamic_radius_ratio,
+                    resolved.solid.clone(),
+                    resolved.disks.len(),
+                    resolved.derived.nx,
+                    resolved.derived.ny,
+                )
             });
         Ok(Simulation {
             resolved,
@@ -74,7 +80,7 @@ impl<T: Real> Simulation<T> {
     pub fn step(&mut self) -> anyhow::Result<()> {
         self.set_ramp();
         let n = self.substeps();
-        match (&mut self.grains, &self.coupling) {
+        match (&mut self.grains, &mut self.coupling) {
             (Some(dem), Some(coupling)) => {
                 let impulse = coupling.map_grains(&mut self.fluid, &dem.grains)?;
                 self.fluid.step();

@@ -39,15 +39,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     );
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = units.dt;
-    let coupling = Coupling {
-        units,
-        first_node_m: [0.0, 0.0],
-        radius_ratio: 1.0,
-        fixed_solid: vec![FLUID; n * n],
-        n_fixed: 0,
-        nx: n,
-        ny: n,
-    };
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; n * n], 0, n, n);
     let lattice_momentum_si = units.rho0 * units.h.powi(3) / units.dt;
     let fluid_momentum = |f: &Solver<f64>| {
         let m = f.fields();
@@ -87,4 +79,84 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
         dem.grains.vel[0][1].abs() < 1e-3 * u0,
         "no transverse motion by symmetry"
     );
+}
+
+/// The local remap (only moved grains unstamped and restamped, only changed nodes sent to
+/// the solver) gives exactly the solid map a whole rebuild gives: 60 grains of r_h = 0.7 r
+/// (their hydrodynamic disks never overlap), a third of them held still, the others moved
+/// by up to 0.6 h per step in random directions, over 200 remaps, around a fixed obstacle.
+#[test]
+fn local_remap_equals_whole_rebuild() {
+    use rand::{Rng, SeedableRng};
+    let (nx, ny) = (120usize, 90usize);
+    let units = Units {
+        h: 1e-4,
+        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
+        rho0: 1000.0,
+    };
+    let h = units.h;
+    let ratio = 0.7;
+    // A fixed square obstacle (owner 0) in one corner.
+    let mut fixed = vec![FLUID; nx * ny];
+    for y in 2..8 {
+        for x in 2..8 {
+            fixed[y * nx + x] = 0;
+        }
+    }
+    let mut cfg = SolverConfig::periodic(nx, ny, Collision::Bgk { tau: 0.8 });
+    cfg.solid = fixed.clone();
+    let mut fluid = Solver::<f64>::new(cfg).unwrap();
+    fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mut g = Grains::new();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    for j in 0..6 {
+        for i in 0..10 {
+            let r = rng.random_range(3.5..4.5) * h;
+            g.push(
+                [(15.0 + 10.0 * i as f64) * h, (18.0 + 10.0 * j as f64) * h],
+                r,
+                2600.0,
+                false,
+            );
+        }
+    }
+    let mut coupling = Coupling::new(units, [0.0, 0.0], ratio, fixed.clone(), 1, nx, ny);
+    let whole = |g: &Grains| {
+        let mut m = fixed.clone();
+        for k in 0..g.len() {
+            let (c, r) = ([g.pos[k][0] / h, g.pos[k][1] / h], ratio * g.radius[k] / h);
+            for y in 0..ny {
+                for x in 0..nx {
+                    let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                    if dx * dx + dy * dy < r * r {
+                        m[y * nx + x] = 1 + k as u32;
+                    }
+                }
+            }
+        }
+        m
+    };
+    let home = g.pos.clone();
+    for step in 0..200 {
+        coupling.map_grains(&mut fluid, &g).unwrap();
+        assert!(
+            fluid.solid_map() == whole(&g).as_slice(),
+            "map at remap {step}"
+        );
+        fluid.step();
+        for k in 0..g.len() {
+            if k % 3 == 0 {
+                continue;
+            }
+            // A random walk kept within 2.5 h of home, so the disks (r_h ≤ 3.2 h, 10 h
+            // apart) never overlap.
+            let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let s: f64 = rng.random_range(0.0..0.6) * h;
+            let p = [g.pos[k][0] + s * a.cos(), g.pos[k][1] + s * a.sin()];
+            let off = [(p[0] - home[k][0]) / h, (p[1] - home[k][1]) / h];
+            if off[0].hypot(off[1]) < 2.5 {
+                g.pos[k] = p;
+            }
+        }
+    }
 }

@@ -210,3 +210,49 @@ fn fused_double_steps_equal_single_steps_bitwise() {
         }
     }
 }
+
+/// Spans run through solid gaps (`set_span_gap_max`, used for dense granular assemblies):
+/// the solid nodes are updated too, but nothing they compute reaches a fluid node, so every
+/// fluid population and every force is bit-identical to the run whose spans hold fluid
+/// nodes only, for every boundary kind and 1 to 3 threads (`run` takes single steps then).
+#[test]
+fn solid_gaps_in_spans_change_nothing() {
+    for (name, cfg) in configs() {
+        let mut exact = Solver::<f64>::new(cfg.clone()).unwrap();
+        exact.initialize(initial);
+        exact.run_unfused(43);
+        for threads in 1..=3 {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let merged = pool.install(|| {
+                let mut s = Solver::<f64>::new(cfg.clone()).unwrap();
+                s.set_span_gap_max(erosim::lbm::DENSE_SPAN_GAP_MAX).unwrap();
+                assert!(s.kernel_nodes() > s.fluid_nodes(), "{name}: gaps merged");
+                s.initialize(initial);
+                s.run(43);
+                s
+            });
+            let g = exact.grid();
+            for y in 0..g.ny {
+                for x in 0..g.nx {
+                    if exact.is_fluid(x, y) {
+                        assert_eq!(
+                            exact.populations(x, y),
+                            merged.populations(x, y),
+                            "{name}, {threads} threads, node ({x}, {y})"
+                        );
+                    }
+                }
+            }
+            for k in 0..exact.n_obstacles() {
+                assert_eq!(
+                    exact.obstacle_force(k),
+                    merged.obstacle_force(k),
+                    "{name}: force on {k}"
+                );
+            }
+        }
+    }
+}

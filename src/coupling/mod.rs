@@ -9,14 +9,30 @@
 //! (`map_grains`), stream and collide, hand the hydrodynamic force and torque to the grains
 //! (`transfer_forces`), then the DEM substeps with that force held constant.
 //!
-//! The solid map is rebuilt over the whole lattice at every step (simple, O(nodes)); only
-//! the grains' bounding boxes change, which a later optimisation can exploit.
+//! The remap is local: only the grains that moved since the last remap are unstamped from
+//! their old bounding box and stamped into their new one, and only the nodes whose owner
+//! changed reach the solver, which rebuilds the links of those rows only; its cost is
+//! proportional to the moving grains' area, not to the lattice. When the number of grains
+//! changes (a grain eroded away), owners are renumbered and the map is rebuilt whole.
+//! Where two grains' hydrodynamic disks overlap, a node keeps the owner that covered it
+//! first (with `hydrodynamic_radius_ratio` < 1 the disks of grains in contact never
+//! overlap; at 1 the overlap is a fraction of a node).
 
 use crate::dem::{Dem, Grains};
 use crate::lbm::{Real, Solver, SolverError, FLUID};
 use crate::units::Units;
 
-/// The coupling's fixed data.
+/// Where a grain was stamped in the solid map: its lattice centre and hydrodynamic radius,
+/// and the node box that holds its nodes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Stamp {
+    center: [f64; 2],
+    radius: f64,
+    x: (usize, usize),
+    y: (usize, usize),
+}
+
+/// The coupling's data: the fixed obstacles' map, and where each grain was last stamped.
 #[derive(Clone, Debug)]
 pub struct Coupling {
     pub units: Units,
@@ -29,9 +45,58 @@ pub struct Coupling {
     pub n_fixed: usize,
     pub nx: usize,
     pub ny: usize,
+    /// Per grain (in the order of `Grains`), where it was last stamped; empty before the
+    /// first remap.
+    stamps: Vec<Stamp>,
+    /// The solid map as last given to the solver (fixed obstacles and grains).
+    map: Vec<u32>,
+    /// Scratch: nodes already recorded in this remap's change list.
+    seen: Vec<bool>,
 }
 
 impl Coupling {
+    /// A coupling over an `nx` × `ny` lattice whose fixed obstacles are `fixed_solid`
+    /// (owners 0..`n_fixed`); the grains are stamped at the first remap.
+    pub fn new(
+        units: Units,
+        first_node_m: [f64; 2],
+        radius_ratio: f64,
+        fixed_solid: Vec<u32>,
+        n_fixed: usize,
+        nx: usize,
+        ny: usize,
+    ) -> Self {
+        Coupling {
+            units,
+            first_node_m,
+            radius_ratio,
+            fixed_solid,
+            n_fixed,
+            nx,
+            ny,
+            stamps: Vec::new(),
+            map: Vec::new(),
+            seen: vec![false; nx * ny],
+        }
+    }
+
+    /// Where grain `k` at lattice centre `c` with hydrodynamic radius `r` (lattice units)
+    /// is stamped.
+    fn stamp(&self, c: [f64; 2], r: f64) -> Stamp {
+        Stamp {
+            center: c,
+            radius: r,
+            x: (
+                (c[0] - r).floor().max(0.0) as usize,
+                ((c[0] + r).ceil().max(0.0) as usize).min(self.nx - 1),
+            ),
+            y: (
+                (c[1] - r).floor().max(0.0) as usize,
+                ((c[1] + r).ceil().max(0.0) as usize).min(self.ny - 1),
+            ),
+        }
+    }
+
     /// Lattice coordinates of an SI point (node (x, y) is at (x, y)).
     fn to_lattice(&self, p: [f64; 2]) -> [f64; 2] {
         [
@@ -41,35 +106,69 @@ impl Coupling {
     }
 
     /// Stage "remap": grain k owns the nodes strictly inside its hydrodynamic radius (owner
-    /// n_fixed + k); moves the fluid's obstacles accordingly. Returns the momentum (lattice
-    /// units) each owner gained from covered and uncovered nodes.
+    /// n_fixed + k); moves the fluid's obstacles accordingly (see the module notes for the
+    /// local update). Returns the momentum (lattice units) each owner gained from covered
+    /// and uncovered nodes.
     pub fn map_grains<T: Real>(
-        &self,
+        &mut self,
         fluid: &mut Solver<T>,
         grains: &Grains,
     ) -> Result<Vec<[f64; 2]>, SolverError> {
-        let mut solid = self.fixed_solid.clone();
         let h = self.units.h;
         let centers: Vec<[f64; 2]> = grains.pos.iter().map(|&p| self.to_lattice(p)).collect();
-        for (k, c) in centers.iter().enumerate() {
-            let r = self.radius_ratio * grains.radius[k] / h;
-            let (x0, x1) = (
-                (c[0] - r).floor().max(0.0) as usize,
-                ((c[0] + r).ceil().max(0.0) as usize).min(self.nx - 1),
-            );
-            let (y0, y1) = (
-                (c[1] - r).floor().max(0.0) as usize,
-                ((c[1] + r).ceil().max(0.0) as usize).min(self.ny - 1),
-            );
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
-                    if dx * dx + dy * dy < r * r && solid[y * self.nx + x] == FLUID {
-                        solid[y * self.nx + x] = (self.n_fixed + k) as u32;
+        let stamps: Vec<Stamp> = centers
+            .iter()
+            .zip(&grains.radius)
+            .map(|(&c, &r)| self.stamp(c, self.radius_ratio * r / h))
+            .collect();
+        let full = self.stamps.len() != grains.len();
+        let mut map = if full {
+            self.fixed_solid.clone()
+        } else {
+            std::mem::take(&mut self.map)
+        };
+        let owner = |k: usize| (self.n_fixed + k) as u32;
+        // Nodes touched, each once, with its owner before the remap (for the change list).
+        let mut touched: Vec<(u32, u32)> = Vec::new();
+        let seen = &mut self.seen;
+        let mut touch = |j: usize, before: u32| {
+            if !seen[j] {
+                seen[j] = true;
+                touched.push((j as u32, before));
+            }
+        };
+        let moved: Vec<usize> = (0..grains.len())
+            .filter(|&k| full || self.stamps[k] != stamps[k])
+            .collect();
+        if !full {
+            for &k in &moved {
+                let s = self.stamps[k];
+                for y in s.y.0..=s.y.1 {
+                    for x in s.x.0..=s.x.1 {
+                        let j = y * self.nx + x;
+                        if map[j] == owner(k) {
+                            touch(j, map[j]);
+                            map[j] = self.fixed_solid[j];
+                        }
                     }
                 }
             }
         }
+        for &k in &moved {
+            let s = stamps[k];
+            let (c, r) = (s.center, s.radius);
+            for y in s.y.0..=s.y.1 {
+                for x in s.x.0..=s.x.1 {
+                    let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                    let j = y * self.nx + x;
+                    if dx * dx + dy * dy < r * r && map[j] == FLUID {
+                        touch(j, map[j]);
+                        map[j] = owner(k);
+                    }
+                }
+            }
+        }
+        self.stamps = stamps;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
         let vel: Vec<[f64; 2]> = grains
             .vel
@@ -86,7 +185,28 @@ impl Coupling {
             let (c, v, w) = (centers[k], vel[k], omega[k]);
             [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
         };
-        let impulse = fluid.update_obstacles(solid, n_fixed + grains.len(), surface)?;
+        let impulse = if full {
+            fluid.update_obstacles(map.clone(), n_fixed + grains.len(), surface)
+        } else {
+            let changes: Vec<(u32, u32)> = touched
+                .iter()
+                .filter(|&&(j, before)| map[j as usize] != before)
+                .map(|&(j, _)| (j, map[j as usize]))
+                .collect();
+            fluid.update_obstacle_nodes(&changes, n_fixed + grains.len(), surface)
+        };
+        for &(j, _) in &touched {
+            self.seen[j as usize] = false;
+        }
+        self.map = map;
+        let impulse = match impulse {
+            Ok(i) => i,
+            Err(e) => {
+                // The solver kept its old map: forget the stamps so the next remap is whole.
+                self.stamps.clear();
+                return Err(e);
+            }
+        };
         let mut all_centers = vec![[0.0; 2]; n_fixed];
         all_centers.extend_from_slice(&centers);
         fluid.set_obstacle_centers(all_centers);

@@ -12,4 +12,4 @@ pub mod solver;
 pub use boundary::{Side, SideCondition, Sides};
 pub use collide::Collision;
 pub use real::Real;
-pub use solver::{Kernel, Solver, SolverConfig, SolverError, FLUID};
+pub use solver::{Kernel, Solver, SolverConfig, SolverError, DENSE_SPAN_GAP_MAX, FLUID};

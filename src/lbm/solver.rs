@@ -115,6 +115,10 @@ pub enum SolverError {
     TooSmall(usize, usize),
     #[error("solid map has {0} entries, expected nx·ny = {1}")]
     SolidLength(usize, usize),
+    #[error("node index {0} is outside the interior (nx·ny = {1})")]
+    NodeOutOfRange(usize, usize),
+    #[error("obstacle owner {0} is out of range: {1} owners")]
+    OwnerOutOfRange(u32, usize),
 }
 
 /// Classification of a node as seen from a fluid neighbour.
@@ -149,8 +153,11 @@ pub struct Solver<T: Real> {
     bounce: Vec<BounceLink>,
     periodic: Vec<PeriodicLink>,
     open: Vec<ZouHeNode>,
-    /// Runs of fluid nodes: (flat index of the first node, length), row by row.
+    /// Runs of nodes the kernel updates: (flat index of the first node, length), row by
+    /// row. A run covers fluid nodes and the solid gaps of at most `span_gap_max` nodes
+    /// between them (see [`Solver::set_span_gap_max`]).
     spans: Vec<(u32, u32)>,
+    span_gap_max: u32,
     /// Per-row ranges of spans and links (for the fused double step).
     rows: RowIndex,
     /// Momentum exchanged in the last step, per owner: obstacles, then the four sides.
@@ -214,6 +221,7 @@ impl<T: Real> Solver<T> {
             periodic: Vec::new(),
             open: Vec::new(),
             spans: Vec::new(),
+            span_gap_max: 0,
             rows: RowIndex::default(),
             forces: vec![[0.0; 2]; n_obstacles + 4],
             torques: vec![0.0; n_obstacles],
@@ -265,8 +273,26 @@ impl<T: Real> Solver<T> {
     pub fn open_nodes(&self) -> &[ZouHeNode] {
         &self.open
     }
-    /// Number of fluid nodes updated per step.
+    /// Lets the kernel's spans run through solid gaps of up to `n` nodes (0: spans hold
+    /// fluid nodes only, the default). The kernel then updates those solid nodes too, which
+    /// is harmless in single steps: in either AA parity every node reads and writes only its
+    /// own nine storage cells, so what a solid node computes is never read by a fluid node
+    /// (the boundary links overwrite, after the kernel, the cells fluid nodes read from
+    /// solid neighbours). It is not harmless in the fused double step, whose row wavefront
+    /// runs the odd step of row y − 1 before the links of row y read the even step's
+    /// outgoing populations, some of which lie in the odd-step cells of solid nodes of row
+    /// y − 1: with `n` > 0, [`Self::run`] takes single steps.
+    pub fn set_span_gap_max(&mut self, n: u32) -> Result<(), SolverError> {
+        self.span_gap_max = n;
+        self.build_links()
+    }
+    /// Fluid nodes of the lattice.
     pub fn fluid_nodes(&self) -> usize {
+        self.solid.iter().filter(|&&o| o == FLUID).count()
+    }
+    /// Nodes the kernel updates per step: the fluid nodes and the short solid gaps merged
+    /// into their spans.
+    pub fn kernel_nodes(&self) -> usize {
         self.spans.iter().map(|s| s.1 as usize).sum()
     }
     /// Storage of the populations, bytes.
@@ -365,13 +391,20 @@ impl<T: Real> Solver<T> {
     ) {
         let g = self.grid;
         let y = y as isize;
+        let first_span = spans.len();
         let mut run_start: Option<isize> = None;
         for x in 0..=g.nx as isize {
             let fluid = x < g.nx as isize && self.solid[y as usize * g.nx + x as usize] == FLUID;
             match (fluid, run_start) {
                 (true, None) => run_start = Some(x),
                 (false, Some(x0)) => {
-                    spans.push((g.idx(x0, y) as u32, (x - x0) as u32));
+                    push_span(
+                        spans,
+                        first_span,
+                        g.idx(x0, y) as u32,
+                        (x - x0) as u32,
+                        self.span_gap_max,
+                    );
                     run_start = None;
                 }
                 _ => {}
@@ -522,30 +555,90 @@ impl<T: Real> Solver<T> {
         if solid.len() != g.interior_len() {
             return Err(SolverError::SolidLength(solid.len(), g.interior_len()));
         }
+        let changes: Vec<(u32, u32)> = solid
+            .iter()
+            .zip(&self.solid)
+            .enumerate()
+            .filter(|(_, (new, old))| new != old)
+            .map(|(k, (&new, _))| (k as u32, new))
+            .collect();
+        self.update_obstacle_nodes(&changes, n_owners, velocity)
+    }
+
+    /// As [`Self::update_obstacles`], given only the nodes whose owner changes: `changes`
+    /// lists (interior node index y·nx + x, new owner or [`FLUID`]), each node once. The
+    /// cost is proportional to the changes and the links, not to the lattice.
+    pub fn update_obstacle_nodes(
+        &mut self,
+        changes: &[(u32, u32)],
+        n_owners: usize,
+        velocity: impl Fn(u32, [f64; 2]) -> [f64; 2],
+    ) -> Result<Vec<[f64; 2]>, SolverError> {
+        let g = self.grid;
+        // Checks first, so that an error leaves the solver as it was.
+        for &(k, new) in changes {
+            let k = k as usize;
+            if k >= g.interior_len() {
+                return Err(SolverError::NodeOutOfRange(k, g.interior_len()));
+            }
+            if new != FLUID && new as usize >= n_owners {
+                return Err(SolverError::OwnerOutOfRange(new, n_owners));
+            }
+            let (x, y) = (k % g.nx, k / g.nx);
+            if new != FLUID {
+                let side = [
+                    (x == 0, Side::Left),
+                    (x == g.nx - 1, Side::Right),
+                    (y == 0, Side::Bottom),
+                    (y == g.ny - 1, Side::Top),
+                ]
+                .into_iter()
+                .find(|&(on, side)| on && self.sides.get(side).is_open());
+                if let Some((_, side)) = side {
+                    return Err(SolverError::SolidOnOpenSide(
+                        side.name(),
+                        if side.is_x() { y } else { x },
+                    ));
+                }
+            }
+        }
         let mut impulse = vec![[0.0; 2]; n_owners];
         // Covered nodes: their momentum goes to the new owner.
-        for k in 0..solid.len() {
-            if self.solid[k] == FLUID && solid[k] != FLUID {
+        for &(k, new) in changes {
+            let k = k as usize;
+            if self.solid[k] == FLUID && new != FLUID {
                 let m = self.moments(k % g.nx, k / g.nx);
-                let o = &mut impulse[solid[k] as usize];
+                let o = &mut impulse[new as usize];
                 o[0] += m.rho * m.u[0];
                 o[1] += m.rho * m.u[1];
             }
         }
-        let old = std::mem::replace(&mut self.solid, solid);
+        let old: Vec<u32> = changes
+            .iter()
+            .map(|&(k, _)| self.solid[k as usize])
+            .collect();
+        for &(k, new) in changes {
+            self.solid[k as usize] = new;
+        }
         // Uncovered nodes: equilibrium at the surface velocity, density of the neighbours
         // that were fluid before and after.
-        for k in 0..old.len() {
-            if old[k] == FLUID || self.solid[k] != FLUID {
+        let uncovered: std::collections::HashSet<u32> = changes
+            .iter()
+            .zip(&old)
+            .filter(|((_, new), &was)| *new == FLUID && was != FLUID)
+            .map(|(&(k, _), _)| k)
+            .collect();
+        for (&(k, new), &was) in changes.iter().zip(&old) {
+            if new != FLUID || was == FLUID {
                 continue;
             }
-            let (x, y) = (k % g.nx, k / g.nx);
+            let (x, y) = (k as usize % g.nx, k as usize / g.nx);
             let (mut sum, mut count) = (0.0, 0);
             for c in C.iter().skip(1) {
                 let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
                 if g.is_interior(nx_, ny_) {
                     let j = ny_ as usize * g.nx + nx_ as usize;
-                    if old[j] == FLUID && self.solid[j] == FLUID {
+                    if self.solid[j] == FLUID && !uncovered.contains(&(j as u32)) {
                         sum += self
                             .populations(nx_ as usize, ny_ as usize)
                             .iter()
@@ -555,14 +648,14 @@ impl<T: Real> Solver<T> {
                 }
             }
             let rho = if count > 0 { sum / count as f64 } else { 1.0 };
-            let u = velocity(old[k], [x as f64, y as f64]);
+            let u = velocity(was, [x as f64, y as f64]);
             let u_raw = [
                 u[0] - 0.5 * self.body_force[0] / rho,
                 u[1] - 0.5 * self.body_force[1] / rho,
             ];
             self.set_populations(x, y, &equilibrium_shifted(rho, u_raw));
-            if (old[k] as usize) < n_owners {
-                let o = &mut impulse[old[k] as usize];
+            if (was as usize) < n_owners {
+                let o = &mut impulse[was as usize];
                 o[0] -= rho * u[0];
                 o[1] -= rho * u[1];
             }
@@ -570,32 +663,10 @@ impl<T: Real> Solver<T> {
         // Rows whose spans or links can change: those of changed nodes and their neighbours
         // (wrapped, for periodic images).
         let mut affected = vec![false; g.ny];
-        for k in 0..old.len() {
-            if old[k] != self.solid[k] {
-                let (x, y) = (k % g.nx, k / g.nx);
-                let on_open = (x == 0 && self.sides.get(Side::Left).is_open())
-                    || (x == g.nx - 1 && self.sides.get(Side::Right).is_open())
-                    || (y == 0 && self.sides.get(Side::Bottom).is_open())
-                    || (y == g.ny - 1 && self.sides.get(Side::Top).is_open());
-                if on_open && self.solid[k] != FLUID {
-                    let side = if x == 0 {
-                        Side::Left
-                    } else if x == g.nx - 1 {
-                        Side::Right
-                    } else if y == 0 {
-                        Side::Bottom
-                    } else {
-                        Side::Top
-                    };
-                    self.solid = old;
-                    return Err(SolverError::SolidOnOpenSide(
-                        side.name(),
-                        if side.is_x() { y } else { x },
-                    ));
-                }
-                for dy in [-1isize, 0, 1] {
-                    affected[(y as isize + dy).rem_euclid(g.ny as isize) as usize] = true;
-                }
+        for &(k, _) in changes {
+            let y = k as usize / g.nx;
+            for dy in [-1isize, 0, 1] {
+                affected[(y as isize + dy).rem_euclid(g.ny as isize) as usize] = true;
             }
         }
         // Wall links are numbered after the obstacles: a new obstacle count renumbers them
@@ -606,7 +677,7 @@ impl<T: Real> Solver<T> {
         self.torques = vec![0.0; n_owners];
         if count_changed {
             self.build_links()?;
-        } else {
+        } else if !changes.is_empty() {
             self.rebuild_rows(&affected);
         }
         for link in self.bounce.iter_mut() {
@@ -667,12 +738,17 @@ impl<T: Real> Solver<T> {
         self.steps += 1;
     }
 
-    /// Runs `n` steps. With the AA kernel, pairs of steps are fused into one sweep over
-    /// memory (`double_step_aa`); the results are bit-identical to `n` single steps.
+    /// Runs `n` steps. With the AA kernel (and no solid gaps in the spans), pairs of steps
+    /// are fused into one sweep over memory (`double_step_aa`); the results are
+    /// bit-identical to `n` single steps.
     pub fn run(&mut self, n: u64) {
         let mut left = n;
         while left > 0 {
-            if left >= 2 && self.kernel == Kernel::AaPattern && self.layout == Layout::AaNextEven {
+            if left >= 2
+                && self.kernel == Kernel::AaPattern
+                && self.layout == Layout::AaNextEven
+                && self.span_gap_max == 0
+            {
                 self.double_step_aa();
                 left -= 2;
             } else {
@@ -1122,6 +1198,25 @@ pub fn reference_collision(f: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> [
         let (sp, sm) = (0.5 * (src[i] + src[j]), 0.5 * (src[i] - src[j]));
         f[i] - wp * (fp - ep) - wm * (fm - em) + (1.0 - 0.5 * wp) * sp + (1.0 - 0.5 * wm) * sm
     })
+}
+
+/// A good [`Solver::set_span_gap_max`] for dense granular assemblies: a dense assembly cuts
+/// every row into many short spans, and starting a span costs more than updating a few
+/// extra nodes with the vector kernel (`erosim bench coupled`: 2025 grains of 8 h, 43 %
+/// solid, fluid stage 2.3× faster with 16 than without merging; 4–1000 all within 10 %).
+pub const DENSE_SPAN_GAP_MAX: u32 = 16;
+
+/// Appends the span (start, len) to the spans of the current row (those from `first`),
+/// merging it with the previous one when the solid gap between them is short.
+fn push_span(spans: &mut Vec<(u32, u32)>, first: usize, start: u32, len: u32, gap_max: u32) {
+    if spans.len() > first {
+        let last = spans.last_mut().expect("non-empty");
+        if start - (last.0 + last.1) <= gap_max {
+            last.1 = start + len - last.0;
+            return;
+        }
+    }
+    spans.push((start, len));
 }
 
 fn validate_sides(sides: &Sides, nx: usize, ny: usize) -> Result<(), SolverError> {

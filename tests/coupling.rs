@@ -144,7 +144,7 @@ fn local_remap_equals_whole_rebuild() {
             "map at remap {step}"
         );
         fluid.step();
-        for k in 0..g.len() {
+        for (k, home) in home.iter().enumerate() {
             if k % 3 == 0 {
                 continue;
             }
@@ -153,7 +153,7 @@ fn local_remap_equals_whole_rebuild() {
             let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let s: f64 = rng.random_range(0.0..0.6) * h;
             let p = [g.pos[k][0] + s * a.cos(), g.pos[k][1] + s * a.sin()];
-            let off = [(p[0] - home[k][0]) / h, (p[1] - home[k][1]) / h];
+            let off = [(p[0] - home[0]) / h, (p[1] - home[1]) / h];
             if off[0].hypot(off[1]) < 2.5 {
                 g.pos[k] = p;
             }

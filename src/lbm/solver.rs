@@ -164,6 +164,9 @@ pub struct Solver<T: Real> {
     forces: Vec<[f64; 2]>,
     /// Torque of the last step on each obstacle about its centre (when centres are set).
     torques: Vec<f64>,
+    /// Excess mass Σ(ρ − 1) (lattice units) taken out of the fluid by covered nodes and not
+    /// yet given back by refilled ones (see `update_obstacle_nodes`).
+    refill_debt: f64,
     /// Centres of the obstacles (lattice coordinates), for the torques.
     centers: Vec<[f64; 2]>,
     /// Ramp of the open-boundary targets.
@@ -225,6 +228,7 @@ impl<T: Real> Solver<T> {
             rows: RowIndex::default(),
             forces: vec![[0.0; 2]; n_obstacles + 4],
             torques: vec![0.0; n_obstacles],
+            refill_debt: 0.0,
             centers: Vec::new(),
             ramp: OpenRamp::FULL,
             steps: 0,
@@ -294,6 +298,11 @@ impl<T: Real> Solver<T> {
     /// into their spans.
     pub fn kernel_nodes(&self) -> usize {
         self.spans.iter().map(|s| s.1 as usize).sum()
+    }
+    /// Excess mass Σ(ρ − 1) (lattice units) the moving obstacles took out of the fluid by
+    /// covering nodes and have not yet given back by refilling (see `update_obstacle_nodes`).
+    pub fn refill_debt(&self) -> f64 {
+        self.refill_debt
     }
     /// Storage of the populations, bytes.
     pub fn memory_bytes(&self) -> usize {
@@ -603,11 +612,12 @@ impl<T: Real> Solver<T> {
             }
         }
         let mut impulse = vec![[0.0; 2]; n_owners];
-        // Covered nodes: their momentum goes to the new owner.
+        // Covered nodes: their momentum goes to the new owner, their mass to the debt.
         for &(k, new) in changes {
             let k = k as usize;
             if self.solid[k] == FLUID && new != FLUID {
                 let m = self.moments(k % g.nx, k / g.nx);
+                self.refill_debt += m.rho - 1.0;
                 let o = &mut impulse[new as usize];
                 o[0] += m.rho * m.u[0];
                 o[1] += m.rho * m.u[1];
@@ -628,6 +638,18 @@ impl<T: Real> Solver<T> {
             .filter(|((_, new), &was)| *new == FLUID && was != FLUID)
             .map(|(&(k, _), _)| k)
             .collect();
+        // Mass conservation: a grain covers nodes where the fluid is compressed (ahead of
+        // it) and uncovers nodes where it is expanded (behind it), so refilling at the
+        // neighbours' density alone loses mass steadily (measured: 1e-3 of the mean density
+        // in 4000 steps of 64 stirred grains). The excess mass Σ(ρ − 1) covered and not yet
+        // given back is shared among this remap's refilled nodes, at most 1e-3 each; the rest
+        // waits for the next remaps. (Excess, not total, mass: the node count a staircase
+        // disk covers varies as it moves, and that volume change is the disk's.)
+        let share = if uncovered.is_empty() {
+            0.0
+        } else {
+            (self.refill_debt / uncovered.len() as f64).clamp(-1e-3, 1e-3)
+        };
         for (&(k, new), &was) in changes.iter().zip(&old) {
             if new != FLUID || was == FLUID {
                 continue;
@@ -647,7 +669,8 @@ impl<T: Real> Solver<T> {
                     }
                 }
             }
-            let rho = if count > 0 { sum / count as f64 } else { 1.0 };
+            let rho = if count > 0 { sum / count as f64 } else { 1.0 } + share;
+            self.refill_debt -= rho - 1.0;
             let u = velocity(was, [x as f64, y as f64]);
             let u_raw = [
                 u[0] - 0.5 * self.body_force[0] / rho,

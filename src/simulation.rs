@@ -82,7 +82,7 @@ impl<T: Real> Simulation<T> {
         let n = self.substeps();
         match (&mut self.grains, &mut self.coupling) {
             (Some(dem), Some(coupling)) => {
-                let impulse = coupling.map_grains(&mut self.fluid, &dem.grains)?;
+                let impulse = coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs())?;
                 self.fluid.step();
                 coupling.transfer_forces(&self.fluid, dem, &impulse);
                 dem.run(n);

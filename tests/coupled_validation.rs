@@ -1,6 +1,7 @@
 //! The coupled grain–fluid method against published results: a disk settling under gravity
-//! in a channel (Faxén's low-Reynolds-number drag), and the fluid mass over a run with many
-//! moving grains.
+//! in a channel (Faxén's low-Reynolds-number drag), the fluid mass over a run with many
+//! moving grains, no water path between touching grains, lubrication between approaching
+//! grains.
 
 use erosim::coupling::Coupling;
 use erosim::dem::{ContactLaw, Dem, Grains, Wall};
@@ -87,7 +88,9 @@ fn settling_disk_reaches_faxen_terminal_velocity() {
     let mut history = Vec::new();
     let steps = 40_000;
     for _ in 0..steps {
-        let impulse = coupling.map_grains(&mut fluid, &dem.grains).unwrap();
+        let impulse = coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
         dem.step();
@@ -192,12 +195,16 @@ fn fluid_mass_stays_bounded_with_many_moving_grains() {
     let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 0.8, vec![FLUID; n * n], 0, n, n);
     let mean_density = |f: &Solver<f64>| f.total_mass() / f.fluid_nodes() as f64;
     let excess = |f: &Solver<f64>| f.total_mass() - f.fluid_nodes() as f64 + f.refill_debt();
-    coupling.map_grains(&mut fluid, &dem.grains).unwrap();
+    coupling
+        .map_grains(&mut fluid, &dem.grains, dem.pairs())
+        .unwrap();
     let (rho0, excess0) = (mean_density(&fluid), excess(&fluid));
     let (mut worst, mut worst_excess): (f64, f64) = (0.0, 0.0);
     let start = dem.grains.pos.clone();
     for step in 0..4000 {
-        let impulse = coupling.map_grains(&mut fluid, &dem.grains).unwrap();
+        let impulse = coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
         dem.run(substeps);
@@ -228,4 +235,153 @@ fn fluid_mass_stays_bounded_with_many_moving_grains() {
         "excess mass + ledger changes by {worst_excess:e}"
     );
     assert!(worst < 1e-4, "mean fluid density drifts by {worst:e}");
+}
+
+/// Nodes reachable from `start` through fluid nodes along D2Q9 links (the paths water can
+/// take), on an `nx` × `ny` map without periodic wrap.
+fn reachable(solid: &[u32], nx: usize, ny: usize, start: (usize, usize)) -> Vec<bool> {
+    let mut seen = vec![false; nx * ny];
+    let mut stack = vec![start];
+    seen[start.1 * nx + start.0] = true;
+    while let Some((x, y)) = stack.pop() {
+        for c in erosim::lbm::lattice::C.iter().skip(1) {
+            let (a, b) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
+            if a < 0 || b < 0 || a >= nx as isize || b >= ny as isize {
+                continue;
+            }
+            let j = b as usize * nx + a as usize;
+            if !seen[j] && solid[j] == FLUID {
+                seen[j] = true;
+                stack.push((a as usize, b as usize));
+            }
+        }
+    }
+    seen
+}
+
+/// Does water get out of a ring of 12 touching grains (r = 6 h, r_h = `ratio` r) centred at
+/// (40 + dx, 40 + dy) h and turned by `turn`? Flood fill from the centre through D2Q9 links.
+fn ring_leaks(ratio: f64, bridges: bool, dx: f64, dy: f64, turn: f64) -> bool {
+    let u = units();
+    let h = u.h;
+    let n = 80usize;
+    let (k, r) = (12usize, 6.0 * h);
+    // Neighbours overlap by 1e-9 r, so that the DEM sees them in contact.
+    let ring = r * (1.0 - 1e-9) / (std::f64::consts::PI / k as f64).sin();
+    let c = [(40.0 + dx) * h, (40.0 + dy) * h];
+    let mut g = Grains::new();
+    for i in 0..k {
+        let a = turn + std::f64::consts::TAU * i as f64 / k as f64;
+        g.push(
+            [c[0] + ring * a.cos(), c[1] + ring * a.sin()],
+            r,
+            2600.0,
+            true,
+        );
+    }
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
+    dem.step(); // finds the pairs (the grains are fixed)
+    let mut fluid = closed_box(n, n);
+    let mut coupling = Coupling::new(u, [0.0, 0.0], ratio, vec![FLUID; n * n], 0, n, n);
+    let pairs = if bridges { dem.pairs() } else { &[] };
+    coupling.map_grains(&mut fluid, &dem.grains, pairs).unwrap();
+    let start = ((c[0] / h).round() as usize, (c[1] / h).round() as usize);
+    let seen = reachable(fluid.solid_map(), n, n, start);
+    seen[0] // the box corner, outside the ring
+}
+
+/// Two grains in contact with r_h = r close the pore between them (the paper's remark that
+/// 2D touching disks leave no path for water): over 5 × 5 sub-node offsets and 6 turns of a
+/// ring of 12 touching grains (contacts at every angle and alignment to the lattice), no
+/// water path leads out of the ring. Without the contact bridges some configuration leaks
+/// (a node exactly at distance r from both centres belongs to neither disk), and with
+/// r_h = 0.7 r the pores are open (at 6 h per radius, 0.9 r still closes them).
+#[test]
+fn touching_grains_leave_no_path_for_water() {
+    let mut leaks_without_bridges = 0;
+    let mut cases = 0;
+    for i in 0..5 {
+        for j in 0..5 {
+            for t in 0..6 {
+                let (dx, dy, turn) = (0.2 * i as f64, 0.2 * j as f64, 0.1 * t as f64);
+                assert!(
+                    !ring_leaks(1.0, true, dx, dy, turn),
+                    "water leaks out of the ring at offset ({dx}, {dy}), turn {turn}"
+                );
+                leaks_without_bridges += ring_leaks(1.0, false, dx, dy, turn) as usize;
+                cases += 1;
+            }
+        }
+    }
+    eprintln!("ring of touching grains: {leaks_without_bridges} of {cases} configurations leak without bridges, none with");
+    assert!(
+        leaks_without_bridges > 0,
+        "the test sees leaks when there are some"
+    );
+    assert!(
+        ring_leaks(0.7, true, 0.0, 0.0, 0.0),
+        "r_h = 0.7 r opens the pores"
+    );
+}
+
+/// Lubrication, qualitatively (as the issue asks): a grain driven at constant velocity
+/// U = 0.002 (lattice units, Re = 0.1) towards a fixed one (both r = 8 h) in a closed box.
+/// The resistance must rise as the gap δ closes, each band of gaps above the last; theory for
+/// two cylinders gives F ∝ μU (r/δ)^{3/2} once δ ≪ r (e.g. Jeffrey & Onishi 1981), which a
+/// lattice with δ of a few h only starts to follow: we require F(δ ≈ 1 h) > 3 F(δ ≈ 14 h)
+/// and print the apparent exponent between δ ≈ 4 h and 1 h (measured: ratio 11.9, exponent
+/// 1.25 against the asymptotic 1.5).
+#[test]
+fn resistance_rises_as_two_grains_approach() {
+    let u = units();
+    let h = u.h;
+    let (nx, ny) = (160usize, 100usize);
+    let r = 8.0 * h;
+    let speed = 0.002 * h / u.dt;
+    let mut g = Grains::new();
+    g.push([60.0 * h, 50.0 * h], r, 2600.0, true);
+    g.push([100.0 * h, 50.0 * h], r, 2600.0, true);
+    g.vel[1] = [-speed, 0.0];
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
+    dem.dt = u.dt;
+    let mut fluid = closed_box(nx, ny);
+    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, vec![FLUID; nx * ny], 0, nx, ny);
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    loop {
+        let gap = (dem.grains.pos[1][0] - dem.grains.pos[0][0] - 2.0 * r) / h;
+        if gap < 0.5 {
+            break;
+        }
+        let impulse = coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .unwrap();
+        fluid.step();
+        coupling.transfer_forces(&fluid, &mut dem, &impulse);
+        // Resistance: the force opposing the motion (+x on the grain moving to −x).
+        samples.push((gap, dem.grains.ext_force[1][0]));
+        dem.step();
+    }
+    let band = |lo: f64, hi: f64| {
+        let v: Vec<f64> = samples
+            .iter()
+            .filter(|s| s.0 >= lo && s.0 < hi)
+            .map(|s| s.1)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let bands = [(12.0, 16.0), (6.0, 8.0), (3.5, 4.5), (1.8, 2.2), (0.8, 1.2)];
+    let forces: Vec<f64> = bands.iter().map(|&(lo, hi)| band(lo, hi)).collect();
+    let exponent = (forces[4] / forces[2]).ln() / 4f64.ln();
+    eprintln!(
+        "approaching grains: resistance per band of gaps {bands:?} h: {forces:?} N/m; \
+         F(1 h)/F(14 h) = {:.1}, apparent exponent between 4 h and 1 h: {exponent:.2}",
+        forces[4] / forces[0]
+    );
+    for k in 1..forces.len() {
+        assert!(
+            forces[k] > forces[k - 1],
+            "resistance rises as the gap closes: {forces:?}"
+        );
+    }
+    assert!(forces[4] > 3.0 * forces[0], "lubrication: {forces:?}");
 }

@@ -54,7 +54,9 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     // 1000 steps: the disk travels < 20 h and stays clear of the periodic edges (the grains
     // are not periodic).
     for step in 0..1000 {
-        let impulse = coupling.map_grains(&mut fluid, &dem.grains).unwrap();
+        let impulse = coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
         dem.step();
@@ -138,7 +140,7 @@ fn local_remap_equals_whole_rebuild() {
     };
     let home = g.pos.clone();
     for step in 0..200 {
-        coupling.map_grains(&mut fluid, &g).unwrap();
+        coupling.map_grains(&mut fluid, &g, &[]).unwrap();
         assert!(
             fluid.solid_map() == whole(&g).as_slice(),
             "map at remap {step}"

@@ -18,7 +18,7 @@
 //! first (with `hydrodynamic_radius_ratio` < 1 the disks of grains in contact never
 //! overlap; at 1 the overlap is a fraction of a node).
 
-use crate::dem::{Dem, Grains};
+use crate::dem::{Dem, Grains, Pair};
 use crate::lbm::{Real, Solver, SolverError, FLUID};
 use crate::units::Units;
 
@@ -52,7 +52,17 @@ pub struct Coupling {
     map: Vec<u32>,
     /// Scratch: nodes already recorded in this remap's change list.
     seen: Vec<bool>,
+    /// Contact bridges of the last remap: (node, owner).
+    bridges: Vec<(usize, u32)>,
 }
+
+/// Radius (lattice units) of the bridge filled around the contact point of two grains whose
+/// hydrodynamic disks touch or overlap: without it, a staircase leaves fluid nodes at the
+/// contact (a node exactly at distance r from both centres is in neither disk), and D2Q9
+/// links between such nodes let water through two touching grains. 1.5 covers the nodes
+/// around the contact point and the diagonal links between them (tested for contacts at,
+/// between and diagonal to lattice rows in `tests/coupled_validation.rs`).
+const BRIDGE_RADIUS: f64 = 1.5;
 
 impl Coupling {
     /// A coupling over an `nx` × `ny` lattice whose fixed obstacles are `fixed_solid`
@@ -77,6 +87,7 @@ impl Coupling {
             stamps: Vec::new(),
             map: Vec::new(),
             seen: vec![false; nx * ny],
+            bridges: Vec::new(),
         }
     }
 
@@ -109,10 +120,17 @@ impl Coupling {
     /// n_fixed + k); moves the fluid's obstacles accordingly (see the module notes for the
     /// local update). Returns the momentum (lattice units) each owner gained from covered
     /// and uncovered nodes.
+    ///
+    /// `pairs` are the DEM's candidate pairs: grains whose hydrodynamic disks touch or
+    /// overlap are joined by a bridge of solid nodes around their contact point (see
+    /// [`BRIDGE_RADIUS`]), so no water passes between grains in contact when
+    /// r_h = r; with r_h < r the disks of grains in contact never touch and no bridge is
+    /// made.
     pub fn map_grains<T: Real>(
         &mut self,
         fluid: &mut Solver<T>,
         grains: &Grains,
+        pairs: &[Pair],
     ) -> Result<Vec<[f64; 2]>, SolverError> {
         let h = self.units.h;
         let centers: Vec<[f64; 2]> = grains.pos.iter().map(|&p| self.to_lattice(p)).collect();
@@ -141,6 +159,12 @@ impl Coupling {
             .filter(|&k| full || self.stamps[k] != stamps[k])
             .collect();
         if !full {
+            for &(j, o) in &self.bridges {
+                if map[j] == o {
+                    touch(j, o);
+                    map[j] = self.fixed_solid[j];
+                }
+            }
             for &k in &moved {
                 let s = self.stamps[k];
                 for y in s.y.0..=s.y.1 {
@@ -168,6 +192,42 @@ impl Coupling {
                 }
             }
         }
+        let mut bridges = Vec::new();
+        for p in pairs.iter().filter(|p| !p.wall) {
+            let (a, b) = (stamps[p.a as usize], stamps[p.b as usize]);
+            let d = [b.center[0] - a.center[0], b.center[1] - a.center[1]];
+            let dist = d[0].hypot(d[1]);
+            if dist > a.radius + b.radius || dist == 0.0 {
+                continue;
+            }
+            let t = a.radius / (a.radius + b.radius);
+            let c = [a.center[0] + t * d[0], a.center[1] + t * d[1]];
+            let r = BRIDGE_RADIUS;
+            let (x0, x1) = ((c[0] - r).ceil().max(0.0) as usize, (c[0] + r).floor());
+            let (y0, y1) = ((c[1] - r).ceil().max(0.0) as usize, (c[1] + r).floor());
+            for y in y0..=(y1.max(0.0) as usize).min(self.ny - 1) {
+                for x in x0..=(x1.max(0.0) as usize).min(self.nx - 1) {
+                    let j = y * self.nx + x;
+                    let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                    if dx * dx + dy * dy > r * r || map[j] != FLUID {
+                        continue;
+                    }
+                    // The grain whose surface is nearer owns the node.
+                    let gap = |s: &Stamp| {
+                        (x as f64 - s.center[0]).hypot(y as f64 - s.center[1]) - s.radius
+                    };
+                    let o = if gap(&a) <= gap(&b) {
+                        owner(p.a as usize)
+                    } else {
+                        owner(p.b as usize)
+                    };
+                    touch(j, map[j]);
+                    map[j] = o;
+                    bridges.push((j, o));
+                }
+            }
+        }
+        self.bridges = bridges;
         self.stamps = stamps;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
         let vel: Vec<[f64; 2]> = grains

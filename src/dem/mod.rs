@@ -12,5 +12,5 @@ pub mod walls;
 
 pub use contact::{ContactLaw, ContactState};
 pub use grains::Grains;
-pub use system::{ContactCounts, Dem, Dissipation, DEFAULT_DT_FRACTION};
+pub use system::{ContactCounts, Dem, Dissipation, Pair, DEFAULT_DT_FRACTION};
 pub use walls::Wall;

@@ -115,8 +115,8 @@ pub struct Dem {
 }
 
 impl Dem {
-    /// A system with the time step set to `DEFAULT_DT_FRACTION` of the critical step and
-    /// a skin of a tenth of the smallest radius.
+    /// A system with the time step set to `DEFAULT_DT_FRACTION` of the critical step (0 when
+    /// every grain is fixed) and a skin of a tenth of the smallest radius.
     pub fn new(grains: Grains, walls: Vec<Wall>, law: ContactLaw) -> Self {
         let r_min = grains.radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let mut dem = Dem {
@@ -139,7 +139,14 @@ impl Dem {
             forces_valid: false,
             needs_rebuild: true,
         };
-        dem.dt = DEFAULT_DT_FRACTION * dem.critical_time_step();
+        // Without free grains there is no critical step: Δt = 0 until the caller sets one
+        // (an infinite step would send moving fixed grains to infinity).
+        let dt_c = dem.critical_time_step();
+        dem.dt = if dt_c.is_finite() {
+            DEFAULT_DT_FRACTION * dt_c
+        } else {
+            0.0
+        };
         dem
     }
 

@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::diagnostics;
 use crate::io::atomic::write_string_atomic;
-use crate::io::png::write_speed_png;
+use crate::io::png::{write_speed_png, GrainOverlay};
 use crate::io::time_series::CsvSeries;
 use crate::io::vtk::{collection_xml, write_fields_vti, write_grains_vtp};
 use crate::lbm::Real;
@@ -156,11 +156,16 @@ impl Outputs {
         }
         if png {
             let path = self.dir.join(format!("speed_{step:09}.png"));
+            let overlay = sim.grains.as_ref().map(|dem| GrainOverlay {
+                grains: &dem.grains,
+                first_node_m: r.derived.first_node_m,
+            });
             write_speed_png(
                 &path,
                 fields,
                 &r.units,
                 &format!("{} — t = {t:.3} s", self.title),
+                overlay,
             )?;
             self.files.push(path);
         }

@@ -54,6 +54,10 @@ pub struct Coupling {
     seen: Vec<bool>,
     /// Contact bridges of the last remap: (node, owner).
     bridges: Vec<(usize, u32)>,
+    /// Grain ids, positions (m) and angles (rad) at the last remap.
+    last: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
+    /// Velocities (m/s) and angular velocities (rad/s) the fluid saw at the last remap.
+    motion: (Vec<[f64; 2]>, Vec<f64>),
 }
 
 /// Radius (lattice units) of the bridge filled around the contact point of two grains whose
@@ -88,6 +92,8 @@ impl Coupling {
             map: Vec::new(),
             seen: vec![false; nx * ny],
             bridges: Vec::new(),
+            last: (Vec::new(), Vec::new(), Vec::new()),
+            motion: (Vec::new(), Vec::new()),
         }
     }
 
@@ -230,12 +236,14 @@ impl Coupling {
         self.bridges = bridges;
         self.stamps = stamps;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
-        let vel: Vec<[f64; 2]> = grains
-            .vel
+        let (v_si, w_si) = self.grain_motion(grains);
+        let vel: Vec<[f64; 2]> = v_si
             .iter()
             .map(|v| [v[0] * dt / h, v[1] * dt / h])
             .collect();
-        let omega: Vec<f64> = grains.omega.iter().map(|w| w * dt).collect();
+        let omega: Vec<f64> = w_si.iter().map(|w| w * dt).collect();
+        self.motion = (v_si, w_si);
+        self.last = (grains.id.clone(), grains.pos.clone(), grains.theta.clone());
         let surface = |owner: u32, p: [f64; 2]| {
             let o = owner as usize;
             if o < n_fixed {
@@ -271,6 +279,47 @@ impl Coupling {
         all_centers.extend_from_slice(&centers);
         fluid.set_obstacle_centers(all_centers);
         Ok(impulse)
+    }
+
+    /// The motion the fluid sees for each grain: its mean velocity and angular velocity over
+    /// the last fluid step, (X − X_prev)/Δt and (θ − θ_prev)/Δt, when the grains are the
+    /// same as at the last remap; their instantaneous velocities otherwise (first remap, a
+    /// grain removed). Why the mean: the work of the hydrodynamic force held over the DEM
+    /// substeps is F·ΔX = F·V̄ Δt, so the power I_G the fluid gives is the power the grains
+    /// receive; and the DEM substeps resolve bond vibrations much faster than a fluid step,
+    /// which the velocity sampled at the end of the substeps aliases. Measured on a bonded
+    /// assembly of 4.7 h grains under a 3 mm/s lid (151 substeps per step): with the
+    /// sampled velocity the run diverged at step 170, with the mean it does not diverge,
+    /// but the grains' rotation still grows until the bonds break near step 150; at 9.4 h
+    /// per grain the bonds break near step 400; at 17 h (the paper's resolution, 12
+    /// substeps) the assembly stays at rest over 3000 steps. Coarse grains under strong
+    /// bonds need a finer lattice (see docs/validation.md).
+    fn grain_motion(&self, grains: &Grains) -> (Vec<[f64; 2]>, Vec<f64>) {
+        let dt = self.units.dt;
+        if self.last.0 == grains.id {
+            let v = grains
+                .pos
+                .iter()
+                .zip(&self.last.1)
+                .map(|(p, q)| [(p[0] - q[0]) / dt, (p[1] - q[1]) / dt])
+                .collect();
+            let w = grains
+                .theta
+                .iter()
+                .zip(&self.last.2)
+                .map(|(a, b)| (a - b) / dt)
+                .collect();
+            (v, w)
+        } else {
+            (grains.vel.clone(), grains.omega.clone())
+        }
+    }
+
+    /// Velocities (m/s) and angular velocities (rad/s) of the grains as the fluid saw them
+    /// at the last remap (see `grain_motion`): the ones to pair with the hydrodynamic
+    /// force and torque in the power I_G = Σ (F·V + T ω).
+    pub fn grain_motion_seen(&self) -> (&[[f64; 2]], &[f64]) {
+        (&self.motion.0, &self.motion.1)
     }
 
     /// Stage "hydrodynamic forces → grains": the momentum exchanged in the last fluid step

@@ -179,12 +179,20 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
             dem.dissipation.friction,
         ]);
         let g = &dem.grains;
+        // I_G pairs the force with the motion the fluid saw (the grains' mean velocity over
+        // the step, see `Coupling::grain_motion_seen`).
+        let (v, w) = match &sim.coupling {
+            Some(c) if c.grain_motion_seen().0.len() == g.len() => {
+                (c.grain_motion_seen().0, c.grain_motion_seen().1)
+            }
+            _ => (&g.vel[..], &g.omega[..]),
+        };
         let (mut fx, mut fy, mut power) = (0.0, 0.0, 0.0);
         for k in 0..g.len() {
             let (f, t) = (g.ext_force[k], g.ext_torque[k]);
             fx += f[0];
             fy += f[1];
-            power += f[0] * g.vel[k][0] + f[1] * g.vel[k][1] + t * g.omega[k];
+            power += f[0] * v[k][0] + f[1] * v[k][1] + t * w[k];
         }
         row.extend_from_slice(&[fx, fy, power]);
     }

@@ -1,6 +1,7 @@
 //! PNG picture of a scalar field over the lattice (the velocity magnitude, by default) with
-//! a colour bar, drawn with plotters; solids in grey. Text uses the embedded DejaVu Sans
-//! font, so no system font is needed.
+//! a colour bar, drawn with plotters; solids in grey, grains outlined with their velocity
+//! arrows (the paper's Fig 3). Text uses the embedded DejaVu Sans font, so no system font
+//! is needed.
 
 use std::path::Path;
 use std::sync::Once;
@@ -9,6 +10,7 @@ use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 
 use super::atomic::write_atomic;
+use crate::dem::Grains;
 use crate::lbm::macroscopic::Fields;
 use crate::units::Units;
 
@@ -31,12 +33,21 @@ fn scale(nx: usize, ny: usize) -> f64 {
     s.min(4.0)
 }
 
-/// Draws |u| (m/s) with a colour bar and writes it to `path`.
+/// Grains to draw over the field: outlines at their radius and velocity arrows, the
+/// fastest grain's arrow one mean diameter long (the scale is printed).
+pub struct GrainOverlay<'a> {
+    pub grains: &'a Grains,
+    /// SI position of lattice node (0, 0), m.
+    pub first_node_m: [f64; 2],
+}
+
+/// Draws |u| (m/s) with a colour bar, and the grains if given, and writes it to `path`.
 pub fn write_speed_png(
     path: &Path,
     fields: &Fields,
     units: &Units,
     title: &str,
+    grains: Option<GrainOverlay<'_>>,
 ) -> anyhow::Result<()> {
     register_font();
     let speed: Vec<f64> = fields
@@ -88,6 +99,9 @@ pub fn write_speed_png(
                 root.draw_pixel(((margin + px) as i32, (top + py) as i32), &c)?;
             }
         }
+        if let Some(overlay) = &grains {
+            draw_grains(&root, overlay, units, s, (margin, top, h))?;
+        }
         // Colour bar.
         let bx = (margin + w + 15) as i32;
         for py in 0..h {
@@ -117,6 +131,80 @@ pub fn write_speed_png(
     }
     let img = image_rgb(img_w, img_h, buf)?;
     write_atomic(path, |w| Ok(w.write_all(&img)?))
+}
+
+/// Outlines and velocity arrows of the grains; `frame` = (left margin, top margin, field
+/// height) in pixels, `s` pixels per lattice spacing.
+fn draw_grains<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    overlay: &GrainOverlay<'_>,
+    units: &Units,
+    s: f64,
+    frame: (u32, u32, u32),
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let g = overlay.grains;
+    if g.is_empty() {
+        return Ok(());
+    }
+    let (margin, top, h) = frame;
+    let pixel = |p: [f64; 2]| {
+        let x = (p[0] - overlay.first_node_m[0]) / units.h + 0.5;
+        let y = (p[1] - overlay.first_node_m[1]) / units.h + 0.5;
+        (margin as f64 + x * s, top as f64 + h as f64 - y * s)
+    };
+    let d_mean = 2.0 * g.radius.iter().sum::<f64>() / g.len() as f64;
+    let v_max = g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
+    let outline = RGBColor(40, 40, 40);
+    for k in 0..g.len() {
+        let (cx, cy) = pixel(g.pos[k]);
+        let r = (g.radius[k] / units.h * s).max(1.0);
+        root.draw(&Circle::new(
+            (cx as i32, cy as i32),
+            r as i32,
+            outline.stroke_width(1),
+        ))?;
+    }
+    if v_max > 0.0 {
+        // The fastest grain's arrow is one mean diameter long.
+        let px_per_mps = d_mean / units.h * s / v_max;
+        let arrow = WHITE.stroke_width(1);
+        for k in 0..g.len() {
+            let v = g.vel[k];
+            let len = v[0].hypot(v[1]) * px_per_mps;
+            if len < 2.0 {
+                continue;
+            }
+            let (x0, y0) = pixel(g.pos[k]);
+            let (x1, y1) = (x0 + v[0] * px_per_mps, y0 - v[1] * px_per_mps);
+            root.draw(&PathElement::new(
+                vec![(x0 as i32, y0 as i32), (x1 as i32, y1 as i32)],
+                arrow,
+            ))?;
+            // Head: two strokes at ±25° from the shaft, a third of its length.
+            let (ux, uy) = ((x1 - x0) / len, (y1 - y0) / len);
+            let head = (len / 3.0).min(8.0);
+            for a in [0.44f64, -0.44] {
+                let (c, sn) = (a.cos(), a.sin());
+                let (hx, hy) = (ux * c - uy * sn, ux * sn + uy * c);
+                root.draw(&PathElement::new(
+                    vec![
+                        (x1 as i32, y1 as i32),
+                        ((x1 - head * hx) as i32, (y1 - head * hy) as i32),
+                    ],
+                    arrow,
+                ))?;
+            }
+        }
+        root.draw(&Text::new(
+            format!("grain arrows: one mean diameter = {v_max:.3e} m/s"),
+            (margin as i32, 32),
+            ("sans-serif", 13).into_font(),
+        ))?;
+    }
+    Ok(())
 }
 
 /// Encodes an RGB buffer as PNG bytes.

@@ -60,6 +60,8 @@ pub struct RunSummary {
     /// Million fluid-node updates per second over the whole run (outputs included).
     pub mlups: f64,
     pub files: Vec<PathBuf>,
+    /// The figures written to `summary.json`.
+    pub summary: crate::diagnostics::summary::Summary,
 }
 
 const RUN_MARKER: &str = "time_series.csv";
@@ -70,6 +72,9 @@ fn is_run_output(name: &str) -> bool {
         || name == "derived.toml"
         || name == "fields.pvd"
         || name == "grains.pvd"
+        || name == "summary.json"
+        || name == "profiles.csv"
+        || name == "erosion.png"
         || (name.starts_with("fields_") && name.ends_with(".vti"))
         || (name.starts_with("grains_") && name.ends_with(".vtp"))
         || (name.starts_with("speed_") && name.ends_with(".png"))
@@ -112,9 +117,30 @@ struct Outputs {
     grain_entries: Vec<(f64, String)>,
     files: Vec<PathBuf>,
     title: String,
+    /// The time-series rows written so far (for the summary and the plots).
+    rows: Vec<Vec<f64>>,
 }
 
 impl Outputs {
+    /// Writes a time-series row (and the hole profile) and keeps it.
+    fn sample<T: Real>(
+        &mut self,
+        sim: &Simulation<T>,
+        fields: &crate::lbm::macroscopic::Fields,
+        profiles: &mut Option<CsvSeries>,
+    ) -> anyhow::Result<()> {
+        let row = diagnostics::sample(sim, fields);
+        self.series.push(&row)?;
+        self.rows.push(row);
+        if let Some(p) = profiles {
+            let profile = diagnostics::hole_profile(sim, fields);
+            for (y, u) in profile.y_m.iter().zip(&profile.ux_m_s) {
+                p.push(&[sim.time_s(), *y, *u])?;
+            }
+        }
+        Ok(())
+    }
+
     fn fields<T: Real>(
         &mut self,
         sim: &Simulation<T>,
@@ -216,10 +242,19 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
             sim.initial_bonds
         );
     }
-    let series = CsvSeries::create(
-        &dir.join(RUN_MARKER),
-        &diagnostics::header(sim.resolved.disks.len(), sim.grains.is_some()),
-    )?;
+    let header = diagnostics::header(
+        sim.resolved.disks.len(),
+        sim.grains.is_some(),
+        sim.erosion.is_some(),
+    );
+    let series = CsvSeries::create(&dir.join(RUN_MARKER), &header)?;
+    let mut profiles = match &sim.resolved.erosion {
+        Some(e) if e.save_profiles => Some(CsvSeries::create(
+            &dir.join("profiles.csv"),
+            &["time_s".into(), "y_m".into(), "ux_m_s".into()],
+        )?),
+        _ => None,
+    };
     let mut out = Outputs {
         dir: dir.clone(),
         series,
@@ -227,12 +262,17 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         grain_entries: Vec::new(),
         files: vec![dir.join(RUN_MARKER)],
         title,
+        rows: Vec::new(),
     };
+    if profiles.is_some() {
+        out.files.push(dir.join("profiles.csv"));
+    }
+    let stop_mach = sim.resolved.scenario.numerics.stop_mach;
     let (vtk_on, png_on) = (out_cfg.vtk.enabled, out_cfg.png.enabled);
 
     let fields = sim.fluid.fields();
     if out_cfg.time_series.enabled {
-        out.series.push(&diagnostics::sample(&sim, &fields))?;
+        out.sample(&sim, &fields, &mut profiles)?;
     }
     out.fields(
         &sim,
@@ -271,9 +311,19 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
                 anyhow::bail!("the fluid diverged (non-finite density) at step {step}, t = {:.4e} s: reduce the velocity (Mach number), move τ away from 0.5, or refine the resolution", sim.time_s());
             }
             if ts {
-                out.series.push(&diagnostics::sample(&sim, &fields))?;
+                out.sample(&sim, &fields, &mut profiles)?;
             }
             out.fields(&sim, vtk, png, &fields)?;
+            let mach = fields.max_speed() * 3f64.sqrt();
+            if mach > stop_mach {
+                anyhow::bail!(
+                    "the Mach number reached {mach:.3} at step {step}, t = {:.4e} s (limit \
+                     `numerics.stop_mach` = {stop_mach}): the flow is too fast for the lattice; \
+                     lower the pressure drop, lower τ or Δt (`numerics.tau`), or refine the \
+                     resolution; the outputs written so far are valid",
+                    sim.time_s()
+                );
+            }
         }
         let elapsed = start.elapsed().as_secs_f64().max(1e-9);
         let mlups = fluid_nodes * step as f64 / elapsed / 1e6;
@@ -299,11 +349,77 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         pb.finish();
     }
     let wall_s = start.elapsed().as_secs_f64();
+    let mlups = fluid_nodes * d.steps as f64 / wall_s.max(1e-9) / 1e6;
+    let summary = diagnostics::summary::summarize(
+        &header,
+        &out.rows,
+        (d.steps, sim.time_s(), wall_s, mlups),
+        sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
+        sim.resolved.erosion.as_ref().map(|e| e.hole_surface_m2),
+    );
+    write_string_atomic(
+        &dir.join("summary.json"),
+        &serde_json::to_string_pretty(&summary)?,
+    )?;
+    out.files.push(dir.join("summary.json"));
+    if sim.erosion.is_some() && out.rows.len() > 1 {
+        let path = dir.join("erosion.png");
+        crate::io::png::write_panels_png(
+            &path,
+            &format!("{} — erosion", out.title),
+            &erosion_panels(&header, &out.rows),
+        )?;
+        out.files.push(path);
+    }
     Ok(RunSummary {
         steps: d.steps,
         simulated_s: sim.time_s(),
         wall_s,
-        mlups: fluid_nodes * d.steps as f64 / wall_s.max(1e-9) / 1e6,
+        mlups,
         files: out.files,
+        summary,
     })
+}
+
+/// The erosion plots of the paper (Figs 4, 5, 8 over time): M_e/M_0, ṁ, τ_s and N_cφ/N_c.
+fn erosion_panels(header: &[String], rows: &[Vec<f64>]) -> Vec<crate::io::png::Panel> {
+    use crate::diagnostics::summary::column;
+    use crate::io::png::Panel;
+    let col = |name: &str| column(header, rows, name).unwrap_or_default();
+    let t = col("time_s");
+    let xy = |v: Vec<f64>| t.iter().copied().zip(v).collect::<Vec<_>>();
+    let panel = |title: &str, y: &str, series: Vec<(&str, Vec<f64>)>| Panel {
+        title: title.into(),
+        x_label: "t (s)".into(),
+        y_label: y.into(),
+        series: series
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), xy(v)))
+            .collect(),
+    };
+    vec![
+        panel(
+            "eroded mass ratio",
+            "M_e/M_0 (-)",
+            vec![("M_e/M_0", col("eroded_fraction"))],
+        ),
+        panel(
+            "erosion rate",
+            "ṁ (kg/(m·s))",
+            vec![("ṁ", col("erosion_rate_kg_m_s"))],
+        ),
+        panel(
+            "hydraulic shear stress",
+            "τ_s (Pa)",
+            vec![
+                ("lower", col("shear_stress_lower_pa")),
+                ("upper", col("shear_stress_upper_pa")),
+            ],
+        ),
+        panel(
+            "broken bonds",
+            "N_cφ/N_c (-)",
+            vec![("N_cφ/N_c", col("frictional_ratio"))],
+        ),
+    ]
 }

@@ -4,6 +4,7 @@
 
 use crate::coupling::Coupling;
 use crate::dem::Dem;
+use crate::diagnostics::erosion::ErosionTracker;
 use crate::lbm::{Real, Solver};
 use crate::scenario::grains::build_dem;
 use crate::scenario::Resolved;
@@ -18,6 +19,8 @@ pub struct Simulation<T: Real> {
     pub initial_bonds: usize,
     /// The grain–fluid coupling, when the grains are coupled.
     pub coupling: Option<Coupling>,
+    /// Eroded mass bookkeeping, when `[erosion]` is set.
+    pub erosion: Option<ErosionTracker>,
 }
 
 impl<T: Real> Simulation<T> {
@@ -51,12 +54,17 @@ impl<T: Real> Simulation<T> {
                     resolved.derived.ny,
                 )
             });
+        let erosion = match (&resolved.erosion, &grains) {
+            (Some(_), Some(dem)) => Some(ErosionTracker::new(dem.grains.mass.iter().sum())),
+            _ => None,
+        };
         Ok(Simulation {
             resolved,
             fluid,
             grains,
             initial_bonds,
             coupling,
+            erosion,
         })
     }
 
@@ -80,20 +88,74 @@ impl<T: Real> Simulation<T> {
     pub fn step(&mut self) -> anyhow::Result<()> {
         self.set_ramp();
         let n = self.substeps();
+        let held = self
+            .resolved
+            .grains
+            .as_ref()
+            .is_some_and(|g| g.spec.hold_during_ramp)
+            && self.steps() < self.resolved.derived.ramp_steps;
         match (&mut self.grains, &mut self.coupling) {
             (Some(dem), Some(coupling)) => {
+                if let Some((k, moved)) = coupling.largest_step_displacement(&dem.grains) {
+                    let limit = self
+                        .resolved
+                        .grains
+                        .as_ref()
+                        .map_or(0.5, |g| g.spec.max_step_displacement_h);
+                    if moved > limit {
+                        let g = &dem.grains;
+                        anyhow::bail!(
+                            "grain {} moved {moved:.2} lattice spacings in one fluid step (limit \
+                             `grains.max_step_displacement_h` = {limit}) at step {}, t = {:.4e} s, \
+                             at ({:.4e}, {:.4e}) m with speed {:.3e} m/s: the moving boundary would \
+                             skip nodes; lower the pressure drop or Δt (`numerics.tau`), or raise \
+                             the cohesion",
+                            g.id[k],
+                            self.fluid.steps(),
+                            self.fluid.steps() as f64 * self.resolved.units.dt,
+                            g.pos[k][0],
+                            g.pos[k][1],
+                            g.vel[k][0].hypot(g.vel[k][1]),
+                        );
+                    }
+                }
                 let impulse = coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs())?;
                 self.fluid.step();
                 coupling.transfer_forces(&self.fluid, dem, &impulse);
-                dem.run(n);
+                if !held {
+                    dem.run(n);
+                }
             }
             (Some(dem), None) => {
                 self.fluid.step();
-                dem.run(n);
+                if !held {
+                    dem.run(n);
+                }
             }
             (None, _) => self.fluid.step(),
         }
+        self.remove_eroded();
         Ok(())
+    }
+
+    /// Grains whose centres passed the removal plane leave the simulation; their mass is
+    /// added to the eroded mass (each grain once: it is gone afterwards).
+    fn remove_eroded(&mut self) {
+        let (Some(dem), Some(tracker), Some(e)) =
+            (&mut self.grains, &mut self.erosion, &self.resolved.erosion)
+        else {
+            return;
+        };
+        let t = self.fluid.steps() as f64 * self.resolved.units.dt;
+        let gone: Vec<(u32, f64)> = (0..dem.grains.len())
+            .filter(|&k| dem.grains.pos[k][0] > e.removal_plane_x_m)
+            .map(|k| (dem.grains.id[k], dem.grains.mass[k]))
+            .collect();
+        for (id, mass) in gone {
+            if dem.remove_grain(id) {
+                tracker.record(t, mass);
+            }
+        }
     }
 
     /// Advances `n` steps. Without grains the fluid may fuse pairs of steps (bit-identical

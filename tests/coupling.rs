@@ -9,8 +9,13 @@ use erosim::units::Units;
 /// A free disk at rest in a periodic box of fluid moving at U: fluid and grain exchange
 /// momentum only through the coupling, so their total momentum Σρu (fluid) + m V (grain)
 /// must stay what it was, and the disk is carried towards the fluid's velocity. Each
-/// covered or uncovered node's momentum is handed to the grain, so the balance is exact:
-/// round-off (1e-10 allowed; measured 2e-14).
+/// covered or uncovered node's momentum is handed to the grain, and the one designed
+/// imbalance is the self-damping moved into the DEM substeps (`Coupling::transfer_forces`):
+/// in step n the fluid gave −β V_seen Δt, the grain received ≈ −β ΔX. Booking D_n = the
+/// grain's momentum change minus the momentum the fluid reports giving (force + remap
+/// impulse), the fluid's own momentum must balance exactly (round-off, 1e-10 allowed),
+/// and Σ D_n telescopes (V_seen is the last step's ΔX/Δt), so it stays within a few
+/// β Δt |V| instead of drifting (checked: |Σ D| ≤ 3 max β Δt |V̄|).
 #[test]
 fn coupled_fluid_and_free_disk_conserve_momentum() {
     let n = 40usize;
@@ -51,28 +56,43 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     };
     let p0 = fluid_momentum(&fluid);
     let mut worst: f64 = 0.0;
+    let (mut booked, mut bound): (f64, f64) = (0.0, 0.0);
     // 1000 steps: the disk travels < 20 h and stays clear of the periodic edges (the grains
     // are not periodic).
     for step in 0..1000 {
         let impulse = coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs())
             .unwrap();
+        let beta = units.force_to_si(fluid.obstacle_link_damping()[0][0]) * units.dt / units.h;
+        let v_seen = coupling.grain_motion_seen().0[0][0];
+        let p_grain = dem.grains.mass[0] * dem.grains.vel[0][0];
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
+        // The momentum the fluid gave in this step, SI (force × Δt + remap impulse).
+        let given = units.force_to_si(fluid.obstacle_force(0)[0] + impulse[0][0]) * units.dt;
         dem.step();
+        booked += dem.grains.mass[0] * dem.grains.vel[0][0] - p_grain - given;
+        bound = bound.max(beta * units.dt * v_seen.abs());
         if step % 50 == 49 {
             let p = fluid_momentum(&fluid) + dem.grains.mass[0] * dem.grains.vel[0][0];
-            worst = worst.max((p / p0 - 1.0).abs());
+            worst = worst.max(((p - booked) / p0 - 1.0).abs());
         }
     }
     let v = dem.grains.vel[0][0];
     let fluid_mean = fluid_momentum(&fluid) / (units.mass_to_si(fluid.total_mass()));
     eprintln!(
-        "free disk: momentum error ≤ {worst:e}; disk velocity {:.4} U, fluid mean {:.4} U",
+        "free disk: momentum error ≤ {worst:e} with the self-damping term booked (that term: \
+         {:.2e} of p0, bound {:.2e}); disk velocity {:.4} U, fluid mean {:.4} U",
+        booked / p0,
+        3.0 * bound / p0,
         v / u0,
         fluid_mean / u0
     );
     assert!(worst < 1e-10, "total momentum drifts by {worst:e}");
+    assert!(
+        booked.abs() <= 3.0 * bound,
+        "the self-damping term telescopes: {booked:e} vs {bound:e}"
+    );
     assert!(
         v > 0.8 * fluid_mean && v < 1.05 * fluid_mean,
         "the disk is carried with the fluid: {v} vs {fluid_mean}"

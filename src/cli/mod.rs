@@ -263,11 +263,18 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
             .map(|n| n.to_string_lossy().into_owned())
             .collect();
         let count = |prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
+        let extra: Vec<&str> = ["profiles.csv", "erosion.png"]
+            .into_iter()
+            .filter(|f| names.iter().any(|n| n == f))
+            .collect();
         println!(
-            "  time_series.csv, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × speed_*.png",
+            "  time_series.csv, summary.json, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × grains_*.vtp, {} × speed_*.png{}",
             count("fields_"),
-            count("speed_")
+            count("grains_"),
+            count("speed_"),
+            extra.iter().map(|e| format!(", {e}")).collect::<String>()
         );
+        println!("{}", summary.summary.report());
     }
     Ok(())
 }

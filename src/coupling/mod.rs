@@ -138,6 +138,9 @@ impl Coupling {
         grains: &Grains,
         pairs: &[Pair],
     ) -> Result<Vec<[f64; 2]>, SolverError> {
+        if !self.stamps.is_empty() && self.last.0 != grains.id {
+            self.drop_removed(fluid, grains)?;
+        }
         let h = self.units.h;
         let centers: Vec<[f64; 2]> = grains.pos.iter().map(|&p| self.to_lattice(p)).collect();
         let stamps: Vec<Stamp> = centers
@@ -199,7 +202,13 @@ impl Coupling {
             }
         }
         let mut bridges = Vec::new();
-        for p in pairs.iter().filter(|p| !p.wall) {
+        // Pairs may be stale for a step after a grain was removed (indices past the end, or
+        // renumbered): the touching test below only ever bridges disks that do touch.
+        let n = stamps.len();
+        for p in pairs
+            .iter()
+            .filter(|p| !p.wall && (p.a as usize) < n && (p.b as usize) < n && p.a != p.b)
+        {
             let (a, b) = (stamps[p.a as usize], stamps[p.b as usize]);
             let d = [b.center[0] - a.center[0], b.center[1] - a.center[1]];
             let dist = d[0].hypot(d[1]);
@@ -287,13 +296,8 @@ impl Coupling {
     /// grain removed). Why the mean: the work of the hydrodynamic force held over the DEM
     /// substeps is F·ΔX = F·V̄ Δt, so the power I_G the fluid gives is the power the grains
     /// receive; and the DEM substeps resolve bond vibrations much faster than a fluid step,
-    /// which the velocity sampled at the end of the substeps aliases. Measured on a bonded
-    /// assembly of 4.7 h grains under a 3 mm/s lid (151 substeps per step): with the
-    /// sampled velocity the run diverged at step 170, with the mean it does not diverge,
-    /// but the grains' rotation still grows until the bonds break near step 150; at 9.4 h
-    /// per grain the bonds break near step 400; at 17 h (the paper's resolution, 12
-    /// substeps) the assembly stays at rest over 3000 steps. Coarse grains under strong
-    /// bonds need a finer lattice (see docs/validation.md).
+    /// which a velocity sampled at the end of the substeps would alias (measured: a bonded
+    /// assembly under a sliding lid diverged with the sampled velocity).
     fn grain_motion(&self, grains: &Grains) -> (Vec<[f64; 2]>, Vec<f64>) {
         let dt = self.units.dt;
         if self.last.0 == grains.id {
@@ -315,6 +319,130 @@ impl Coupling {
         }
     }
 
+    /// Grains removed since the last remap (eroded): their nodes become fluid moving at the
+    /// grain's last velocity (the grain's momentum leaves with it), then the remaining
+    /// owners are renumbered as the grains were, so the remap that follows stays local and
+    /// no momentum of a removed grain lands on another. When grains were added or the
+    /// history is unusable, the stamps are forgotten and the remap is whole.
+    fn drop_removed<T: Real>(
+        &mut self,
+        fluid: &mut Solver<T>,
+        grains: &Grains,
+    ) -> Result<(), SolverError> {
+        let index_of: std::collections::HashMap<u32, usize> = grains
+            .id
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (id, k))
+            .collect();
+        let mapping: Vec<Option<usize>> = self
+            .last
+            .0
+            .iter()
+            .map(|id| index_of.get(id).copied())
+            .collect();
+        let kept = mapping.iter().filter(|m| m.is_some()).count();
+        if kept != grains.len()
+            || self.stamps.len() != mapping.len()
+            || self.motion.0.len() != mapping.len()
+        {
+            self.stamps.clear();
+            return Ok(());
+        }
+        let n_fixed = self.n_fixed;
+        let old_owner = |k: usize| (n_fixed + k) as u32;
+        // Uncover the removed grains' nodes (and their bridges).
+        let mut changes: Vec<(u32, u32)> = Vec::new();
+        for (k, m) in mapping.iter().enumerate() {
+            if m.is_some() {
+                continue;
+            }
+            let s = self.stamps[k];
+            for y in s.y.0..=s.y.1 {
+                for x in s.x.0..=s.x.1 {
+                    let j = y * self.nx + x;
+                    if self.map[j] == old_owner(k) {
+                        self.map[j] = self.fixed_solid[j];
+                        changes.push((j as u32, self.map[j]));
+                    }
+                }
+            }
+        }
+        for &(j, o) in &self.bridges {
+            let k = o as usize - n_fixed;
+            if mapping.get(k).is_some_and(|m| m.is_none()) && self.map[j] == o {
+                self.map[j] = self.fixed_solid[j];
+                changes.push((j as u32, self.map[j]));
+            }
+        }
+        let h = self.units.h;
+        let dt = self.units.dt;
+        let (stamps, motion) = (&self.stamps, &self.motion);
+        let surface = |owner: u32, p: [f64; 2]| {
+            let o = owner as usize;
+            if o < n_fixed {
+                return [0.0, 0.0];
+            }
+            let k = o - n_fixed;
+            let (c, v, w) = (stamps[k].center, motion.0[k], motion.1[k] * dt);
+            let v = [v[0] * dt / h, v[1] * dt / h];
+            [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
+        };
+        fluid.update_obstacle_nodes(&changes, n_fixed + mapping.len(), surface)?;
+        // Renumber.
+        let relabel: Vec<u32> = (0..n_fixed as u32)
+            .chain(
+                mapping
+                    .iter()
+                    .map(|m| m.map_or(FLUID, |k| (n_fixed + k) as u32)),
+            )
+            .collect();
+        fluid.relabel_obstacles(&relabel, n_fixed + grains.len())?;
+        for o in self.map.iter_mut() {
+            if *o != FLUID {
+                *o = relabel[*o as usize];
+            }
+        }
+        self.bridges = self
+            .bridges
+            .iter()
+            .filter(|&&(_, o)| relabel[o as usize] != FLUID)
+            .map(|&(j, o)| (j, relabel[o as usize]))
+            .collect();
+        let n = grains.len();
+        let (mut stamps, mut pos, mut theta) =
+            (vec![self.stamps[0]; n], vec![[0.0; 2]; n], vec![0.0; n]);
+        let (mut v, mut w) = (vec![[0.0; 2]; n], vec![0.0; n]);
+        for (k, m) in mapping.iter().enumerate() {
+            if let Some(i) = *m {
+                stamps[i] = self.stamps[k];
+                pos[i] = self.last.1[k];
+                theta[i] = self.last.2[k];
+                v[i] = self.motion.0[k];
+                w[i] = self.motion.1[k];
+            }
+        }
+        self.stamps = stamps;
+        self.last = (grains.id.clone(), pos, theta);
+        self.motion = (v, w);
+        Ok(())
+    }
+
+    /// The grain that moved most since the last remap: (index, distance in lattice
+    /// spacings); None before the first remap or when the grains changed.
+    pub fn largest_step_displacement(&self, grains: &Grains) -> Option<(usize, f64)> {
+        if self.last.0 != grains.id {
+            return None;
+        }
+        grains
+            .pos
+            .iter()
+            .zip(&self.last.1)
+            .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]) / self.units.h)
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     /// Velocities (m/s) and angular velocities (rad/s) of the grains as the fluid saw them
     /// at the last remap (see `grain_motion`): the ones to pair with the hydrodynamic
     /// force and torque in the power I_G = Σ (F·V + T ω).
@@ -324,16 +452,41 @@ impl Coupling {
 
     /// Stage "hydrodynamic forces → grains": the momentum exchanged in the last fluid step
     /// plus the remap impulse, in SI per metre of depth, becomes each grain's external force
-    /// and torque for the DEM substeps that follow.
+    /// and torque for the DEM substeps that follow, except its self-damping part (Ladd's
+    /// term −β V, −β_r ω from [`Solver::obstacle_link_damping`]), which the DEM applies at
+    /// the current velocity in every substep.
     pub fn transfer_forces<T: Real>(&self, fluid: &Solver<T>, dem: &mut Dem, impulse: &[[f64; 2]]) {
         let u = &self.units;
+        let damping = fluid.obstacle_link_damping();
+        let (v_seen, w_seen) = (&self.motion.0, &self.motion.1);
         for k in 0..dem.grains.len() {
             let o = self.n_fixed + k;
             let f = fluid.obstacle_force(o);
             let j = impulse.get(o).copied().unwrap_or([0.0; 2]);
-            let force = [u.force_to_si(f[0] + j[0]), u.force_to_si(f[1] + j[1])];
+            let mut force = [u.force_to_si(f[0] + j[0]), u.force_to_si(f[1] + j[1])];
             // Torque per depth: a force times a length.
-            dem.set_external(k, force, u.force_to_si(fluid.obstacle_torque(o)) * u.h);
+            let mut torque = u.force_to_si(fluid.obstacle_torque(o)) * u.h;
+            // The part due to the grain's own motion (Ladd's term, −β V_seen) acts in the
+            // substeps on the current velocity instead: held over the substeps, it is a
+            // feedback lagged by a step, and bonded grains vibrate in rotation with periods
+            // of a few fluid steps, which a damping lagged by more than a quarter period
+            // drives instead of damping (measured: at rest, no flow, 12–17 cells per grain,
+            // the grains' rotation grew ×10⁸ per 0.1 s until every bond broke). Momentum:
+            // the fluid gave −β V_seen Δt, the grain receives about −β ΔX; the difference
+            // telescopes over the steps (V_seen is the last step's ΔX/Δt), so it stays of
+            // order β Δt |V| and does not drift (tests/coupling.rs).
+            let [b, br] = damping.get(o).copied().unwrap_or([0.0; 2]);
+            let (b_si, br_si) = (
+                u.force_to_si(b) * u.dt / u.h,
+                u.force_to_si(br) * u.h * u.dt,
+            );
+            if let (Some(v), Some(w)) = (v_seen.get(k), w_seen.get(k)) {
+                force[0] += b_si * v[0];
+                force[1] += b_si * v[1];
+                torque += br_si * w;
+            }
+            dem.set_external(k, force, torque);
+            dem.set_damping(k, [b_si, br_si]);
         }
     }
 }

@@ -33,6 +33,10 @@ pub struct Grains {
     pub ext_force: Vec<[f64; 2]>,
     /// External torque held over the step, N.
     pub ext_torque: Vec<f64>,
+    /// Linear damping by an outside medium, [translational N·s/m, rotational N·m·s] per
+    /// metre of depth: adds −β V to the force and −β_r ω to the torque at every DEM step
+    /// (the coupling's grain-velocity-dependent part of the hydrodynamic force).
+    pub ext_damping: Vec<[f64; 2]>,
     /// Fixed grains keep their velocity (zero unless prescribed) whatever the forces.
     pub fixed: Vec<bool>,
     index_of: Vec<u32>,
@@ -68,6 +72,7 @@ impl Grains {
         self.torque.push(0.0);
         self.ext_force.push([0.0; 2]);
         self.ext_torque.push(0.0);
+        self.ext_damping.push([0.0; 2]);
         self.fixed.push(fixed);
         id
     }
@@ -90,8 +95,20 @@ impl Grains {
             ($($f:ident),*) => { $( self.$f.swap_remove(i); )* };
         }
         swap_remove!(
-            id, pos, vel, theta, omega, radius, mass, inertia, force, torque, ext_force,
-            ext_torque, fixed
+            id,
+            pos,
+            vel,
+            theta,
+            omega,
+            radius,
+            mass,
+            inertia,
+            force,
+            torque,
+            ext_force,
+            ext_torque,
+            ext_damping,
+            fixed
         );
         self.index_of[id as usize] = REMOVED;
         if i != last {

@@ -179,6 +179,22 @@ impl Dem {
         g.ext_torque[k] = torque;
     }
 
+    /// Sets the outside medium's linear damping of the grain at index `k` ([`Grains`]'s
+    /// `ext_damping`), held from now on like [`Self::set_external`].
+    pub fn set_damping(&mut self, k: usize, damping: [f64; 2]) {
+        let g = &mut self.grains;
+        if self.forces_valid {
+            let (db, dr) = (
+                damping[0] - g.ext_damping[k][0],
+                damping[1] - g.ext_damping[k][1],
+            );
+            g.force[k][0] -= db * g.vel[k][0];
+            g.force[k][1] -= db * g.vel[k][1];
+            g.torque[k] -= dr * g.omega[k];
+        }
+        g.ext_damping[k] = damping;
+    }
+
     /// Removes grain `id` (its contacts go with it).
     pub fn remove_grain(&mut self, id: u32) -> bool {
         let removed = self.grains.remove(id);
@@ -335,11 +351,12 @@ impl Dem {
         {
             let g = &self.grains;
             for i in 0..n {
+                let [b, br] = g.ext_damping[i];
                 force[i] = [
-                    g.ext_force[i][0] + g.mass[i] * self.gravity[0],
-                    g.ext_force[i][1] + g.mass[i] * self.gravity[1],
+                    g.ext_force[i][0] + g.mass[i] * self.gravity[0] - b * g.vel[i][0],
+                    g.ext_force[i][1] + g.mass[i] * self.gravity[1] - b * g.vel[i][1],
                 ];
-                torque[i] = g.ext_torque[i];
+                torque[i] = g.ext_torque[i] - br * g.omega[i];
             }
         }
         let mut acc = Accumulator {

@@ -4,6 +4,9 @@
 //! velocity side, which sit on the boundary and count h²/2. The channel axis is x: "in" is
 //! the first column of nodes (x = 0, the left side), "out" the last (the right side).
 
+pub mod erosion;
+pub mod summary;
+
 use crate::lbm::boundary::Side;
 use crate::lbm::macroscopic::Fields;
 use crate::lbm::Real;
@@ -80,11 +83,30 @@ pub const GRAIN_COLUMNS: &[Column] = &[
     Column { name: "fluid_to_solid_power_w_m", unit: "W/m", meaning: "I_G = Σ (F·V + T ω) over the grains, hydrodynamic force and torque (the paper's Eq 7 term)" },
 ];
 
-/// Header of the time series for `n_disks` obstacles, with the grain columns if `grains`.
-pub fn header(n_disks: usize, grains: bool) -> Vec<String> {
+/// Columns of the erosion diagnostics (`[erosion]`), after the grain columns.
+#[rustfmt::skip]
+pub const EROSION_COLUMNS: &[Column] = &[
+    Column { name: "eroded_mass_kg_m", unit: "kg/m", meaning: "M_e: mass of the grains removed at the removal plane so far, per metre of depth" },
+    Column { name: "eroded_fraction", unit: "-", meaning: "M_e/M_0, M_0 the initial mass of the assembly" },
+    Column { name: "eroded_grains", unit: "-", meaning: "number of grains removed so far" },
+    Column { name: "erosion_rate_kg_m_s", unit: "kg/(m·s)", meaning: "ṁ = (M_e(t) − M_e(t − W))/W over the window W = erosion.rate_window_s (shorter at the start)" },
+    Column { name: "erosion_rate_per_area_kg_m2_s", unit: "kg/(m²·s)", meaning: "ε̇ = ṁ/A, A = 2 × hole length × 1 m (both hole walls)" },
+    Column { name: "shear_stress_lower_pa", unit: "Pa", meaning: "τ_s = ρ₀ν|∂v_x/∂y| at the largest gradient below the peak of the hole-averaged profile v_x(y)" },
+    Column { name: "shear_stress_upper_pa", unit: "Pa", meaning: "τ_s at the largest gradient above the peak" },
+    Column { name: "hole_lower_y_m", unit: "m", meaning: "height of the lower point (the mean lower hole boundary)" },
+    Column { name: "hole_upper_y_m", unit: "m", meaning: "height of the upper point" },
+    Column { name: "hole_width_m", unit: "m", meaning: "distance between the two points" },
+];
+
+/// Header of the time series for `n_disks` obstacles, with the grain columns if `grains`
+/// and the erosion columns if `erosion`.
+pub fn header(n_disks: usize, grains: bool, erosion: bool) -> Vec<String> {
     let mut h: Vec<String> = COLUMNS.iter().map(|c| c.name.to_string()).collect();
     if grains {
         h.extend(GRAIN_COLUMNS.iter().map(|c| c.name.to_string()));
+    }
+    if erosion {
+        h.extend(EROSION_COLUMNS.iter().map(|c| c.name.to_string()));
     }
     for k in 0..n_disks {
         h.push(format!("fx_disk{k}_n_m"));
@@ -196,8 +218,51 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         }
         row.extend_from_slice(&[fx, fy, power]);
     }
+    if let (Some(tracker), Some(e)) = (&sim.erosion, &sim.resolved.erosion) {
+        let t = sim.time_s();
+        let rate = tracker.rate(t, e.rate_window_s);
+        let shear = erosion::wall_shear(
+            &hole_profile(sim, fields),
+            units.rho0,
+            sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
+        );
+        row.extend_from_slice(&[
+            tracker.eroded_mass_kg_m,
+            if tracker.initial_mass_kg_m > 0.0 {
+                tracker.eroded_mass_kg_m / tracker.initial_mass_kg_m
+            } else {
+                0.0
+            },
+            tracker.eroded_grains as f64,
+            rate,
+            rate / e.hole_surface_m2,
+            shear.lower_pa,
+            shear.upper_pa,
+            shear.lower_y_m,
+            shear.upper_y_m,
+            shear.width_m(),
+        ]);
+    }
     for f in forces {
         row.extend_from_slice(&f);
     }
     row
+}
+
+/// The hole-averaged velocity profile of the current fields (`[erosion]` set-ups).
+pub fn hole_profile<T: Real>(sim: &Simulation<T>, fields: &Fields) -> erosion::Profile {
+    let r = &sim.resolved;
+    let hole = r
+        .erosion
+        .as_ref()
+        .map_or([0.0, f64::INFINITY], |e| e.hole_x_m);
+    let sides = sim.fluid.sides();
+    let wall = |s: Side| matches!(sides.get(s), crate::lbm::SideCondition::Wall { .. });
+    erosion::hole_profile(
+        fields,
+        &r.units,
+        r.derived.first_node_m,
+        hole,
+        (wall(Side::Bottom), wall(Side::Top)),
+    )
 }

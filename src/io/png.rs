@@ -220,3 +220,90 @@ fn image_rgb(w: u32, h: u32, buf: Vec<u8>) -> anyhow::Result<Vec<u8>> {
 }
 
 use std::io::Write;
+
+/// One panel of a line plot: a title, axis labels (with units) and named series of (x, y)
+/// points.
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// Draws `panels` on a grid of two columns and writes the PNG to `path`.
+pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::Result<()> {
+    register_font();
+    let cols = 2u32;
+    let rows = (panels.len() as u32).div_ceil(cols).max(1);
+    let (pw, ph, top) = (520u32, 360u32, 40u32);
+    let (img_w, img_h) = (pw * cols, ph * rows + top);
+    let mut buf = vec![0u8; (img_w * img_h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (img_w, img_h)).into_drawing_area();
+        root.fill(&WHITE)?;
+        root.draw(&Text::new(
+            title.to_string(),
+            (12, 10),
+            ("sans-serif", 18).into_font(),
+        ))?;
+        let body = root.margin(top, 0, 0, 0);
+        let areas = body.split_evenly((rows as usize, cols as usize));
+        let colours = [BLUE, RED, GREEN, MAGENTA];
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            let points = panel.series.iter().flat_map(|s| s.1.iter());
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for &(x, y) in points.filter(|p| p.0.is_finite() && p.1.is_finite()) {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+            if x0 > x1 {
+                (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+            }
+            if x1 <= x0 {
+                x1 = x0 + 1.0;
+            }
+            if y1 <= y0 {
+                y1 = y0 + y0.abs().max(1e-30);
+            }
+            let pad = 0.05 * (y1 - y0);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 15))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+            chart
+                .configure_mesh()
+                .x_desc(panel.x_label.as_str())
+                .y_desc(panel.y_label.as_str())
+                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .label_style(("sans-serif", 11))
+                .draw()?;
+            for (k, (name, pts)) in panel.series.iter().enumerate() {
+                let c = colours[k % colours.len()];
+                chart
+                    .draw_series(LineSeries::new(
+                        pts.iter()
+                            .copied()
+                            .filter(|p| p.0.is_finite() && p.1.is_finite()),
+                        c.stroke_width(2),
+                    ))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+            }
+            if panel.series.len() > 1 {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 11))
+                    .draw()?;
+            }
+        }
+        root.present()?;
+    }
+    let img = image_rgb(img_w, img_h, buf)?;
+    write_atomic(path, |w| Ok(w.write_all(&img)?))
+}

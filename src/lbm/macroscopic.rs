@@ -78,6 +78,14 @@ impl Fields {
     pub fn at(&self, x: usize, y: usize) -> usize {
         y * self.nx + x
     }
+
+    /// Largest |u| over the fluid nodes (lattice units; × √3 is the Mach number).
+    pub fn max_speed(&self) -> f64 {
+        (0..self.ux.len())
+            .filter(|&k| self.fluid[k])
+            .map(|k| self.ux[k].hypot(self.uy[k]))
+            .fold(0.0, f64::max)
+    }
 }
 
 impl<T: Real> Solver<T> {

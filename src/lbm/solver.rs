@@ -335,6 +335,33 @@ impl<T: Real> Solver<T> {
         self.ramp = ramp;
     }
 
+    /// Per obstacle, how its hydrodynamic force and torque depend on its own motion through
+    /// Ladd's term on its links: [β, β_r] with ∂F/∂V ≈ −β (the isotropic part of
+    /// −Σ 6 w_i c_i c_iᵀ) and ∂T/∂ω = −β_r = −Σ 6 w_i (a × c_i)², a the lever arm from the
+    /// centre to the link's midpoint (lattice units, ρ = 1).
+    pub fn obstacle_link_damping(&self) -> Vec<[f64; 2]> {
+        let mut d = vec![[0.0; 2]; self.n_obstacles];
+        for link in &self.bounce {
+            let o = link.owner as usize;
+            if o >= self.n_obstacles {
+                continue;
+            }
+            let i = link.dir as usize;
+            let c = [C[i][0] as f64, C[i][1] as f64];
+            d[o][0] += 3.0 * W[i] * (c[0] * c[0] + c[1] * c[1]);
+            if let Some(center) = self.centers.get(o) {
+                let (x, y) = self.grid.coords(link.cell as usize);
+                let a = [
+                    x as f64 - 0.5 * c[0] - center[0],
+                    y as f64 - 0.5 * c[1] - center[1],
+                ];
+                let cross = a[0] * c[1] - a[1] * c[0];
+                d[o][1] += 6.0 * W[i] * cross * cross;
+            }
+        }
+        d
+    }
+
     /// Hydrodynamic force of the last step on the wall of a side (lattice units).
     pub fn wall_force(&self, side: Side) -> [f64; 2] {
         self.forces[self.n_obstacles + side.index()]
@@ -716,6 +743,44 @@ impl<T: Real> Solver<T> {
             }
         }
         Ok(impulse)
+    }
+
+    /// Renames the obstacles: owner o becomes `mapping[o]` (in the solid map and on the
+    /// links), with `n_owners` owners afterwards; no node changes between fluid and solid
+    /// (the caller has already uncovered the nodes of any owner it drops). Wall links keep
+    /// their sides.
+    pub fn relabel_obstacles(
+        &mut self,
+        mapping: &[u32],
+        n_owners: usize,
+    ) -> Result<(), SolverError> {
+        let old = self.n_obstacles;
+        if mapping.len() != old {
+            return Err(SolverError::OwnerOutOfRange(mapping.len() as u32, old));
+        }
+        if let Some(&bad) = mapping
+            .iter()
+            .find(|&&m| m != FLUID && m as usize >= n_owners)
+        {
+            return Err(SolverError::OwnerOutOfRange(bad, n_owners));
+        }
+        for o in self.solid.iter_mut() {
+            if *o != FLUID {
+                *o = mapping[*o as usize];
+            }
+        }
+        for link in self.bounce.iter_mut() {
+            let o = link.owner as usize;
+            link.owner = if o < old {
+                mapping[o]
+            } else {
+                (o - old + n_owners) as u32
+            };
+        }
+        self.n_obstacles = n_owners;
+        self.forces = vec![[0.0; 2]; n_owners + 4];
+        self.torques = vec![0.0; n_owners];
+        Ok(())
     }
 
     /// Sets every interior node to the equilibrium of the density and velocity returned by

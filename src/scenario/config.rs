@@ -32,6 +32,40 @@ pub struct Scenario {
     /// Grains (discrete elements); absent: no grains.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grains: Option<GrainsSpec>,
+    /// Erosion diagnostics (removal plane, eroded mass, shear stress in the hole); needs
+    /// `[grains]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub erosion: Option<ErosionSpec>,
+}
+
+/// The hole erosion test's measurements (SCIENCE.md §3–4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErosionSpec {
+    /// x of the removal plane, m: a grain whose centre passes it is removed and its mass
+    /// added to the eroded mass M_e. Must lie downstream of the assembly and upstream of
+    /// the outlet by more than a grain radius, so no grain covers pressure-boundary nodes.
+    pub removal_plane_x_m: f64,
+    /// x range of the hole, m, over which the velocity profile is averaged for τ_s
+    /// (default: the assembly's x range).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hole_x_m: Option<[f64; 2]>,
+    /// Sliding window of the erosion rate ṁ, s.
+    #[serde(default = "ErosionSpec::default_window")]
+    pub rate_window_s: f64,
+    /// Write the hole-averaged velocity profiles v_x(y) at every time-series sample
+    /// (`profiles.csv`).
+    #[serde(default = "ErosionSpec::default_profiles")]
+    pub save_profiles: bool,
+}
+
+impl ErosionSpec {
+    fn default_window() -> f64 {
+        1.0
+    }
+    fn default_profiles() -> bool {
+        true
+    }
 }
 
 /// The rectangular fluid domain [0, length] × [0, height]; x is the channel axis.
@@ -131,6 +165,9 @@ pub struct Numerics {
     /// Largest accepted estimate of the Mach number.
     #[serde(default = "Numerics::default_max_mach")]
     pub max_mach: f64,
+    /// A run stops when the measured Mach number (at a time-series sample) exceeds this.
+    #[serde(default = "Numerics::default_stop_mach")]
+    pub stop_mach: f64,
     /// Worker threads; 0 = all cores.
     #[serde(default)]
     pub threads: usize,
@@ -142,6 +179,9 @@ impl Numerics {
     }
     fn default_magic() -> f64 {
         3.0 / 16.0
+    }
+    fn default_stop_mach() -> f64 {
+        0.3
     }
     fn default_precision() -> Precision {
         Precision::F64
@@ -162,6 +202,7 @@ impl Default for Numerics {
             time_step_s: None,
             precision: Self::default_precision(),
             max_mach: Self::default_max_mach(),
+            stop_mach: Self::default_stop_mach(),
             threads: 0,
         }
     }
@@ -338,6 +379,13 @@ pub struct GrainsSpec {
     /// Hydrodynamic radius as a fraction of the grain radius, in (0, 1] (YADE's RadFactor).
     #[serde(default = "GrainsSpec::default_radius_ratio")]
     pub hydrodynamic_radius_ratio: f64,
+    /// Hold the grains still while the open sides are ramped (`boundaries.ramp_s`).
+    #[serde(default)]
+    pub hold_during_ramp: bool,
+    /// Stop the run when a grain moves more than this many lattice spacings in one fluid
+    /// step (the moving boundary would skip nodes), in (0, 1].
+    #[serde(default = "GrainsSpec::default_max_step")]
+    pub max_step_displacement_h: f64,
     pub assembly: AssemblySpec,
 }
 
@@ -356,6 +404,9 @@ impl GrainsSpec {
     }
     fn default_coupled() -> bool {
         true
+    }
+    fn default_max_step() -> f64 {
+        0.5
     }
     fn default_radius_ratio() -> f64 {
         1.0

@@ -115,6 +115,12 @@ pub fn resolve_grains(
         spec.hydrodynamic_radius_ratio > 0.0 && spec.hydrodynamic_radius_ratio <= 1.0,
         "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid",
     )?;
+    check_range(
+        "grains.max_step_displacement_h",
+        spec.max_step_displacement_h,
+        spec.max_step_displacement_h > 0.0 && spec.max_step_displacement_h <= 1.0,
+        "must lie in (0, 1] lattice spacings per fluid step",
+    )?;
     let c = &spec.contact;
     let kn = check_range(
         "grains.contact.kn_over_d_n_m2",
@@ -179,11 +185,32 @@ pub fn resolve_grains(
         a.height_m > 0.0,
         "must be > 0",
     )?;
-    let slack = 1e-9 * domain[0].max(domain[1]);
-    if a.x_m + w > domain[0] + slack || a.y_m + h > domain[1] + slack {
+    // The lattice rounds the domain to whole cells (by up to half a cell): an assembly
+    // that overhangs it by less than 1 % of its size is clipped to it, so no generated
+    // grain starts inside a wall.
+    let slack = 1e-2 * w.min(h);
+    let (w, h) = (
+        if a.x_m + w > domain[0] {
+            domain[0] - a.x_m
+        } else {
+            w
+        },
+        if a.y_m + h > domain[1] {
+            domain[1] - a.y_m
+        } else {
+            h
+        },
+    );
+    if a.x_m + a.width_m > domain[0] + slack || a.y_m + a.height_m > domain[1] + slack {
         return Err(invalid(
             "grains.assembly",
-            format!("[{}, {}] × [{}, {}] m", a.x_m, a.x_m + w, a.y_m, a.y_m + h),
+            format!(
+                "[{}, {}] × [{}, {}] m",
+                a.x_m,
+                a.x_m + a.width_m,
+                a.y_m,
+                a.y_m + a.height_m
+            ),
             format!(
                 "the assembly must lie inside the domain [0, {:.6e}] × [0, {:.6e}] m",
                 domain[0], domain[1]

@@ -139,6 +139,21 @@ pub struct Resolved {
     pub solid: Vec<u32>,
     /// The checked grains set-up, when there are grains.
     pub grains: Option<super::grains::ResolvedGrains>,
+    /// The checked erosion diagnostics, when asked for.
+    pub erosion: Option<ResolvedErosion>,
+}
+
+/// The erosion diagnostics' checked set-up (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedErosion {
+    pub removal_plane_x_m: f64,
+    /// x range of the hole, m.
+    pub hole_x_m: [f64; 2],
+    pub rate_window_s: f64,
+    pub save_profiles: bool,
+    /// Eroded surface per metre of depth: both hole walls × hole length, m² (A in
+    /// ε̇ = ṁ / A).
+    pub hole_surface_m2: f64,
 }
 
 impl Resolved {
@@ -648,6 +663,25 @@ pub fn resolve(
             )?)
         }
     };
+    let stop_mach = n.stop_mach;
+    if !(stop_mach.is_finite() && stop_mach > 0.0 && stop_mach <= 1.0) {
+        return Err(invalid(
+            "numerics.stop_mach",
+            stop_mach,
+            "must be in (0, 1]: the measured Mach number at which a run stops",
+        ));
+    }
+    let erosion = match (&sc.erosion, &grains) {
+        (None, _) => None,
+        (Some(_), None) => {
+            return Err(invalid(
+                "erosion",
+                "(section present)",
+                "needs a [grains] section: erosion is measured on grains",
+            ))
+        }
+        (Some(e), Some(g)) => Some(resolve_erosion(e, g, eff, h, spec_of(b, Side::Right))?),
+    };
     let ramp_s = sc.boundaries.ramp_s;
     if !(ramp_s.is_finite() && ramp_s >= 0.0) {
         return Err(invalid(
@@ -707,6 +741,61 @@ pub fn resolve(
         disks,
         solid,
         grains,
+        erosion,
+    })
+}
+
+/// Checks `[erosion]` against the assembly and the domain.
+fn resolve_erosion(
+    e: &crate::scenario::config::ErosionSpec,
+    g: &super::grains::ResolvedGrains,
+    eff: [f64; 2],
+    h: f64,
+    right: &SideSpec,
+) -> Result<ResolvedErosion, ScenarioError> {
+    let a = &g.spec.assembly;
+    let (x0, x1) = (a.x_m, a.x_m + a.width_m);
+    // A generous largest radius: d_mean (d_max/d_mean ≈ 1.3 for the paper's 1.93 ratio).
+    let r_max = g.derived.mean_diameter_m;
+    let plane = e.removal_plane_x_m;
+    let margin = if matches!(right, SideSpec::Pressure { .. } | SideSpec::Velocity { .. }) {
+        r_max + 2.0 * h
+    } else {
+        0.0
+    };
+    if !(plane.is_finite() && plane > x1 && plane < eff[0] - margin) {
+        return Err(invalid(
+            "erosion.removal_plane_x_m",
+            plane,
+            format!(
+                "must lie downstream of the assembly (x > {x1:.4e} m) and more than a grain                  radius plus 2 h upstream of the outlet (x < {:.4e} m), so that no grain covers                  pressure-boundary nodes",
+                eff[0] - margin
+            ),
+        ));
+    }
+    let hole = e.hole_x_m.unwrap_or([x0, x1]);
+    if !(hole[0].is_finite()
+        && hole[1].is_finite()
+        && hole[0] >= 0.0
+        && hole[1] > hole[0] + h
+        && hole[1] <= eff[0])
+    {
+        return Err(invalid(
+            "erosion.hole_x_m",
+            format!("[{}, {}]", hole[0], hole[1]),
+            format!("must be [x_start, x_end] within the domain [0, {:.4e}] m, longer than one lattice spacing", eff[0]),
+        ));
+    }
+    let w = e.rate_window_s;
+    if !(w.is_finite() && w > 0.0) {
+        return Err(invalid("erosion.rate_window_s", w, "must be > 0 s"));
+    }
+    Ok(ResolvedErosion {
+        removal_plane_x_m: plane,
+        hole_x_m: hole,
+        rate_window_s: w,
+        save_profiles: e.save_profiles,
+        hole_surface_m2: 2.0 * (hole[1] - hole[0]),
     })
 }
 

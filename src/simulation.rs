@@ -44,7 +44,7 @@ impl<T: Real> Simulation<T> {
             .as_ref()
             .filter(|g| g.spec.coupled)
             .map(|g| {
-                Coupling::new(
+                let mut c = Coupling::new(
                     resolved.units,
                     resolved.derived.first_node_m,
                     g.spec.hydrodynamic_radius_ratio,
@@ -52,7 +52,9 @@ impl<T: Real> Simulation<T> {
                     resolved.disks.len(),
                     resolved.derived.nx,
                     resolved.derived.ny,
-                )
+                );
+                c.virtual_mass_coefficient = g.spec.virtual_mass_coefficient;
+                c
             });
         let erosion = match (&resolved.erosion, &grains) {
             (Some(_), Some(dem)) => Some(ErosionTracker::new(dem.grains.mass.iter().sum())),

@@ -167,8 +167,23 @@ fn no_arguments_runs_the_builtin_default() {
         .assert()
         .success()
         .stdout(predicate::str::contains("done"));
-    assert!(dir.path().join("out/default/time_series.csv").exists());
-    assert!(dir.path().join("out/default/speed_000030000.png").exists());
+    let out = dir.path().join("out/default");
+    for f in ["time_series.csv", "summary.json", "profiles.csv", "erosion.png", "grains.pvd"] {
+        assert!(out.join(f).exists(), "missing {f}");
+    }
+    let pictures = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| {
+            let n = e.as_ref().unwrap().file_name().to_string_lossy().into_owned();
+            n.starts_with("speed_") && n.ends_with(".png")
+        })
+        .count();
+    assert!(pictures >= 2, "speed pictures: {pictures}");
+    // The default is the small hole erosion test: it erodes (SCIENCE.md §3).
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let eroded = summary["erosion"]["eroded_fraction"].as_f64().unwrap();
+    assert!(eroded > 0.1, "the default scenario erodes: M_e/M_0 = {eroded}");
 }
 
 #[test]

@@ -5,12 +5,12 @@
 use std::path::Path;
 
 use erosim::diagnostics::{header, sample};
-use erosim::scenario::{resolve, Scenario, DEFAULT_SCENARIO};
+use erosim::scenario::{resolve, Scenario, CHANNEL_SCENARIO};
 use erosim::simulation::Simulation;
 
 #[test]
 fn inlet_pressure_follows_the_ramp() {
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    let mut t: toml::Table = toml::from_str(CHANNEL_SCENARIO).unwrap();
     t["boundaries"]
         .as_table_mut()
         .unwrap()

@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use erosim::scenario::{resolve, Resolved, Scenario, ScenarioError, DEFAULT_SCENARIO};
+use erosim::scenario::{resolve, Resolved, Scenario, ScenarioError, CHANNEL_SCENARIO};
 
 fn edited(edit: impl FnOnce(&mut toml::Table)) -> Result<Resolved, ScenarioError> {
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    let mut t: toml::Table = toml::from_str(CHANNEL_SCENARIO).unwrap();
     edit(&mut t);
     let text = toml::to_string(&t).unwrap();
     let sc = Scenario::from_toml_str(&text, "test")?;
@@ -45,7 +45,7 @@ fn with_files(
     for (name, text) in files {
         std::fs::write(dir.path().join(name), text).unwrap();
     }
-    let mut t: toml::Table = toml::from_str(DEFAULT_SCENARIO).unwrap();
+    let mut t: toml::Table = toml::from_str(CHANNEL_SCENARIO).unwrap();
     edit(&mut t);
     let sc = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test")?;
     resolve(&sc, dir.path(), Some(1))

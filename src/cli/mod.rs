@@ -18,7 +18,7 @@ use crate::scenario::{resolve, Resolved, Scenario};
 #[command(
     name = "erosim",
     version,
-    after_help = "Examples:\n  erosim                                   run the built-in default scenario into out/default\n  erosim run scenarios/small.toml --out out/small\n  erosim check scenarios/small.toml        validate and print the derived quantities\n  erosim bench lbm --threads 2 --precision f32\n\nDocumentation: docs/scenario.md (keys and units), docs/outputs.md (files and columns)."
+    after_help = "Examples:\n  erosim                                   run the built-in default scenario into out/default\n  erosim run scenarios/channel_disks.toml --out out/channel\n  erosim check scenarios/channel_disks.toml  validate and print the derived quantities\n  erosim bench lbm --threads 2 --precision f32\n\nDocumentation: docs/scenario.md (keys and units), docs/outputs.md (files and columns)."
 )]
 pub struct Cli {
     #[command(subcommand)]

@@ -58,6 +58,10 @@ pub struct Coupling {
     last: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
     /// Velocities (m/s) and angular velocities (rad/s) the fluid saw at the last remap.
     motion: (Vec<[f64; 2]>, Vec<f64>),
+    /// The same at the remap before (for the lagged acceleration of the virtual mass).
+    prev_motion: (Vec<[f64; 2]>, Vec<f64>),
+    /// Virtual-mass coefficient C_v (0: off), see [`Coupling::transfer_forces`].
+    pub virtual_mass_coefficient: f64,
 }
 
 /// Radius (lattice units) of the bridge filled around the contact point of two grains whose
@@ -94,6 +98,8 @@ impl Coupling {
             bridges: Vec::new(),
             last: (Vec::new(), Vec::new(), Vec::new()),
             motion: (Vec::new(), Vec::new()),
+            prev_motion: (Vec::new(), Vec::new()),
+            virtual_mass_coefficient: 0.0,
         }
     }
 
@@ -251,7 +257,12 @@ impl Coupling {
             .map(|v| [v[0] * dt / h, v[1] * dt / h])
             .collect();
         let omega: Vec<f64> = w_si.iter().map(|w| w * dt).collect();
-        self.motion = (v_si, w_si);
+        let prev = std::mem::replace(&mut self.motion, (v_si, w_si));
+        self.prev_motion = if self.last.0 == grains.id {
+            prev
+        } else {
+            self.motion.clone()
+        };
         self.last = (grains.id.clone(), grains.pos.clone(), grains.theta.clone());
         let surface = |owner: u32, p: [f64; 2]| {
             let o = owner as usize;
@@ -413,6 +424,8 @@ impl Coupling {
         let (mut stamps, mut pos, mut theta) =
             (vec![self.stamps[0]; n], vec![[0.0; 2]; n], vec![0.0; n]);
         let (mut v, mut w) = (vec![[0.0; 2]; n], vec![0.0; n]);
+        let (mut pv, mut pw) = (vec![[0.0; 2]; n], vec![0.0; n]);
+        let have_prev = self.prev_motion.0.len() == mapping.len();
         for (k, m) in mapping.iter().enumerate() {
             if let Some(i) = *m {
                 stamps[i] = self.stamps[k];
@@ -420,11 +433,18 @@ impl Coupling {
                 theta[i] = self.last.2[k];
                 v[i] = self.motion.0[k];
                 w[i] = self.motion.1[k];
+                if have_prev {
+                    pv[i] = self.prev_motion.0[k];
+                    pw[i] = self.prev_motion.1[k];
+                } else {
+                    (pv[i], pw[i]) = (v[i], w[i]);
+                }
             }
         }
         self.stamps = stamps;
         self.last = (grains.id.clone(), pos, theta);
         self.motion = (v, w);
+        self.prev_motion = (pv, pw);
         Ok(())
     }
 
@@ -475,18 +495,47 @@ impl Coupling {
             // the fluid gave −β V_seen Δt, the grain receives about −β ΔX; the difference
             // telescopes over the steps (V_seen is the last step's ΔX/Δt), so it stays of
             // order β Δt |V| and does not drift (tests/coupling.rs).
-            let [b, br] = damping.get(o).copied().unwrap_or([0.0; 2]);
-            let (b_si, br_si) = (
-                u.force_to_si(b) * u.dt / u.h,
-                u.force_to_si(br) * u.h * u.dt,
-            );
+            let d = damping.get(o).copied().unwrap_or([0.0; 4]);
+            let t_si = |b: f64| u.force_to_si(b) * u.dt / u.h;
+            let b_si = [
+                t_si(d[0]),
+                t_si(d[1]),
+                t_si(d[2]),
+                u.force_to_si(d[3]) * u.h * u.dt,
+            ];
             if let (Some(v), Some(w)) = (v_seen.get(k), w_seen.get(k)) {
-                force[0] += b_si * v[0];
-                force[1] += b_si * v[1];
-                torque += br_si * w;
+                force[0] += b_si[0] * v[0] + b_si[1] * v[1];
+                force[1] += b_si[1] * v[0] + b_si[2] * v[1];
+                torque += b_si[3] * w;
+            }
+            // Added-mass stabilisation (Schwarz, Kempe & Fröhlich 2015, J. Comput. Phys.
+            // 300): a grain near a wall or another grain drags a fluid mass larger than its
+            // own (squeeze flow in thin gaps), and an explicit coupling of a body to more
+            // added mass than its own mass is unstable (measured: bonded grains of
+            // 2600 kg/m³ under flow, at 12 and 17 cells per diameter, until the Mach
+            // number blew up; stable at 26 000 kg/m³). The grain's inertia is raised by
+            // m_v = C_v ρ_f π r_h² (I_v = m_v r_h²/2) and the force by m_v times its
+            // acceleration over the last fluid step, so that in steady motion nothing
+            // changes.
+            let cv = self.virtual_mass_coefficient;
+            if cv > 0.0 {
+                let r = self.radius_ratio * dem.grains.radius[k];
+                let mv = cv * u.rho0 * std::f64::consts::PI * r * r;
+                let iv = 0.5 * mv * r * r;
+                if let (Some(v), Some(pv), Some(w), Some(pw)) = (
+                    v_seen.get(k),
+                    self.prev_motion.0.get(k),
+                    w_seen.get(k),
+                    self.prev_motion.1.get(k),
+                ) {
+                    force[0] += mv * (v[0] - pv[0]) / u.dt;
+                    force[1] += mv * (v[1] - pv[1]) / u.dt;
+                    torque += iv * (w - pw) / u.dt;
+                }
+                dem.grains.virtual_mass[k] = [mv, iv];
             }
             dem.set_external(k, force, torque);
-            dem.set_damping(k, [b_si, br_si]);
+            dem.set_damping(k, b_si);
         }
     }
 }

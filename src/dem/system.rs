@@ -181,16 +181,14 @@ impl Dem {
 
     /// Sets the outside medium's linear damping of the grain at index `k` ([`Grains`]'s
     /// `ext_damping`), held from now on like [`Self::set_external`].
-    pub fn set_damping(&mut self, k: usize, damping: [f64; 2]) {
+    pub fn set_damping(&mut self, k: usize, damping: [f64; 4]) {
         let g = &mut self.grains;
         if self.forces_valid {
-            let (db, dr) = (
-                damping[0] - g.ext_damping[k][0],
-                damping[1] - g.ext_damping[k][1],
-            );
-            g.force[k][0] -= db * g.vel[k][0];
-            g.force[k][1] -= db * g.vel[k][1];
-            g.torque[k] -= dr * g.omega[k];
+            let d: [f64; 4] = std::array::from_fn(|a| damping[a] - g.ext_damping[k][a]);
+            let v = g.vel[k];
+            g.force[k][0] -= d[0] * v[0] + d[1] * v[1];
+            g.force[k][1] -= d[1] * v[0] + d[2] * v[1];
+            g.torque[k] -= d[3] * g.omega[k];
         }
         g.ext_damping[k] = damping;
     }
@@ -199,7 +197,9 @@ impl Dem {
     pub fn remove_grain(&mut self, id: u32) -> bool {
         let removed = self.grains.remove(id);
         if removed {
-            self.needs_rebuild = true;
+            // Rebuilt at once (states carried over by pair key), so the pairs' grain
+            // indices stay valid for whoever reads them before the next step.
+            self.rebuild();
             self.forces_valid = false;
         }
         removed
@@ -351,10 +351,11 @@ impl Dem {
         {
             let g = &self.grains;
             for i in 0..n {
-                let [b, br] = g.ext_damping[i];
+                let [bxx, bxy, byy, br] = g.ext_damping[i];
+                let v = g.vel[i];
                 force[i] = [
-                    g.ext_force[i][0] + g.mass[i] * self.gravity[0] - b * g.vel[i][0],
-                    g.ext_force[i][1] + g.mass[i] * self.gravity[1] - b * g.vel[i][1],
+                    g.ext_force[i][0] + g.mass[i] * self.gravity[0] - bxx * v[0] - bxy * v[1],
+                    g.ext_force[i][1] + g.mass[i] * self.gravity[1] - bxy * v[0] - byy * v[1],
                 ];
                 torque[i] = g.ext_torque[i] - br * g.omega[i];
             }
@@ -427,10 +428,11 @@ impl Dem {
             if g.fixed[i] {
                 continue;
             }
-            let im = h / g.mass[i];
+            let [mv, iv] = g.virtual_mass[i];
+            let im = h / (g.mass[i] + mv);
             g.vel[i][0] += g.force[i][0] * im;
             g.vel[i][1] += g.force[i][1] * im;
-            g.omega[i] += g.torque[i] * h / g.inertia[i];
+            g.omega[i] += g.torque[i] * h / (g.inertia[i] + iv);
         }
     }
 

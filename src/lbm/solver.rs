@@ -336,11 +336,11 @@ impl<T: Real> Solver<T> {
     }
 
     /// Per obstacle, how its hydrodynamic force and torque depend on its own motion through
-    /// Ladd's term on its links: [β, β_r] with ∂F/∂V ≈ −β (the isotropic part of
-    /// −Σ 6 w_i c_i c_iᵀ) and ∂T/∂ω = −β_r = −Σ 6 w_i (a × c_i)², a the lever arm from the
-    /// centre to the link's midpoint (lattice units, ρ = 1).
-    pub fn obstacle_link_damping(&self) -> Vec<[f64; 2]> {
-        let mut d = vec![[0.0; 2]; self.n_obstacles];
+    /// Ladd's term on its links: [β_xx, β_xy, β_yy, β_r] with ∂F/∂V = −β = −Σ 6 w_i c_i c_iᵀ
+    /// and ∂T/∂ω = −β_r = −Σ 6 w_i (a × c_i)², a the lever arm from the centre to the
+    /// link's midpoint (lattice units, ρ = 1).
+    pub fn obstacle_link_damping(&self) -> Vec<[f64; 4]> {
+        let mut d = vec![[0.0; 4]; self.n_obstacles];
         for link in &self.bounce {
             let o = link.owner as usize;
             if o >= self.n_obstacles {
@@ -348,7 +348,9 @@ impl<T: Real> Solver<T> {
             }
             let i = link.dir as usize;
             let c = [C[i][0] as f64, C[i][1] as f64];
-            d[o][0] += 3.0 * W[i] * (c[0] * c[0] + c[1] * c[1]);
+            d[o][0] += 6.0 * W[i] * c[0] * c[0];
+            d[o][1] += 6.0 * W[i] * c[0] * c[1];
+            d[o][2] += 6.0 * W[i] * c[1] * c[1];
             if let Some(center) = self.centers.get(o) {
                 let (x, y) = self.grid.coords(link.cell as usize);
                 let a = [
@@ -356,7 +358,7 @@ impl<T: Real> Solver<T> {
                     y as f64 - 0.5 * c[1] - center[1],
                 ];
                 let cross = a[0] * c[1] - a[1] * c[0];
-                d[o][1] += 6.0 * W[i] * cross * cross;
+                d[o][3] += 6.0 * W[i] * cross * cross;
             }
         }
         d

@@ -369,6 +369,12 @@ pub struct GrainsSpec {
     /// diameters at the start (stress-free bonds with the cohesion of `contact`).
     #[serde(default)]
     pub bond_at_start: bool,
+    /// With `bond_at_start`, remove the grains the bonds do not tie to the domain walls
+    /// (rattlers and loose clusters left in the pores of the generated packing: not part of
+    /// the cohesive skeleton, they would drift off at once). Without walls, only grains
+    /// with no bond at all are removed.
+    #[serde(default = "GrainsSpec::default_remove_rattlers")]
+    pub remove_rattlers: bool,
     /// Bonding gap tolerance, in mean diameters.
     #[serde(default = "GrainsSpec::default_bond_gap")]
     pub bond_gap_over_d: f64,
@@ -382,6 +388,13 @@ pub struct GrainsSpec {
     /// Hold the grains still while the open sides are ramped (`boundaries.ramp_s`).
     #[serde(default)]
     pub hold_during_ramp: bool,
+    /// Virtual-mass coefficient C_v of the coupling's added-mass stabilisation (Schwarz,
+    /// Kempe & Fröhlich 2015): each grain's inertia is raised by C_v times the fluid it
+    /// displaces, and the same inertia times its lagged acceleration is added to the
+    /// hydrodynamic force; in [0, 10], 0 = off (the default: see docs/validation.md for
+    /// what it does and does not cure).
+    #[serde(default = "GrainsSpec::default_virtual_mass")]
+    pub virtual_mass_coefficient: f64,
     /// Stop the run when a grain moves more than this many lattice spacings in one fluid
     /// step (the moving boundary would skip nodes), in (0, 1].
     #[serde(default = "GrainsSpec::default_max_step")]
@@ -407,6 +420,12 @@ impl GrainsSpec {
     }
     fn default_max_step() -> f64 {
         0.5
+    }
+    fn default_virtual_mass() -> f64 {
+        0.0
+    }
+    fn default_remove_rattlers() -> bool {
+        true
     }
     fn default_radius_ratio() -> f64 {
         1.0

@@ -116,6 +116,12 @@ pub fn resolve_grains(
         "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid",
     )?;
     check_range(
+        "grains.virtual_mass_coefficient",
+        spec.virtual_mass_coefficient,
+        (0.0..=10.0).contains(&spec.virtual_mass_coefficient),
+        "must lie in [0, 10] (0 turns the added-mass stabilisation off)",
+    )?;
+    check_range(
         "grains.max_step_displacement_h",
         spec.max_step_displacement_h,
         spec.max_step_displacement_h > 0.0 && spec.max_step_displacement_h <= 1.0,
@@ -186,21 +192,18 @@ pub fn resolve_grains(
         "must be > 0",
     )?;
     // The lattice rounds the domain to whole cells (by up to half a cell): an assembly
-    // that overhangs it by less than 1 % of its size is clipped to it, so no generated
-    // grain starts inside a wall.
+    // whose far edge lies within 1 % of its size from the domain's edge is snapped to it,
+    // so that no generated grain starts inside a wall and an assembly meant to fill the
+    // channel touches (and is bonded to) both walls.
     let slack = 1e-2 * w.min(h);
-    let (w, h) = (
-        if a.x_m + w > domain[0] {
-            domain[0] - a.x_m
+    let snap = |start: f64, size: f64, edge: f64| {
+        if (start + size - edge).abs() <= slack {
+            edge - start
         } else {
-            w
-        },
-        if a.y_m + h > domain[1] {
-            domain[1] - a.y_m
-        } else {
-            h
-        },
-    );
+            size
+        }
+    };
+    let (w, h) = (snap(a.x_m, w, domain[0]), snap(a.y_m, h, domain[1]));
     if a.x_m + a.width_m > domain[0] + slack || a.y_m + a.height_m > domain[1] + slack {
         return Err(invalid(
             "grains.assembly",
@@ -336,6 +339,44 @@ pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), S
     dem.local_damping = r.spec.local_damping;
     if r.spec.bond_at_start {
         dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
+        if r.spec.remove_rattlers {
+            // Grains held by the walls: reachable from a grain–wall bond through grain–grain
+            // bonds (without walls to bond to, every bonded grain is kept).
+            let n = dem.grains.len();
+            let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
+            let mut held = vec![false; n];
+            let mut any_wall = false;
+            for p in dem.pairs().iter().filter(|p| p.state.bonded) {
+                if p.wall {
+                    held[p.a as usize] = true;
+                    any_wall = true;
+                } else {
+                    adjacent[p.a as usize].push(p.b as usize);
+                    adjacent[p.b as usize].push(p.a as usize);
+                }
+            }
+            if !any_wall {
+                for k in 0..n {
+                    held[k] = !adjacent[k].is_empty();
+                }
+            }
+            let mut stack: Vec<usize> = (0..n).filter(|&k| held[k]).collect();
+            while let Some(k) = stack.pop() {
+                for &j in &adjacent[k] {
+                    if !held[j] {
+                        held[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+            let loose: Vec<u32> = (0..n)
+                .filter(|&k| !held[k])
+                .map(|k| dem.grains.id[k])
+                .collect();
+            for id in loose {
+                dem.remove_grain(id);
+            }
+        }
     }
     Ok((dem, packing))
 }

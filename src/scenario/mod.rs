@@ -5,4 +5,4 @@ pub mod grains;
 pub mod resolve;
 
 pub use config::Scenario;
-pub use resolve::{resolve, Derived, Resolved, ScenarioError, DEFAULT_SCENARIO};
+pub use resolve::{resolve, Derived, Resolved, ScenarioError, CHANNEL_SCENARIO, DEFAULT_SCENARIO};

@@ -56,8 +56,13 @@ fn invalid(
     }
 }
 
-/// The built-in default scenario (`erosim run` without a file).
-pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/small.toml");
+/// The built-in default scenario (`erosim run` without a file): the small hole erosion
+/// test.
+pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/hole_erosion_small.toml");
+
+/// A fluid-only scenario (channel flow past three fixed disks), the base of the scenario
+/// tests.
+pub const CHANNEL_SCENARIO: &str = include_str!("../../scenarios/channel_disks.toml");
 
 impl Scenario {
     /// Parses TOML text; `origin` names it in errors.

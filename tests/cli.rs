@@ -168,13 +168,24 @@ fn no_arguments_runs_the_builtin_default() {
         .success()
         .stdout(predicate::str::contains("done"));
     let out = dir.path().join("out/default");
-    for f in ["time_series.csv", "summary.json", "profiles.csv", "erosion.png", "grains.pvd"] {
+    for f in [
+        "time_series.csv",
+        "summary.json",
+        "profiles.csv",
+        "erosion.png",
+        "grains.pvd",
+    ] {
         assert!(out.join(f).exists(), "missing {f}");
     }
     let pictures = std::fs::read_dir(&out)
         .unwrap()
         .filter(|e| {
-            let n = e.as_ref().unwrap().file_name().to_string_lossy().into_owned();
+            let n = e
+                .as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .into_owned();
             n.starts_with("speed_") && n.ends_with(".png")
         })
         .count();
@@ -183,7 +194,10 @@ fn no_arguments_runs_the_builtin_default() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let eroded = summary["erosion"]["eroded_fraction"].as_f64().unwrap();
-    assert!(eroded > 0.1, "the default scenario erodes: M_e/M_0 = {eroded}");
+    assert!(
+        eroded > 0.1,
+        "the default scenario erodes: M_e/M_0 = {eroded}"
+    );
 }
 
 #[test]

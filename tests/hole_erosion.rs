@@ -1,0 +1,153 @@
+//! The hole erosion test's measurements (issue 5): eroded mass bookkeeping, the τ_s
+//! procedure against an analytic wall shear stress, and short coupled erosion runs.
+
+use std::path::Path;
+
+use erosim::diagnostics::erosion::{hole_profile, wall_shear};
+use erosim::lbm::{Collision, Side, SideCondition, Sides, Solver, SolverConfig, FLUID};
+use erosim::scenario::{resolve, Scenario, DEFAULT_SCENARIO};
+use erosim::simulation::Simulation;
+use erosim::units::Units;
+
+/// The default scenario with `edit` applied to its TOML text.
+fn default_edited(edit: impl FnOnce(String) -> String) -> String {
+    edit(DEFAULT_SCENARIO.to_string())
+}
+
+/// Two free grains (no fluid coupling) pushed along +x by a body force cross the removal
+/// plane: each is counted once, M_e is exactly the sum of their masses, and nothing more is
+/// counted afterwards (they are gone).
+#[test]
+fn eroded_grains_are_counted_once_with_their_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("two.csv"),
+        "id,x_m,y_m,r_m\n0,0.0005,0.0010,0.0002\n1,0.0012,0.0025,0.00025\n",
+    )
+    .unwrap();
+    let text = default_edited(|s| {
+        s.replace(
+            "assembly = { x_m = 0.002, y_m = 0.0, width_m = 0.006, height_m = 0.004, d_mean_m = 4.72e-4, size_ratio = 1.93, seed = 1, remove_band = { y_m = 0.002, width_m = 0.0016 } }",
+            "coupled = false\ngravity_m_s2 = [20.0, 0.0]\nassembly = { x_m = 0.006, y_m = 0.0, width_m = 0.002, height_m = 0.0035, csv = \"two.csv\" }",
+        )
+        .replace("bond_at_start = true", "bond_at_start = false")
+    });
+    let sc = Scenario::from_toml_str(&text, "test").unwrap();
+    let r = resolve(&sc, dir.path(), Some(1)).unwrap();
+    let mut sim = Simulation::<f64>::new(r).unwrap();
+    let masses: f64 = sim.grains.as_ref().unwrap().grains.mass.iter().sum();
+    assert_eq!(sim.grains.as_ref().unwrap().grains.len(), 2);
+    let mut counts = Vec::new();
+    for _ in 0..40 {
+        sim.advance(100).unwrap();
+        counts.push(sim.erosion.as_ref().unwrap().eroded_grains);
+    }
+    let t = sim.erosion.as_ref().unwrap();
+    assert_eq!(
+        t.eroded_grains, 2,
+        "both grains crossed the plane: {counts:?}"
+    );
+    assert_eq!(t.events().len(), 2);
+    assert!(
+        (t.eroded_mass_kg_m - masses).abs() <= 1e-15 * masses,
+        "M_e = {} vs Σ m = {masses}",
+        t.eroded_mass_kg_m
+    );
+    assert!(
+        counts.windows(2).all(|w| w[1] >= w[0]),
+        "monotone: {counts:?}"
+    );
+    assert!(sim.grains.as_ref().unwrap().grains.is_empty());
+    assert!((t.eroded_mass_kg_m / t.initial_mass_kg_m - 1.0).abs() < 1e-12);
+}
+
+/// Plane Poiseuille flow driven by a body force f between walls H apart: the wall shear
+/// stress is f H / 2 (force balance). The procedure (profile averaged along x, largest
+/// gradient between consecutive points on each side, the walls as zero-velocity points)
+/// reads the gradient a quarter spacing from the wall, so its relative error is h/(2H):
+/// 1.25 % for H = 40 h, within the issue's 2 %. TRT with Λ = 3/16 puts the halfway
+/// bounce-back walls exactly at half a spacing, so the lattice profile is exact.
+#[test]
+fn shear_stress_procedure_recovers_the_poiseuille_wall_stress() {
+    let (nx, ny) = (8usize, 40usize);
+    let h = 1e-4;
+    let units = Units {
+        h,
+        dt: Units::dt_from_tau(h, 1e-6, 0.9),
+        rho0: 1000.0,
+    };
+    let force_density = 0.5; // N/m³
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
+    let f = units.force_density_to_lattice(force_density);
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Trt {
+            tau: 0.9,
+            magic: 3.0 / 16.0,
+        },
+        body_force: [f, 0.0],
+        sides,
+        solid: vec![FLUID; nx * ny],
+        kernel: erosim::lbm::Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    s.run(60_000);
+    let fields = s.fields();
+    let first = [0.5 * h, 0.5 * h];
+    let profile = hole_profile(&fields, &units, first, [0.0, 1.0], (true, true));
+    let shear = wall_shear(&profile, units.rho0, 1e-6);
+    let exact = force_density * ny as f64 * h / 2.0;
+    let (lo, up) = (shear.lower_pa / exact - 1.0, shear.upper_pa / exact - 1.0);
+    eprintln!(
+        "Poiseuille: τ_s lower {:.4e}, upper {:.4e} Pa, exact {exact:.4e} Pa (errors {lo:+.2e}, {up:+.2e}); \
+         width between the points {:.3e} m (channel {:.3e} m)",
+        shear.lower_pa,
+        shear.upper_pa,
+        shear.width_m(),
+        ny as f64 * h
+    );
+    assert!(lo.abs() < 0.02 && up.abs() < 0.02, "τ_s within 2 %");
+    // The error is the predicted −h/(2H) (the gradient read inside the wall layer).
+    assert!((lo + 0.5 / ny as f64).abs() < 2e-3, "error {lo} vs −h/(2H)");
+}
+
+/// The default small hole erosion test, shortened to 0.5 s with a stronger pressure drop
+/// (0.2 Pa) and the removal plane 0.3 mm past the assembly: without cohesion grains
+/// erode; with a very high cohesion (C/d = 12.7 N/m, the paper's value at which nothing
+/// erodes) none do; M_e is monotone. (At this resolution the high-cohesion run becomes
+/// unstable after ~0.6 s: see docs/validation.md.)
+#[test]
+fn small_hole_erosion_erodes_without_cohesion_and_not_with_a_high_one() {
+    let run = |cohesion: f64| {
+        let text = default_edited(|s| {
+            s.replace(
+                "cohesion_n_over_d_n_m = 0.506, cohesion_s_over_d_n_m = 0.506",
+                &format!("cohesion_n_over_d_n_m = {cohesion}, cohesion_s_over_d_n_m = {cohesion}"),
+            )
+            .replace("pressure_pa = 0.1 }", "pressure_pa = 0.2 }")
+            .replace("tau = 0.8", "tau = 0.8\nmax_mach = 0.15")
+            .replace("removal_plane_x_m = 0.010", "removal_plane_x_m = 0.0083")
+        });
+        let sc = Scenario::from_toml_str(&text, "test").unwrap();
+        let r = resolve(&sc, Path::new("."), Some(2)).unwrap();
+        let steps = (0.5 / r.units.dt).round() as u64;
+        let mut sim = Simulation::<f64>::new(r).unwrap();
+        let mut history = Vec::new();
+        while sim.steps() < steps {
+            sim.advance(100).unwrap();
+            history.push(sim.erosion.as_ref().unwrap().eroded_mass_kg_m);
+        }
+        (history, sim.erosion.as_ref().unwrap().eroded_grains)
+    };
+    let (loose, loose_count) = run(0.0);
+    let (strong, strong_count) = run(12.7);
+    eprintln!("eroded grains in 0.5 s: {loose_count} without cohesion, {strong_count} with C/d = 12.7 N/m");
+    assert!(loose_count > 0, "no cohesion: grains erode");
+    assert_eq!(strong_count, 0, "very high cohesion: nothing erodes");
+    assert!(loose.windows(2).all(|w| w[1] >= w[0]), "M_e is monotone");
+    assert!(strong.iter().all(|&m| m == 0.0));
+}

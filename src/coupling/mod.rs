@@ -248,7 +248,7 @@ impl Coupling {
                 }
             }
         }
-        self.bridges = bridges;
+        let bridges_before = std::mem::replace(&mut self.bridges, bridges);
         self.stamps = stamps;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
         let (v_si, w_si) = self.grain_motion(grains);
@@ -264,6 +264,23 @@ impl Coupling {
             self.motion.clone()
         };
         self.last = (grains.id.clone(), grains.pos.clone(), grains.theta.clone());
+        // Nothing moved and nothing moves: links, moving terms (zero) and centres are as
+        // they were; only the (zero) impulses are due.
+        let at_rest = |m: &(Vec<[f64; 2]>, Vec<f64>)| {
+            m.0.iter().all(|v| v[0] == 0.0 && v[1] == 0.0) && m.1.iter().all(|&w| w == 0.0)
+        };
+        if !full
+            && moved.is_empty()
+            && self.bridges == bridges_before
+            && at_rest(&self.motion)
+            && at_rest(&self.prev_motion)
+        {
+            for &(j, _) in &touched {
+                self.seen[j as usize] = false;
+            }
+            self.map = map;
+            return Ok(vec![[0.0; 2]; n_fixed + grains.len()]);
+        }
         let surface = |owner: u32, p: [f64; 2]| {
             let o = owner as usize;
             if o < n_fixed {
@@ -273,6 +290,9 @@ impl Coupling {
             let (c, v, w) = (centers[k], vel[k], omega[k]);
             [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
         };
+        let mut all_centers = vec![[0.0; 2]; n_fixed];
+        all_centers.extend_from_slice(&centers);
+        fluid.set_obstacle_centers(all_centers);
         let impulse = if full {
             fluid.update_obstacles(map.clone(), n_fixed + grains.len(), surface)
         } else {
@@ -295,9 +315,6 @@ impl Coupling {
                 return Err(e);
             }
         };
-        let mut all_centers = vec![[0.0; 2]; n_fixed];
-        all_centers.extend_from_slice(&centers);
-        fluid.set_obstacle_centers(all_centers);
         Ok(impulse)
     }
 

@@ -167,6 +167,8 @@ pub struct Solver<T: Real> {
     /// Excess mass Σ(ρ − 1) (lattice units) taken out of the fluid by covered nodes and not
     /// yet given back by refilled ones (see `update_obstacle_nodes`).
     refill_debt: f64,
+    /// Self-damping per obstacle from the last obstacle update.
+    link_damping: Vec<[f64; 4]>,
     /// Centres of the obstacles (lattice coordinates), for the torques.
     centers: Vec<[f64; 2]>,
     /// Ramp of the open-boundary targets.
@@ -229,6 +231,7 @@ impl<T: Real> Solver<T> {
             forces: vec![[0.0; 2]; n_obstacles + 4],
             torques: vec![0.0; n_obstacles],
             refill_debt: 0.0,
+            link_damping: Vec::new(),
             centers: Vec::new(),
             ramp: OpenRamp::FULL,
             steps: 0,
@@ -339,29 +342,11 @@ impl<T: Real> Solver<T> {
     /// Ladd's term on its links: [β_xx, β_xy, β_yy, β_r] with ∂F/∂V = −β = −Σ 6 w_i c_i c_iᵀ
     /// and ∂T/∂ω = −β_r = −Σ 6 w_i (a × c_i)², a the lever arm from the centre to the
     /// link's midpoint (lattice units, ρ = 1).
-    pub fn obstacle_link_damping(&self) -> Vec<[f64; 4]> {
-        let mut d = vec![[0.0; 4]; self.n_obstacles];
-        for link in &self.bounce {
-            let o = link.owner as usize;
-            if o >= self.n_obstacles {
-                continue;
-            }
-            let i = link.dir as usize;
-            let c = [C[i][0] as f64, C[i][1] as f64];
-            d[o][0] += 6.0 * W[i] * c[0] * c[0];
-            d[o][1] += 6.0 * W[i] * c[0] * c[1];
-            d[o][2] += 6.0 * W[i] * c[1] * c[1];
-            if let Some(center) = self.centers.get(o) {
-                let (x, y) = self.grid.coords(link.cell as usize);
-                let a = [
-                    x as f64 - 0.5 * c[0] - center[0],
-                    y as f64 - 0.5 * c[1] - center[1],
-                ];
-                let cross = a[0] * c[1] - a[1] * c[0];
-                d[o][3] += 6.0 * W[i] * cross * cross;
-            }
-        }
-        d
+    ///
+    /// Computed by [`Self::update_obstacles`] / [`Self::update_obstacle_nodes`] (with the
+    /// centres set by [`Self::set_obstacle_centers`] before the call); empty before.
+    pub fn obstacle_link_damping(&self) -> &[[f64; 4]] {
+        &self.link_damping
     }
 
     /// Hydrodynamic force of the last step on the wall of a side (lattice units).
@@ -732,18 +717,30 @@ impl<T: Real> Solver<T> {
         } else if !changes.is_empty() {
             self.rebuild_rows(&affected);
         }
+        // Moving terms, and the self-damping of each owner (see `obstacle_link_damping`),
+        // with the centres set before this call.
+        let mut damping = vec![[0.0; 4]; n_owners];
         for link in self.bounce.iter_mut() {
-            if (link.owner as usize) < n_owners {
+            let o = link.owner as usize;
+            if o < n_owners {
                 let i = link.dir as usize;
                 let (x, y) = g.coords(link.cell as usize);
-                let wall = [
-                    x as f64 - 0.5 * C[i][0] as f64,
-                    y as f64 - 0.5 * C[i][1] as f64,
-                ];
+                let c = [C[i][0] as f64, C[i][1] as f64];
+                let wall = [x as f64 - 0.5 * c[0], y as f64 - 0.5 * c[1]];
                 let uw = velocity(link.owner, wall);
-                link.moving_term = 6.0 * W[i] * (C[i][0] as f64 * uw[0] + C[i][1] as f64 * uw[1]);
+                link.moving_term = 6.0 * W[i] * (c[0] * uw[0] + c[1] * uw[1]);
+                let d = &mut damping[o];
+                d[0] += 6.0 * W[i] * c[0] * c[0];
+                d[1] += 6.0 * W[i] * c[0] * c[1];
+                d[2] += 6.0 * W[i] * c[1] * c[1];
+                if let Some(center) = self.centers.get(o) {
+                    let a = [wall[0] - center[0], wall[1] - center[1]];
+                    let cross = a[0] * c[1] - a[1] * c[0];
+                    d[3] += 6.0 * W[i] * cross * cross;
+                }
             }
         }
+        self.link_damping = damping;
         Ok(impulse)
     }
 

@@ -396,6 +396,35 @@ pub fn check_report(r: &Resolved) -> String {
             );
         }
     }
+    if let (Some(e), Some(g)) = (&r.erosion, &r.grains) {
+        line(
+            "removal plane",
+            format!(
+                "x = {:.4e} m; hole x ∈ [{:.4e}, {:.4e}] m, A = {:.4e} m²/m",
+                e.removal_plane_x_m, e.hole_x_m[0], e.hole_x_m[1], e.hole_surface_m2
+            ),
+        );
+        // Poiseuille flow in the initial hole with the whole pressure drop across its
+        // length: an upper bound of the hole velocity.
+        let band = g.spec.assembly.remove_band.as_ref().map(|b| b.width_m);
+        let dp = r.scenario.boundaries.pressure_drop_pa();
+        if let (Some(w), Some(dp)) = (band, dp) {
+            let (nu, rho) = (
+                r.scenario.fluid.kinematic_viscosity_m2_s,
+                r.scenario.fluid.density_kg_m3,
+            );
+            let length = e.hole_x_m[1] - e.hole_x_m[0];
+            let u_mean = dp / length * w * w / (12.0 * rho * nu);
+            line(
+                "hole flow (estimate, upper bound)",
+                format!(
+                    "mean {u_mean:.3e} m/s, Re = U d_h/ν = {:.3}, Ma (peak) = {:.4} (Poiseuille over d_h = {w:.3e} m, whole ΔP over the hole)",
+                    u_mean * w / nu,
+                    1.5 * u_mean / d.sound_speed_m_s
+                ),
+            );
+        }
+    }
     s
 }
 

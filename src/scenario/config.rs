@@ -257,6 +257,18 @@ pub struct Boundaries {
     pub ramp_s: f64,
 }
 
+impl Boundaries {
+    /// Left-minus-right pressure drop, Pa, when both are pressure sides.
+    pub fn pressure_drop_pa(&self) -> Option<f64> {
+        match (&self.left, &self.right) {
+            (SideSpec::Pressure { pressure_pa: a }, SideSpec::Pressure { pressure_pa: b }) => {
+                Some(a - b)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Initial state of the fluid (uniform).
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

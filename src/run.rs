@@ -6,7 +6,7 @@
 //! `fields.pvd` (ParaView collection with physical times), `speed_<step>.png`, and with
 //! grains `grains_<step>.vtp` + `grains.pvd`.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -49,7 +49,47 @@ pub struct RunOptions {
     /// Replace the outputs of an earlier run in `out_dir`.
     pub overwrite: bool,
     pub progress: ProgressMode,
+    /// Stop (with a checkpoint) once this step is reached, as an interrupt would (tests,
+    /// and splitting a long run by hand).
+    pub stop_at_step: Option<u64>,
 }
+
+/// Set by SIGINT/SIGTERM: the run writes a checkpoint and stops at its next event.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+fn install_signal_handlers() {
+    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
+/// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
+/// the summary and plots) and the VTK collections.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RunCheckpoint {
+    step: u64,
+    sim: Vec<u8>,
+    rows: Vec<Vec<f64>>,
+    vtk_entries: Vec<(f64, String)>,
+    grain_entries: Vec<(f64, String)>,
+    files: Vec<PathBuf>,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunEnd {
+    Finished,
+    /// Stopped by a signal or `stop_at_step`, with a checkpoint at that step.
+    Stopped(u64),
+}
+
+const CHECKPOINT: &str = "checkpoint.bin";
 
 /// What a finished run reports.
 #[derive(Clone, Debug)]
@@ -62,6 +102,7 @@ pub struct RunSummary {
     pub files: Vec<PathBuf>,
     /// The figures written to `summary.json`.
     pub summary: crate::diagnostics::summary::Summary,
+    pub end: RunEnd,
 }
 
 const RUN_MARKER: &str = "time_series.csv";
@@ -75,6 +116,7 @@ fn is_run_output(name: &str) -> bool {
         || name == "summary.json"
         || name == "profiles.csv"
         || name == "erosion.png"
+        || name == CHECKPOINT
         || (name.starts_with("fields_") && name.ends_with(".vti"))
         || (name.starts_with("grains_") && name.ends_with(".vtp"))
         || (name.starts_with("speed_") && name.ends_with(".png"))
@@ -105,9 +147,45 @@ pub fn run(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> 
         .num_threads(resolved.derived.threads)
         .build()?;
     pool.install(|| match resolved.precision() {
-        Precision::F64 => run_typed::<f64>(resolved, opts),
-        Precision::F32 => run_typed::<f32>(resolved, opts),
+        Precision::F64 => run_typed::<f64>(resolved, opts, false),
+        Precision::F32 => run_typed::<f32>(resolved, opts, false),
     })
+}
+
+/// Continues the run in `opts.out_dir` from its `checkpoint.bin`: the scenario is the one
+/// the run wrote (`scenario.toml`), `resolved` its resolution; rows written after the
+/// checkpoint are dropped, so the outputs end up as those of a run never interrupted.
+pub fn resume(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(resolved.derived.threads)
+        .build()?;
+    pool.install(|| match resolved.precision() {
+        Precision::F64 => run_typed::<f64>(resolved, opts, true),
+        Precision::F32 => run_typed::<f32>(resolved, opts, true),
+    })
+}
+
+/// Keeps the header and the rows of a CSV file whose numbers pass `keep` (atomically).
+fn truncate_csv(path: &Path, keep: impl Fn(&[f64]) -> bool) -> anyhow::Result<()> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let mut out = String::new();
+    if let Some(h) = lines.next() {
+        out.push_str(h);
+        out.push('\n');
+    }
+    for line in lines {
+        let values: Vec<f64> = line
+            .split(',')
+            .map(|v| v.parse().unwrap_or(f64::NAN))
+            .collect();
+        if keep(&values) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    write_string_atomic(path, &out)
 }
 
 struct Outputs {
@@ -207,6 +285,7 @@ fn next_event(step: u64, d: &crate::scenario::Derived, report_every: u64) -> u64
         Some(d.time_series_every_steps),
         d.vtk_every_steps,
         d.png_every_steps,
+        d.checkpoint_every_steps,
         Some(report_every),
     ]
     .into_iter()
@@ -219,16 +298,23 @@ fn due(step: u64, every: Option<u64>) -> bool {
     every.is_some_and(|e| step.is_multiple_of(e))
 }
 
-fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+fn run_typed<T: Real>(
+    resolved: Resolved,
+    opts: &RunOptions,
+    resuming: bool,
+) -> anyhow::Result<RunSummary> {
     let dir = opts.out_dir.clone();
-    write_string_atomic(
-        &dir.join("scenario.toml"),
-        &toml::to_string_pretty(&resolved.scenario)?,
-    )?;
-    write_string_atomic(
-        &dir.join("derived.toml"),
-        &toml::to_string_pretty(&resolved.derived)?,
-    )?;
+    install_signal_handlers();
+    if !resuming {
+        write_string_atomic(
+            &dir.join("scenario.toml"),
+            &toml::to_string_pretty(&resolved.scenario)?,
+        )?;
+        write_string_atomic(
+            &dir.join("derived.toml"),
+            &toml::to_string_pretty(&resolved.derived)?,
+        )?;
+    }
     let d = resolved.derived.clone();
     let out_cfg = resolved.scenario.output.clone();
     let title = resolved.scenario.name.clone();
@@ -247,9 +333,39 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         sim.grains.is_some(),
         sim.erosion.is_some(),
     );
-    let series = CsvSeries::create(&dir.join(RUN_MARKER), &header)?;
+    let checkpoint: Option<RunCheckpoint> = if resuming {
+        let bytes = std::fs::read(dir.join(CHECKPOINT))
+            .with_context(|| format!("no checkpoint to resume from in {}", dir.display()))?;
+        let c: RunCheckpoint = bincode::deserialize(&bytes).with_context(|| {
+            format!(
+                "{} is not a readable checkpoint",
+                dir.join(CHECKPOINT).display()
+            )
+        })?;
+        sim.restore_bytes(&c.sim)?;
+        let (step, t) = (c.step, sim.time_s());
+        truncate_csv(&dir.join(RUN_MARKER), |r| {
+            r.get(1).is_some_and(|&s| s <= step as f64)
+        })?;
+        if dir.join("profiles.csv").exists() {
+            truncate_csv(&dir.join("profiles.csv"), |r| {
+                r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12))
+            })?;
+        }
+        Some(c)
+    } else {
+        None
+    };
+    let open = |path: &Path, head: &[String]| {
+        if resuming {
+            CsvSeries::append(path)
+        } else {
+            CsvSeries::create(path, head)
+        }
+    };
+    let series = open(&dir.join(RUN_MARKER), &header)?;
     let mut profiles = match &sim.resolved.erosion {
-        Some(e) if e.save_profiles => Some(CsvSeries::create(
+        Some(e) if e.save_profiles => Some(open(
             &dir.join("profiles.csv"),
             &["time_s".into(), "y_m".into(), "ux_m_s".into()],
         )?),
@@ -267,19 +383,27 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     if profiles.is_some() {
         out.files.push(dir.join("profiles.csv"));
     }
+    if let Some(c) = checkpoint {
+        out.rows = c.rows;
+        out.vtk_entries = c.vtk_entries;
+        out.grain_entries = c.grain_entries;
+        out.files = c.files;
+    }
     let stop_mach = sim.resolved.scenario.numerics.stop_mach;
     let (vtk_on, png_on) = (out_cfg.vtk.enabled, out_cfg.png.enabled);
 
-    let fields = sim.fluid.fields();
-    if out_cfg.time_series.enabled {
-        out.sample(&sim, &fields, &mut profiles)?;
+    if !resuming {
+        let fields = sim.fluid.fields();
+        if out_cfg.time_series.enabled {
+            out.sample(&sim, &fields, &mut profiles)?;
+        }
+        out.fields(
+            &sim,
+            vtk_on && d.vtk_every_steps.is_some(),
+            png_on && d.png_every_steps.is_some(),
+            &fields,
+        )?;
     }
-    out.fields(
-        &sim,
-        vtk_on && d.vtk_every_steps.is_some(),
-        png_on && d.png_every_steps.is_some(),
-        &fields,
-    )?;
 
     let bar = (opts.progress == ProgressMode::Auto && std::io::stderr().is_terminal()).then(|| {
         let pb = ProgressBar::new(d.steps);
@@ -292,12 +416,17 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
     let plain = opts.progress == ProgressMode::Auto && bar.is_none();
     let fluid_nodes = sim.fluid.fluid_nodes() as f64;
     let start = Instant::now();
-    let mut next_line = d.steps.div_ceil(10);
-    // Advance from event to event (the next output or progress report), so the solver can
-    // fuse pairs of steps in between.
-    let mut step = 0u64;
+    let mut step = sim.steps();
+    let first_step = step;
+    let mut next_line = (step / d.steps.div_ceil(10) + 1) * d.steps.div_ceil(10);
+    let mut end = RunEnd::Finished;
+    // Advance from event to event (the next output, checkpoint or progress report), so
+    // the solver can fuse pairs of steps in between.
     while step < d.steps {
-        let target = next_event(step, &d, d.steps.div_ceil(1000).max(64));
+        let mut target = next_event(step, &d, d.steps.div_ceil(1000).max(64));
+        if let Some(stop) = opts.stop_at_step.filter(|&s| s > step) {
+            target = target.min(stop);
+        }
         sim.advance(target - step)?;
         step = sim.steps();
         let last = step == d.steps;
@@ -325,8 +454,27 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
                 );
             }
         }
+        let stop = STOP.load(std::sync::atomic::Ordering::SeqCst)
+            || opts.stop_at_step.is_some_and(|s| step >= s && !last);
+        if stop || (due(step, d.checkpoint_every_steps) && !last) {
+            let c = RunCheckpoint {
+                step,
+                sim: sim.checkpoint_bytes()?,
+                rows: out.rows.clone(),
+                vtk_entries: out.vtk_entries.clone(),
+                grain_entries: out.grain_entries.clone(),
+                files: out.files.clone(),
+            };
+            crate::io::atomic::write_atomic(&dir.join(CHECKPOINT), |w| {
+                Ok(w.write_all(&bincode::serialize(&c)?)?)
+            })?;
+        }
+        if stop {
+            end = RunEnd::Stopped(step);
+            break;
+        }
         let elapsed = start.elapsed().as_secs_f64().max(1e-9);
-        let mlups = fluid_nodes * step as f64 / elapsed / 1e6;
+        let mlups = fluid_nodes * (step - first_step) as f64 / elapsed / 1e6;
         if let Some(pb) = &bar {
             pb.set_position(step);
             pb.set_message(format!(
@@ -349,7 +497,19 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         pb.finish();
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let mlups = fluid_nodes * d.steps as f64 / wall_s.max(1e-9) / 1e6;
+    let mlups = fluid_nodes * (step - first_step) as f64 / wall_s.max(1e-9) / 1e6;
+    if let RunEnd::Stopped(at) = end {
+        out.files.push(dir.join(CHECKPOINT));
+        return Ok(RunSummary {
+            steps: at,
+            simulated_s: sim.time_s(),
+            wall_s,
+            mlups,
+            files: out.files,
+            summary: Default::default(),
+            end,
+        });
+    }
     let summary = diagnostics::summary::summarize(
         &header,
         &out.rows,
@@ -378,6 +538,7 @@ fn run_typed<T: Real>(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<R
         mlups,
         files: out.files,
         summary,
+        end,
     })
 }
 

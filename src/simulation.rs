@@ -9,6 +9,16 @@ use crate::lbm::{Real, Solver};
 use crate::scenario::grains::build_dem;
 use crate::scenario::Resolved;
 
+/// What a checkpoint of a simulation holds (written with bincode).
+#[derive(serde::Serialize, serde::Deserialize)]
+pub struct SimState<G> {
+    pub fluid: crate::lbm::solver::SolverState,
+    pub grains: Option<G>,
+    pub coupling: Option<Coupling>,
+    pub erosion: Option<ErosionTracker>,
+    pub initial_bonds: usize,
+}
+
 /// A running simulation.
 pub struct Simulation<T: Real> {
     pub resolved: Resolved,
@@ -68,6 +78,31 @@ impl<T: Real> Simulation<T> {
             coupling,
             erosion,
         })
+    }
+
+    /// Serialises the state (fluid, grains with their contacts and bonds, coupling history,
+    /// eroded mass) for a checkpoint.
+    pub fn checkpoint_bytes(&self) -> anyhow::Result<Vec<u8>> {
+        let state = SimState {
+            fluid: self.fluid.state(),
+            grains: self.grains.as_ref(),
+            coupling: self.coupling.clone(),
+            erosion: self.erosion.clone(),
+            initial_bonds: self.initial_bonds,
+        };
+        Ok(bincode::serialize(&state)?)
+    }
+
+    /// Restores a state written by [`Self::checkpoint_bytes`] into a simulation built from
+    /// the same resolved scenario.
+    pub fn restore_bytes(&mut self, bytes: &[u8]) -> anyhow::Result<()> {
+        let state: SimState<Dem> = bincode::deserialize(bytes)?;
+        self.fluid.restore(state.fluid)?;
+        self.grains = state.grains;
+        self.coupling = state.coupling;
+        self.erosion = state.erosion;
+        self.initial_bonds = state.initial_bonds;
+        Ok(())
     }
 
     /// DEM substeps per fluid step.

@@ -9,7 +9,7 @@
 use serde::Serialize;
 
 /// The three scales that fix the conversion.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Units {
     /// Lattice spacing h, m.
     pub h: f64,

@@ -311,3 +311,138 @@ fn grains_scenario_runs_and_reports_contacts() {
         other => panic!("expected poly data, got {other:?}"),
     }
 }
+
+/// The default scenario shortened (0.5 s, no cohesion, 0.2 Pa, removal plane close to the
+/// assembly: grains erode within the run), checkpoints every 300 steps.
+fn resumable_scenario(dir: &Path) -> std::path::PathBuf {
+    let text = erosim::scenario::DEFAULT_SCENARIO
+        .replace("duration_s = 5.0", "duration_s = 0.5")
+        .replace("vtk = { every_s = 1.0 }", "vtk = { every_s = 0.1 }")
+        .replace(
+            "png = { every_s = 1.0 }",
+            "png = { enabled = false }\ncheckpoint = { every_steps = 300 }",
+        )
+        .replace("removal_plane_x_m = 0.010", "removal_plane_x_m = 0.0083")
+        .replace("pressure_pa = 0.1 }", "pressure_pa = 0.2 }")
+        .replace("tau = 0.8", "tau = 0.8\nmax_mach = 0.15")
+        .replace(
+            "cohesion_n_over_d_n_m = 0.506, cohesion_s_over_d_n_m = 0.506",
+            "cohesion_n_over_d_n_m = 0.0, cohesion_s_over_d_n_m = 0.0",
+        );
+    let path = dir.join("resumable.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn same_outputs(a: &Path, b: &Path, what: &str) {
+    for f in [
+        "time_series.csv",
+        "profiles.csv",
+        "fields.pvd",
+        "grains.pvd",
+    ] {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{what}: {f} differs from the uninterrupted run"
+        );
+    }
+}
+
+/// N + N steps with a stop and `erosim resume` in the middle give the same time series and
+/// profiles, byte for byte, as 2N steps straight (grains eroding meanwhile).
+#[test]
+fn resume_continues_bit_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = resumable_scenario(dir.path());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&a)
+        .arg("-q")
+        .assert()
+        .success();
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&b)
+        .args(["-q", "--stop-at-step", "2000"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("stopped at step 2000"));
+    assert!(b.join("checkpoint.bin").exists());
+    erosim().arg("resume").arg(&b).arg("-q").assert().success();
+    same_outputs(&a, &b, "stop + resume");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["erosion"]["eroded_grains"].as_u64().unwrap() > 0,
+        "grains eroded"
+    );
+    // A folder without a checkpoint cannot be resumed.
+    erosim()
+        .arg("resume")
+        .arg(dir.path().join("nothing"))
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("does not hold a run"));
+}
+
+/// A run killed with SIGKILL (no chance to clean up, possibly mid-write) resumes from its
+/// last periodic checkpoint; a run stopped with SIGINT writes a checkpoint and exits
+/// cleanly. Both end with the outputs of the uninterrupted run.
+#[test]
+fn killed_and_interrupted_runs_resume_from_their_checkpoints() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let sc = resumable_scenario(dir.path());
+    let straight = dir.path().join("straight");
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&straight)
+        .arg("-q")
+        .assert()
+        .success();
+    let exe = assert_cmd::cargo::cargo_bin("erosim");
+    for (name, signal) in [("killed", libc::SIGKILL), ("interrupted", libc::SIGINT)] {
+        let out = dir.path().join(name);
+        let mut child = std::process::Command::new(&exe)
+            .arg("run")
+            .arg(&sc)
+            .arg("--out")
+            .arg(&out)
+            .arg("-q")
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for the first periodic checkpoint, then signal.
+        let t0 = std::time::Instant::now();
+        while !out.join("checkpoint.bin").exists() {
+            assert!(
+                t0.elapsed().as_secs() < 60,
+                "{name}: no checkpoint appeared"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        // SAFETY: plain kill(2) on our own child.
+        unsafe { libc::kill(child.id() as libc::pid_t, signal) };
+        let status = child.wait().unwrap();
+        let mut stderr = String::new();
+        std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+        if signal == libc::SIGINT && !stderr.contains("stopped at step") {
+            // The run may have finished before the signal arrived.
+            assert!(status.success(), "{name}: {stderr}");
+        }
+        erosim()
+            .arg("resume")
+            .arg(&out)
+            .arg("-q")
+            .assert()
+            .success();
+        same_outputs(&straight, &out, name);
+    }
+}

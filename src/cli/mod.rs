@@ -29,6 +29,9 @@ pub struct Cli {
 pub enum Command {
     /// Run a scenario (default: the built-in one) and write its outputs.
     Run(RunArgs),
+    /// Continue a run from its last checkpoint (`checkpoint.bin`, written periodically and
+    /// on Ctrl-C); the outputs end up as those of an uninterrupted run.
+    Resume(ResumeArgs),
     /// Validate a scenario and print every derived quantity (h, Δt, τ, lattice size, Mach,
     /// Reynolds, memory) without running it.
     Check(CheckArgs),
@@ -81,6 +84,24 @@ pub struct RunArgs {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Stop at this step with a checkpoint, as Ctrl-C would (continue with `resume`).
+    #[arg(long, hide = true)]
+    pub stop_at_step: Option<u64>,
+}
+
+#[derive(Args, Debug)]
+pub struct ResumeArgs {
+    /// Output folder of the run to continue (holds `scenario.toml` and `checkpoint.bin`).
+    pub dir: PathBuf,
+    /// Worker threads (0 = all cores; results do not depend on it).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Stop again at this step with a checkpoint.
+    #[arg(long, hide = true)]
+    pub stop_at_step: Option<u64>,
 }
 
 #[derive(Args, Debug)]
@@ -201,6 +222,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
     })?;
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
         Command::Run(a) => cmd_run(a),
+        Command::Resume(a) => cmd_resume(a),
         Command::Check(a) => cmd_check(a),
         Command::Pack(a) => cmd_pack(a),
         Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
@@ -251,10 +273,53 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         } else {
             ProgressMode::Auto
         },
+        stop_at_step: a.stop_at_step,
     };
     let summary =
         run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
+    report_run(&summary, &out_dir, a.quiet);
+    Ok(())
+}
+
+fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
+    let path = a.dir.join("scenario.toml");
+    let sc = Scenario::from_file(&path)
+        .with_context(|| format!("{} does not hold a run to resume", a.dir.display()))?;
+    let resolved = resolve(&sc, &a.dir, a.threads)?;
     if !a.quiet {
+        eprintln!(
+            "erosim: resuming \"{}\" in {} ({} steps in all)",
+            resolved.scenario.name,
+            a.dir.display(),
+            resolved.derived.steps
+        );
+    }
+    let opts = RunOptions {
+        out_dir: a.dir.clone(),
+        overwrite: false,
+        progress: if a.quiet {
+            ProgressMode::Quiet
+        } else {
+            ProgressMode::Auto
+        },
+        stop_at_step: a.stop_at_step,
+    };
+    let summary = crate::run::resume(resolved, &opts)
+        .with_context(|| format!("resuming {} failed", a.dir.display()))?;
+    report_run(&summary, &a.dir, a.quiet);
+    Ok(())
+}
+
+fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet: bool) {
+    if let crate::run::RunEnd::Stopped(step) = summary.end {
+        eprintln!(
+            "stopped at step {step} (t = {:.4} s); checkpoint written: continue with `erosim resume {}`",
+            summary.simulated_s,
+            out_dir.display()
+        );
+        return;
+    }
+    if !quiet {
         println!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
         let names: Vec<String> = summary
             .files
@@ -276,7 +341,6 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         );
         println!("{}", summary.summary.report());
     }
-    Ok(())
 }
 
 /// The `erosim check` report.

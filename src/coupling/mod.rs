@@ -24,7 +24,7 @@ use crate::units::Units;
 
 /// Where a grain was stamped in the solid map: its lattice centre and hydrodynamic radius,
 /// and the node box that holds its nodes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Stamp {
     center: [f64; 2],
     radius: f64,
@@ -33,7 +33,7 @@ struct Stamp {
 }
 
 /// The coupling's data: the fixed obstacles' map, and where each grain was last stamped.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Coupling {
     pub units: Units,
     /// SI position of node (0, 0), m.

@@ -25,7 +25,7 @@
 //! energy it dissipates by friction (sliding) and by the dashpots.
 
 /// The contact law's parameters (per metre of depth).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// k_n / d, N/m² (paper: 150·10⁶).
     pub kn_per_d: f64,
@@ -77,7 +77,7 @@ pub fn pair_diameter(d_i: f64, d_j: f64) -> f64 {
 }
 
 /// The state a contact carries from step to step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactState {
     /// The grains touch (or are bonded).
     pub active: bool,

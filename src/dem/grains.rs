@@ -7,7 +7,7 @@
 const REMOVED: u32 = u32::MAX;
 
 /// All grains. Index order may change on removal; ids never do.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Grains {
     /// Stable identifier of each grain.
     pub id: Vec<u32>,

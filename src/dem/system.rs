@@ -21,7 +21,7 @@ use super::walls::Wall;
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
 /// A candidate pair with its contact state.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Pair {
     pub key: u64,
     /// Index of grain a.
@@ -71,7 +71,7 @@ struct Body {
 }
 
 /// Energy dissipated since the start, J per metre of depth.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Dissipation {
     pub friction: f64,
     pub viscous: f64,
@@ -86,7 +86,8 @@ pub struct ContactCounts {
     pub bonded: usize,
 }
 
-/// The DEM system.
+/// The DEM system (serialisable for checkpoints; the scratch buffers are not saved).
+#[derive(serde::Serialize, serde::Deserialize)]
 pub struct Dem {
     pub grains: Grains,
     pub walls: Vec<Wall>,
@@ -108,7 +109,9 @@ pub struct Dem {
     ref_pos: Vec<[f64; 2]>,
     ref_radius: Vec<f64>,
     /// Per-pair results of the last force evaluation (kept to avoid reallocating).
+    #[serde(skip)]
     outcomes: Vec<Outcome>,
+    #[serde(skip)]
     bodies: Vec<Body>,
     forces_valid: bool,
     needs_rebuild: bool,

@@ -3,7 +3,7 @@
 //! same law as grain–grain ones with d_ij = d_i (and can be bonded).
 
 /// One straight wall.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Wall {
     /// A point of the wall, m.
     pub point: [f64; 2],

@@ -6,7 +6,7 @@ use crate::lbm::macroscopic::Fields;
 use crate::units::Units;
 
 /// Eroded mass bookkeeping: every grain removed at the removal plane, once.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ErosionTracker {
     /// M_0: mass of the assembly at the start, kg per metre of depth.
     pub initial_mass_kg_m: f64,

@@ -23,6 +23,17 @@ impl CsvSeries {
         Ok(CsvSeries { writer })
     }
 
+    /// Opens an existing series to append rows (its header is already there).
+    pub fn append(path: &Path) -> anyhow::Result<Self> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot open {} to append", path.display()))?;
+        Ok(CsvSeries {
+            writer: csv::Writer::from_writer(file),
+        })
+    }
+
     /// Writes one row of numbers and flushes: integers as integers, everything else in
     /// shortest round-trip scientific notation (exact, and readable by pandas/spreadsheets).
     pub fn push(&mut self, row: &[f64]) -> anyhow::Result<()> {

@@ -34,7 +34,7 @@ pub enum Kernel {
 }
 
 /// Where the populations are stored between two steps.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Layout {
     /// AA pattern, next step even: f_i(x) in slot i of x.
     AaNextEven,
@@ -134,6 +134,24 @@ enum Source {
 struct SharedPtr<T>(*mut T);
 unsafe impl<T> Send for SharedPtr<T> {}
 unsafe impl<T> Sync for SharedPtr<T> {}
+
+/// What a checkpoint keeps of a solver: everything that is not rebuilt from its
+/// configuration (the links are rebuilt from the solid map, in the same order).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct SolverState {
+    /// The population storage f − w, as f64 (exact for f32 storage too).
+    pub f: Vec<f64>,
+    pub layout: Layout,
+    pub steps: u64,
+    pub solid: Vec<u32>,
+    pub n_obstacles: usize,
+    pub centers: Vec<[f64; 2]>,
+    pub refill_debt: f64,
+    pub link_damping: Vec<[f64; 4]>,
+    /// Ladd's moving term of every bounce-back link, in link order.
+    pub moving_terms: Vec<f64>,
+    pub ramp: OpenRamp,
+}
 
 /// The lattice Boltzmann solver.
 pub struct Solver<T: Real> {
@@ -744,6 +762,55 @@ impl<T: Real> Solver<T> {
         Ok(impulse)
     }
 
+    /// The state a checkpoint keeps (see [`SolverState`]).
+    pub fn state(&self) -> SolverState {
+        SolverState {
+            f: self.f.iter().map(|v| v.to_f64()).collect(),
+            layout: self.layout,
+            steps: self.steps,
+            solid: self.solid.clone(),
+            n_obstacles: self.n_obstacles,
+            centers: self.centers.clone(),
+            refill_debt: self.refill_debt,
+            link_damping: self.link_damping.clone(),
+            moving_terms: self.bounce.iter().map(|l| l.moving_term).collect(),
+            ramp: self.ramp,
+        }
+    }
+
+    /// Puts a solver built from the same configuration back into a checkpointed state;
+    /// the next steps are then bit-identical to those the checkpointed solver would have
+    /// taken.
+    pub fn restore(&mut self, st: SolverState) -> Result<(), SolverError> {
+        if st.f.len() != self.f.len() || st.solid.len() != self.solid.len() {
+            return Err(SolverError::SolidLength(st.solid.len(), self.solid.len()));
+        }
+        self.solid = st.solid;
+        self.n_obstacles = st.n_obstacles;
+        self.centers = st.centers;
+        self.build_links()?;
+        if st.moving_terms.len() != self.bounce.len() {
+            return Err(SolverError::OwnerOutOfRange(
+                st.moving_terms.len() as u32,
+                self.bounce.len(),
+            ));
+        }
+        for (l, m) in self.bounce.iter_mut().zip(st.moving_terms) {
+            l.moving_term = m;
+        }
+        self.forces = vec![[0.0; 2]; self.n_obstacles + 4];
+        self.torques = vec![0.0; self.n_obstacles];
+        for (dst, src) in self.f.iter_mut().zip(st.f) {
+            *dst = T::from_f64(src);
+        }
+        self.layout = st.layout;
+        self.steps = st.steps;
+        self.refill_debt = st.refill_debt;
+        self.link_damping = st.link_damping;
+        self.ramp = st.ramp;
+        Ok(())
+    }
+
     /// Renames the obstacles: owner o becomes `mapping[o]` (in the solid map and on the
     /// links), with `n_owners` owners afterwards; no node changes between fluid and solid
     /// (the caller has already uncovered the nodes of any owner it drops). Wall links keep
@@ -1100,7 +1167,7 @@ struct BoundaryLinks<'a> {
 
 /// Scaling of the open-boundary targets while they are ramped up: density
 /// ρ_ref + s (ρ − ρ_ref), velocity s u.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OpenRamp {
     pub scale: f64,
     pub reference_density: f64,

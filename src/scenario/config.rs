@@ -354,6 +354,10 @@ pub struct Output {
     /// PNG picture of the velocity magnitude.
     #[serde(default)]
     pub png: Every,
+    /// Checkpoints (`checkpoint.bin`, for `erosim resume`); without an interval, every
+    /// 10 % of the run. Ctrl-C (SIGINT) or SIGTERM also writes one before stopping.
+    #[serde(default)]
+    pub checkpoint: Every,
 }
 
 /// The grains: material, contact law, integration, and the assembly.

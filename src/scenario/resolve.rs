@@ -119,6 +119,8 @@ pub struct Derived {
     pub time_series_every_steps: u64,
     pub vtk_every_steps: Option<u64>,
     pub png_every_steps: Option<u64>,
+    /// Steps between checkpoints (None: off).
+    pub checkpoint_every_steps: Option<u64>,
     /// Steps over which the open sides are ramped up (0: applied as a step).
     pub ramp_steps: u64,
     /// The grains' derived numbers, when there are grains.
@@ -645,6 +647,11 @@ pub fn resolve(
     let ts_every = interval("time_series", &out.time_series)?.unwrap_or((steps / 200).max(1));
     let vtk_every = interval("vtk", &out.vtk)?;
     let png_every = interval("png", &out.png)?;
+    let checkpoint_every = if out.checkpoint.enabled {
+        Some(interval("checkpoint", &out.checkpoint)?.unwrap_or((steps / 10).max(1)))
+    } else {
+        None
+    };
 
     let grains = match &sc.grains {
         None => None,
@@ -725,6 +732,7 @@ pub fn resolve(
         time_series_every_steps: ts_every,
         vtk_every_steps: vtk_every,
         png_every_steps: png_every,
+        checkpoint_every_steps: checkpoint_every,
         ramp_steps,
         grains: grains.as_ref().map(|g| g.derived.clone()),
     };

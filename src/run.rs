@@ -143,25 +143,23 @@ fn prepare_out_dir(dir: &Path, overwrite: bool) -> anyhow::Result<()> {
 /// Runs a resolved scenario.
 pub fn run(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     prepare_out_dir(&opts.out_dir, opts.overwrite)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(resolved.derived.threads)
-        .build()?;
-    pool.install(|| match resolved.precision() {
-        Precision::F64 => run_typed::<f64>(resolved, opts, false),
-        Precision::F32 => run_typed::<f32>(resolved, opts, false),
-    })
+    in_pool(resolved, opts, false)
 }
 
 /// Continues the run in `opts.out_dir` from its `checkpoint.bin`: the scenario is the one
 /// the run wrote (`scenario.toml`), `resolved` its resolution; rows written after the
 /// checkpoint are dropped, so the outputs end up as those of a run never interrupted.
 pub fn resume(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    in_pool(resolved, opts, true)
+}
+
+fn in_pool(resolved: Resolved, opts: &RunOptions, resuming: bool) -> anyhow::Result<RunSummary> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(resolved.derived.threads)
         .build()?;
     pool.install(|| match resolved.precision() {
-        Precision::F64 => run_typed::<f64>(resolved, opts, true),
-        Precision::F32 => run_typed::<f32>(resolved, opts, true),
+        Precision::F64 => run_typed::<f64>(resolved, opts, resuming),
+        Precision::F32 => run_typed::<f32>(resolved, opts, resuming),
     })
 }
 

@@ -17,17 +17,21 @@ fn units() -> Units {
     }
 }
 
-/// A closed box of `nx` × `ny` nodes (no-slip walls on the four sides), fluid at rest.
-fn closed_box(nx: usize, ny: usize) -> Solver<f64> {
+/// A closed box of `nx` × `ny` nodes (no-slip walls on the four sides, the top one sliding
+/// at `lid` lattice units), TRT with relaxation time `tau`, fluid at rest.
+fn closed_box_with(nx: usize, ny: usize, tau: f64, lid: f64) -> Solver<f64> {
     let mut sides = Sides::periodic();
     for side in Side::ALL {
         *sides.get_mut(side) = SideCondition::Wall { velocity: [0.0; 2] };
     }
+    *sides.get_mut(Side::Top) = SideCondition::Wall {
+        velocity: [lid, 0.0],
+    };
     let cfg = SolverConfig {
         nx,
         ny,
         collision: Collision::Trt {
-            tau: 1.0,
+            tau,
             magic: 3.0 / 16.0,
         },
         body_force: [0.0; 2],
@@ -38,6 +42,11 @@ fn closed_box(nx: usize, ny: usize) -> Solver<f64> {
     let mut s = Solver::<f64>::new(cfg).unwrap();
     s.initialize(|_, _| (1.0, [0.0, 0.0]));
     s
+}
+
+/// A closed box at τ = 1, no lid.
+fn closed_box(nx: usize, ny: usize) -> Solver<f64> {
+    closed_box_with(nx, ny, 1.0, 0.0)
 }
 
 /// Faxén (1946), in Happel & Brenner, "Low Reynolds number hydrodynamics" (1965), §7-3: a
@@ -135,26 +144,7 @@ fn fluid_mass_stays_bounded_with_many_moving_grains() {
     let u = units();
     let h = u.h;
     let n = 160usize;
-    let mut sides = Sides::periodic();
-    for side in Side::ALL {
-        *sides.get_mut(side) = SideCondition::Wall { velocity: [0.0; 2] };
-    }
-    *sides.get_mut(Side::Top) = SideCondition::Wall {
-        velocity: [0.05, 0.0],
-    };
-    let cfg = SolverConfig {
-        nx: n,
-        ny: n,
-        collision: Collision::Trt {
-            tau: 0.55,
-            magic: 3.0 / 16.0,
-        },
-        body_force: [0.0; 2],
-        sides,
-        solid: vec![FLUID; n * n],
-        kernel: erosim::lbm::Kernel::AaPattern,
-    };
-    let mut fluid = Solver::<f64>::new(cfg).unwrap();
+    let mut fluid = closed_box_with(n, n, 0.55, 0.05);
     let k = std::f64::consts::PI / n as f64;
     fluid.initialize(|x, y| {
         let (px, py) = (k * (x as f64 + 0.5), k * (y as f64 + 0.5));

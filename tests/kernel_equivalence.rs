@@ -103,6 +103,29 @@ fn configs() -> Vec<(&'static str, SolverConfig)> {
     ]
 }
 
+/// Asserts that two solvers hold bit-identical fluid populations and obstacle forces.
+fn assert_bitwise_equal(a: &Solver<f64>, b: &Solver<f64>, what: &str) {
+    let g = a.grid();
+    for y in 0..g.ny {
+        for x in 0..g.nx {
+            if a.is_fluid(x, y) {
+                assert_eq!(
+                    a.populations(x, y),
+                    b.populations(x, y),
+                    "{what}, node ({x}, {y})"
+                );
+            }
+        }
+    }
+    for k in 0..a.n_obstacles() {
+        assert_eq!(
+            a.obstacle_force(k),
+            b.obstacle_force(k),
+            "{what}: force on {k}"
+        );
+    }
+}
+
 fn initial(x: usize, y: usize) -> (f64, [f64; 2]) {
     let p = (3 * x + 5 * y) as f64 * 0.37;
     (
@@ -188,25 +211,7 @@ fn fused_double_steps_equal_single_steps_bitwise() {
                 s.run(30);
                 s
             });
-            let g = single.grid();
-            for y in 0..g.ny {
-                for x in 0..g.nx {
-                    if single.is_fluid(x, y) {
-                        assert_eq!(
-                            single.populations(x, y),
-                            fused.populations(x, y),
-                            "{name}, {threads} threads, node ({x}, {y})"
-                        );
-                    }
-                }
-            }
-            for k in 0..single.n_obstacles() {
-                assert_eq!(
-                    single.obstacle_force(k),
-                    fused.obstacle_force(k),
-                    "{name}: force on {k}"
-                );
-            }
+            assert_bitwise_equal(&single, &fused, &format!("{name}, {threads} threads"));
         }
     }
 }
@@ -234,25 +239,7 @@ fn solid_gaps_in_spans_change_nothing() {
                 s.run(43);
                 s
             });
-            let g = exact.grid();
-            for y in 0..g.ny {
-                for x in 0..g.nx {
-                    if exact.is_fluid(x, y) {
-                        assert_eq!(
-                            exact.populations(x, y),
-                            merged.populations(x, y),
-                            "{name}, {threads} threads, node ({x}, {y})"
-                        );
-                    }
-                }
-            }
-            for k in 0..exact.n_obstacles() {
-                assert_eq!(
-                    exact.obstacle_force(k),
-                    merged.obstacle_force(k),
-                    "{name}: force on {k}"
-                );
-            }
+            assert_bitwise_equal(&exact, &merged, &format!("{name}, {threads} threads"));
         }
     }
 }

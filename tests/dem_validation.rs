@@ -14,6 +14,7 @@ fn law(tan_phi: f64, restitution: f64) -> ContactLaw {
         cohesion_n_per_d: 0.0,
         cohesion_s_per_d: 0.0,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(restitution),
+        bond_rolling_ratio: 0.0,
     }
 }
 

@@ -39,6 +39,11 @@ pub struct ContactLaw {
     pub cohesion_s_per_d: f64,
     /// Damping ratio ζ of the dashpots (0 = none).
     pub damping_ratio: f64,
+    /// Rolling stiffness of a bond, k_r = ratio × k_s × (d_ij/2)², resisting the relative
+    /// rotation of bonded grains until the bond breaks (0 = none: the paper's law, in which
+    /// bonded grains roll freely about each other).
+    #[serde(default)]
+    pub bond_rolling_ratio: f64,
 }
 
 impl ContactLaw {
@@ -51,6 +56,7 @@ impl ContactLaw {
             cohesion_n_per_d: cohesion_per_d,
             cohesion_s_per_d: cohesion_per_d,
             damping_ratio: 0.0,
+            bond_rolling_ratio: 0.0,
         }
     }
 
@@ -95,6 +101,12 @@ pub struct ContactState {
     pub fs: f64,
     /// Elastic normal force of the last update, N/m (> 0 compression).
     pub fn_: f64,
+    /// Rolling stiffness of the bond, N·m/rad per metre of depth (0: none, or broken).
+    #[serde(default)]
+    pub kr: f64,
+    /// Elastic rolling moment on b (on a: the opposite), N·m/m.
+    #[serde(default)]
+    pub moment: f64,
     /// Energy dissipated by sliding so far, J/m.
     pub friction_energy: f64,
     /// Energy dissipated by the dashpots so far, J/m.
@@ -110,6 +122,7 @@ impl ContactState {
             bonded: true,
             kn,
             ks,
+            kr: law.bond_rolling_ratio * ks * 0.25 * d_ij * d_ij,
             cn: law.cohesion_n_per_d * d_ij,
             cs: law.cohesion_s_per_d * d_ij,
             overlap0: overlap,
@@ -125,6 +138,11 @@ impl ContactState {
         0.5 * self.fn_ * self.fn_ / self.kn
             + if self.ks > 0.0 {
                 0.5 * self.fs * self.fs / self.ks
+            } else {
+                0.0
+            }
+            + if self.kr > 0.0 {
+                0.5 * self.moment * self.moment / self.kr
             } else {
                 0.0
             }
@@ -145,6 +163,8 @@ pub struct Kinematics {
     pub branch_b: f64,
     pub m_eff: f64,
     pub d_ij: f64,
+    /// ω_b − ω_a (a wall does not rotate), rad/s.
+    pub w_rel: f64,
 }
 
 /// What one update of a contact produces.
@@ -198,6 +218,8 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
         s.bonded = false;
         s.cn = 0.0;
         s.cs = 0.0;
+        s.kr = 0.0;
+        s.moment = 0.0;
         if fn_el < 0.0 {
             lose(s);
             return out;
@@ -238,6 +260,11 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
     out.force_on_b = [fn_tot * nx - ft_tot * ny, fn_tot * ny + ft_tot * nx];
     out.torque_a = -ra * ft_tot;
     out.torque_b = -rb * ft_tot;
+    if s.bonded && s.kr > 0.0 {
+        s.moment -= s.kr * k.w_rel * dt;
+        out.torque_b += s.moment;
+        out.torque_a -= s.moment;
+    }
     out
 }
 
@@ -269,6 +296,7 @@ mod tests {
             branch_b: 1.0,
             m_eff: 1.0,
             d_ij: 4.72e-4,
+            w_rel: 0.0,
         }
     }
 
@@ -326,6 +354,47 @@ mod tests {
         assert!(s.active && !s.bonded && s.cn == 0.0 && o.force_on_b[0] > 0.0);
         update(&mut s, &law, &still(-1e-12), 1e-6);
         assert!(!s.active);
+    }
+
+    /// A bond with rolling stiffness resists the relative rotation of its grains with the
+    /// moment −k_r θ (θ the relative rotation since bonding, integrated exactly for a
+    /// constant relative angular velocity), k_r = ratio × k_s (d/2)²; the moment goes with
+    /// the bond when it breaks, and without the option there is none (the paper's law).
+    #[test]
+    fn bond_rolling_moment_resists_relative_rotation() {
+        let mut law = ContactLaw::paper(1.27);
+        law.bond_rolling_ratio = 1.0;
+        let d = 4.72e-4;
+        let mut s = ContactState::bond(&law, d, 0.0);
+        let kr = s.ks * 0.25 * d * d;
+        assert!((s.kr - kr).abs() < 1e-12 * kr);
+        let (w, dt, n) = (0.3, 1e-6, 1000);
+        let turning = Kinematics {
+            w_rel: w,
+            ..still(0.0)
+        };
+        let mut o = Outcome::default();
+        for _ in 0..n {
+            o = update(&mut s, &law, &turning, dt);
+        }
+        let expected = -kr * w * dt * n as f64;
+        assert!((o.torque_b - expected).abs() < 1e-9 * expected.abs());
+        assert!((o.torque_a + expected).abs() < 1e-9 * expected.abs());
+        assert!(
+            (s.elastic_energy() - 0.5 * expected * expected / kr).abs() < 1e-9 * s.elastic_energy()
+        );
+        // Broken by tension: no moment left.
+        let stretch = Kinematics {
+            overlap: -2.0 * s.cn / s.kn,
+            ..turning
+        };
+        let o = update(&mut s, &law, &stretch, dt);
+        assert!(o.broke && o.torque_b == 0.0 && s.moment == 0.0);
+        // The paper's law: none.
+        let plain = ContactLaw::paper(1.27);
+        let mut s = ContactState::bond(&plain, d, 0.0);
+        let o = update(&mut s, &plain, &turning, dt);
+        assert_eq!(o.torque_b, 0.0);
     }
 
     #[test]

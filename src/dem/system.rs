@@ -280,6 +280,7 @@ impl Dem {
                 branch_b: 0.0,
                 m_eff: ga.mass,
                 d_ij: 2.0 * ga.radius,
+                w_rel: -ga.omega,
             };
         }
         let gb = bodies[p.b as usize];
@@ -312,6 +313,7 @@ impl Dem {
             overlap: ra + rb - dist,
             vn: vrel[0] * n[0] + vrel[1] * n[1],
             vt: -vrel[0] * n[1] + vrel[1] * n[0],
+            w_rel: gb.omega - ga.omega,
             branch_a: ra,
             branch_b: rb,
             m_eff,

@@ -467,6 +467,10 @@ pub struct ContactSpec {
     /// Shear cohesion C_s / d, N/m.
     #[serde(default)]
     pub cohesion_s_over_d_n_m: f64,
+    /// Rolling stiffness of bonds, k_r / (k_s (d_ij/2)²); 0 (the paper's law): bonded
+    /// grains roll freely about each other.
+    #[serde(default)]
+    pub bond_rolling_ratio: f64,
 }
 
 impl ContactSpec {
@@ -489,6 +493,7 @@ impl Default for ContactSpec {
             friction_angle_deg: 20.0,
             cohesion_n_over_d_n_m: 0.0,
             cohesion_s_over_d_n_m: 0.0,
+            bond_rolling_ratio: 0.0,
         }
     }
 }

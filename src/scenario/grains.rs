@@ -165,6 +165,12 @@ pub fn resolve_grains(
         cohesion_n_per_d: c.cohesion_n_over_d_n_m,
         cohesion_s_per_d: c.cohesion_s_over_d_n_m,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(e),
+        bond_rolling_ratio: check_range(
+            "grains.contact.bond_rolling_ratio",
+            c.bond_rolling_ratio,
+            c.bond_rolling_ratio >= 0.0,
+            "must be ≥ 0 (k_r / (k_s (d/2)²); 0: bonds roll freely, as in the paper)",
+        )?,
     };
 
     let a = &spec.assembly;

@@ -151,3 +151,89 @@ fn small_hole_erosion_erodes_without_cohesion_and_not_with_a_high_one() {
     assert!(loose.windows(2).all(|w| w[1] >= w[0]), "M_e is monotone");
     assert!(strong.iter().all(|&m| m == 0.0));
 }
+
+/// Flow between two rows of fixed grains (r = 6 h, resting on the walls of a periodic
+/// channel, driven by a body force f): in steady Stokes-like flow the mean shear stresses
+/// on the two planes the procedure finds balance the body force on the fluid between them,
+/// τ_lower + τ_upper = f (y_upper − y_lower) (momentum balance of the slab; the dispersive
+/// stress ⟨u′v′⟩ of the averaged profile is negligible at this Reynolds number, Re ≈ 1).
+/// Tolerance 5 % for the finite differences across the kink at the grain tops; measured
+/// 7e-7: between two node rows the averaged difference quotient times μ is the lattice's
+/// own mean momentum flux, so the balance holds to convergence of the steady state.
+#[test]
+fn shear_stress_procedure_balances_the_body_force_between_rows_of_grains() {
+    let (nx, ny) = (48usize, 60usize);
+    let h = 1e-4;
+    let units = Units {
+        h,
+        dt: Units::dt_from_tau(h, 1e-6, 0.9),
+        rho0: 1000.0,
+    };
+    let force_density = 0.2; // N/m³
+    let r = 6.0;
+    let mut solid = vec![FLUID; nx * ny];
+    for k in 0..4 {
+        let cx = 6.0 + 12.0 * k as f64;
+        for (cy, owner) in [(r - 0.5, 0u32), (ny as f64 - 0.5 - r, 1u32)] {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+                    if dx * dx + dy * dy < r * r {
+                        solid[y * nx + x] = owner;
+                    }
+                }
+            }
+        }
+    }
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Trt {
+            tau: 0.9,
+            magic: 3.0 / 16.0,
+        },
+        body_force: [units.force_density_to_lattice(force_density), 0.0],
+        sides,
+        solid,
+        kernel: erosim::lbm::Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    s.run(80_000);
+    let fields = s.fields();
+    let profile = hole_profile(
+        &fields,
+        &units,
+        [0.5 * h, 0.5 * h],
+        [0.0, 1.0],
+        (true, true),
+    );
+    let shear = wall_shear(&profile, units.rho0, 1e-6);
+    let slab = force_density * shear.width_m();
+    let sum = shear.lower_pa + shear.upper_pa;
+    let u_max = profile.ux_m_s.iter().cloned().fold(0.0, f64::max);
+    eprintln!(
+        "rows of grains: τ_s lower {:.4e}, upper {:.4e} Pa at y = {:.3e}, {:.3e} m; sum {sum:.4e} vs f·w = {slab:.4e} Pa ({:+.2e}); Re = {:.2}",
+        shear.lower_pa,
+        shear.upper_pa,
+        shear.lower_y_m,
+        shear.upper_y_m,
+        sum / slab - 1.0,
+        u_max * shear.width_m() / 1e-6
+    );
+    assert!(
+        (sum / slab - 1.0).abs() < 0.05,
+        "momentum balance of the slab"
+    );
+    assert!(
+        shear.lower_y_m > 2.0 * r * h * 0.8 && shear.upper_y_m < (ny as f64 - 2.0 * r * 0.8) * h,
+        "the points sit near the grain tops"
+    );
+    assert!(
+        (shear.lower_pa / shear.upper_pa - 1.0).abs() < 0.02,
+        "symmetric"
+    );
+}

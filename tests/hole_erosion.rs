@@ -118,8 +118,8 @@ fn shear_stress_procedure_recovers_the_poiseuille_wall_stress() {
 /// The default small hole erosion test, shortened to 0.5 s with a stronger pressure drop
 /// (0.2 Pa) and the removal plane 0.3 mm past the assembly: without cohesion grains
 /// erode; with a very high cohesion (C/d = 12.7 N/m, the paper's value at which nothing
-/// erodes) none do; M_e is monotone. (At this resolution the high-cohesion run becomes
-/// unstable after ~0.6 s: see docs/validation.md.)
+/// erodes) none do; M_e is monotone. (With r_h = 0.8 r instead of the preset's 0.6 r the
+/// high-cohesion run becomes unstable after ~0.6 s: see docs/validation.md.)
 #[test]
 fn small_hole_erosion_erodes_without_cohesion_and_not_with_a_high_one() {
     let run = |cohesion: f64| {

@@ -54,20 +54,31 @@ impl<T: Real> Simulation<T> {
             .as_ref()
             .filter(|g| g.spec.coupled)
             .map(|g| {
+                // The fixed disks are the first (fixed) grains: no separate obstacle map.
+                let (nx, ny) = (resolved.derived.nx, resolved.derived.ny);
                 let mut c = Coupling::new(
                     resolved.units,
                     resolved.derived.first_node_m,
                     g.spec.hydrodynamic_radius_ratio,
-                    resolved.solid.clone(),
-                    resolved.disks.len(),
-                    resolved.derived.nx,
-                    resolved.derived.ny,
+                    vec![crate::lbm::FLUID; nx * ny],
+                    0,
+                    nx,
+                    ny,
                 );
                 c.virtual_mass_coefficient = g.spec.virtual_mass_coefficient;
+                c.full_radius_grains = resolved.disks.len();
                 c
             });
         let erosion = match (&resolved.erosion, &grains) {
-            (Some(_), Some(dem)) => Some(ErosionTracker::new(dem.grains.mass.iter().sum())),
+            (Some(_), Some(dem)) => {
+                let g = &dem.grains;
+                // M_0: the assembly, not the fixed disks.
+                let m0 = (0..g.len())
+                    .filter(|&k| !g.fixed[k])
+                    .map(|k| g.mass[k])
+                    .sum();
+                Some(ErosionTracker::new(m0))
+            }
             _ => None,
         };
         Ok(Simulation {
@@ -185,7 +196,7 @@ impl<T: Real> Simulation<T> {
         };
         let t = self.fluid.steps() as f64 * self.resolved.units.dt;
         let gone: Vec<(u32, f64)> = (0..dem.grains.len())
-            .filter(|&k| dem.grains.pos[k][0] > e.removal_plane_x_m)
+            .filter(|&k| !dem.grains.fixed[k] && dem.grains.pos[k][0] > e.removal_plane_x_m)
             .map(|k| (dem.grains.id[k], dem.grains.mass[k]))
             .collect();
         for (id, mass) in gone {

@@ -375,3 +375,96 @@ fn resistance_rises_as_two_grains_approach() {
     }
     assert!(forces[4] > 3.0 * forces[0], "lubrication: {forces:?}");
 }
+
+/// The scenario's fixed disks join a coupled run as fixed grains (one machinery, issue 4):
+/// a free grain falling under gravity onto a fixed disk comes to rest on it instead of
+/// passing through, the fluid sees the disk at its full radius while the free grain is
+/// seen at r_h = 0.5 r, and the disk's hydrodynamic force is the `fx_disk0`/`fy_disk0`
+/// column's (the disk is owner 0).
+#[test]
+fn fixed_disks_are_fixed_grains_of_the_coupled_run() {
+    use erosim::scenario::{resolve, Scenario};
+    use erosim::simulation::Simulation;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("one.csv"),
+        "id,x_m,y_m,r_m\n0,0.0010,0.0006,0.0002\n",
+    )
+    .unwrap();
+    let text = r#"
+name = "grain on a fixed disk"
+[domain]
+length_m = 0.004
+height_m = 0.004
+[resolution]
+h_m = 5e-5
+[numerics]
+tau = 0.8
+[boundaries]
+left = { type = "wall" }
+right = { type = "wall" }
+bottom = { type = "wall" }
+top = { type = "wall" }
+[[obstacles.disks]]
+x_m = 0.002
+y_m = 0.0015
+radius_m = 0.0004
+[grains]
+density_kg_m3 = 2600.0
+gravity_m_s2 = [0.0, -2.0]
+restitution = 0.3
+hydrodynamic_radius_ratio = 0.5
+assembly = { x_m = 0.001, y_m = 0.0016, width_m = 0.002, height_m = 0.0012, csv = "one.csv" }
+[run]
+steps = 1
+"#;
+    let sc = Scenario::from_toml_str(text, "test").unwrap();
+    let r = resolve(&sc, dir.path(), Some(1)).unwrap();
+    let h = r.units.h;
+    let mut sim = Simulation::<f64>::new(r).unwrap();
+    {
+        let g = &sim.grains.as_ref().unwrap().grains;
+        assert_eq!(g.len(), 2);
+        assert!(g.fixed[0] && !g.fixed[1], "the disk is grain 0, fixed");
+    }
+    for _ in 0..30 {
+        sim.advance(200).unwrap();
+    }
+    let g = &sim.grains.as_ref().unwrap().grains;
+    let gap =
+        (g.pos[1][0] - g.pos[0][0]).hypot(g.pos[1][1] - g.pos[0][1]) - g.radius[0] - g.radius[1];
+    eprintln!(
+        "grain on a fixed disk: gap {:.3e} m ({:.3} h), grain at ({:.3e}, {:.3e}) m, speed {:.2e} m/s",
+        gap,
+        gap / h,
+        g.pos[1][0],
+        g.pos[1][1],
+        g.vel[1][0].hypot(g.vel[1][1])
+    );
+    assert!(
+        gap > -0.01 * g.radius[1] && gap < 0.05 * g.radius[1],
+        "rests on the disk"
+    );
+    // Owner 0 covers the disk's full radius; owner 1 the grain's half radius.
+    let map = sim.fluid.solid_map();
+    let count = |owner: u32| map.iter().filter(|&&o| o == owner).count() as f64;
+    let area = |r: f64| std::f64::consts::PI * (r / h).powi(2);
+    assert!(
+        (count(0) / area(g.radius[0]) - 1.0).abs() < 0.05,
+        "disk at full radius"
+    );
+    assert!(
+        (count(1) / area(0.5 * g.radius[1]) - 1.0).abs() < 0.15,
+        "grain at r_h"
+    );
+    // The disk's force column is owner 0's force.
+    let f = sim.fluid.obstacle_force(0);
+    let fields = sim.fluid.fields();
+    let row = erosim::diagnostics::sample(&sim, &fields);
+    let header = erosim::diagnostics::header(1, true, false);
+    let col = |name: &str| header.iter().position(|c| c == name).unwrap();
+    assert_eq!(
+        row[col("fx_disk0_n_m")],
+        sim.resolved.units.force_to_si(f[0])
+    );
+}

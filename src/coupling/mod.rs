@@ -62,6 +62,9 @@ pub struct Coupling {
     prev_motion: (Vec<[f64; 2]>, Vec<f64>),
     /// Virtual-mass coefficient C_v (0: off), see [`Coupling::transfer_forces`].
     pub virtual_mass_coefficient: f64,
+    /// The first `full_radius_grains` grains (the scenario's fixed disks, which a coupled
+    /// run turns into fixed grains) are seen at their full radius, not at r_h.
+    pub full_radius_grains: usize,
 }
 
 /// Radius (lattice units) of the bridge filled around the contact point of two grains whose
@@ -100,6 +103,7 @@ impl Coupling {
             motion: (Vec::new(), Vec::new()),
             prev_motion: (Vec::new(), Vec::new()),
             virtual_mass_coefficient: 0.0,
+            full_radius_grains: 0,
         }
     }
 
@@ -117,6 +121,15 @@ impl Coupling {
                 (c[1] - r).floor().max(0.0) as usize,
                 ((c[1] + r).ceil().max(0.0) as usize).min(self.ny - 1),
             ),
+        }
+    }
+
+    /// r_h/r of grain `k`.
+    fn hydrodynamic_ratio(&self, k: usize) -> f64 {
+        if k < self.full_radius_grains {
+            1.0
+        } else {
+            self.radius_ratio
         }
     }
 
@@ -152,7 +165,8 @@ impl Coupling {
         let stamps: Vec<Stamp> = centers
             .iter()
             .zip(&grains.radius)
-            .map(|(&c, &r)| self.stamp(c, self.radius_ratio * r / h))
+            .enumerate()
+            .map(|(k, (&c, &r))| self.stamp(c, self.hydrodynamic_ratio(k) * r / h))
             .collect();
         let full = self.stamps.len() != grains.len();
         let mut map = if full {
@@ -536,7 +550,7 @@ impl Coupling {
             // changes.
             let cv = self.virtual_mass_coefficient;
             if cv > 0.0 {
-                let r = self.radius_ratio * dem.grains.radius[k];
+                let r = self.hydrodynamic_ratio(k) * dem.grains.radius[k];
                 let mv = cv * u.rho0 * std::f64::consts::PI * r * r;
                 let iv = 0.5 * mv * r * r;
                 if let (Some(v), Some(pv), Some(w), Some(pw)) = (

@@ -331,6 +331,12 @@ pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), S
     }
     check_fixed_overlaps(r, &packing, disks)?;
     let mut grains = Grains::new();
+    // The fixed disks come first, as fixed grains: the grains collide with them, and a
+    // coupled run sees them through the same machinery (they keep indices 0..n_disks:
+    // removals only ever take free grains).
+    for d in disks {
+        grains.push([d.x_m, d.y_m], d.radius_m, r.spec.density_kg_m3, true);
+    }
     for (q, rad) in packing.pos.iter().zip(&packing.radius) {
         grains.push(
             [q[0] + a.x_m, q[1] + a.y_m],
@@ -346,8 +352,9 @@ pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), S
     if r.spec.bond_at_start {
         dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
         if r.spec.remove_rattlers {
-            // Grains held by the walls: reachable from a grain–wall bond through grain–grain
-            // bonds (without walls to bond to, every bonded grain is kept).
+            // Grains held by the walls or the fixed disks: reachable from a grain–wall bond
+            // or a fixed grain through grain–grain bonds (without walls or disks to bond
+            // to, every bonded grain is kept). Fixed grains are never removed.
             let n = dem.grains.len();
             let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
             let mut held = vec![false; n];
@@ -359,6 +366,12 @@ pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), S
                 } else {
                     adjacent[p.a as usize].push(p.b as usize);
                     adjacent[p.b as usize].push(p.a as usize);
+                }
+            }
+            for k in 0..n {
+                if dem.grains.fixed[k] {
+                    held[k] = true;
+                    any_wall = true;
                 }
             }
             if !any_wall {

@@ -460,6 +460,17 @@ pub fn check_report(r: &Resolved) -> String {
             );
         }
     }
+    if let Some(g) = &r.grains {
+        if g.spec.coupled && g.spec.bond_at_start && g.spec.hydrodynamic_radius_ratio > 0.7 {
+            line(
+                "warning",
+                format!(
+                    "hydrodynamic_radius_ratio = {} leaves fluid layers one or two nodes thin next to bonded grains, where coupled runs are known to go unstable (docs/validation.md, \"Coupled runs: stability\"); the presets use 0.6",
+                    g.spec.hydrodynamic_radius_ratio
+                ),
+            );
+        }
+    }
     if let (Some(e), Some(g)) = (&r.erosion, &r.grains) {
         line(
             "removal plane",

@@ -67,6 +67,7 @@ impl<T: Real> Simulation<T> {
                 );
                 c.virtual_mass_coefficient = g.spec.virtual_mass_coefficient;
                 c.full_radius_grains = resolved.disks.len();
+                c.velocity_filter = g.spec.fluid_velocity_filter;
                 c
             });
         let erosion = match (&resolved.erosion, &grains) {

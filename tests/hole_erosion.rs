@@ -237,3 +237,55 @@ fn shear_stress_procedure_balances_the_body_force_between_rows_of_grains() {
         "symmetric"
     );
 }
+
+/// The open coupling instability and the option that tames it (docs/validation.md,
+/// "Coupled runs: stability"): the small hole erosion test at C/d = 12.7 N/m with
+/// r_h = 0.8 r (one-node fluid layers between bonded grains and the walls) blows up within
+/// 1 s (the run stops at `numerics.stop_mach`); with `grains.fluid_velocity_filter = 0.3`
+/// the same run stays calm (max Ma below 0.05, no bond broken) over 1 s.
+#[test]
+fn thin_layer_instability_and_the_velocity_filter() {
+    let scenario = |filter: f64| {
+        let text = default_edited(|s| {
+            s.replace(
+                "cohesion_n_over_d_n_m = 0.506, cohesion_s_over_d_n_m = 0.506",
+                "cohesion_n_over_d_n_m = 12.7, cohesion_s_over_d_n_m = 12.7",
+            )
+            .replace(
+                "hydrodynamic_radius_ratio = 0.6",
+                &format!("hydrodynamic_radius_ratio = 0.8\nfluid_velocity_filter = {filter}"),
+            )
+        });
+        let sc = Scenario::from_toml_str(&text, "test").unwrap();
+        resolve(&sc, Path::new("."), Some(2)).unwrap()
+    };
+    let run = |filter: f64| -> Result<(f64, u64), String> {
+        let r = scenario(filter);
+        let steps = (1.0 / r.units.dt).round() as u64;
+        let mut sim = Simulation::<f64>::new(r).unwrap();
+        let mut max_mach: f64 = 0.0;
+        while sim.steps() < steps {
+            sim.advance(129).unwrap();
+            let m = sim.fluid.fields().max_speed() * 3f64.sqrt();
+            max_mach = max_mach.max(m);
+            if m > 0.3 {
+                return Err(format!("Mach {m:.3} at t = {:.3} s", sim.time_s()));
+            }
+        }
+        Ok((max_mach, sim.grains.as_ref().unwrap().broken_bonds))
+    };
+    let unfiltered = run(1.0);
+    let filtered = run(0.3);
+    eprintln!(
+        "r_h = 0.8 r, C/d = 12.7 N/m: unfiltered {unfiltered:?}; filtered (α = 0.3) {filtered:?}"
+    );
+    assert!(
+        unfiltered.is_err(),
+        "the instability this option is for is still there"
+    );
+    let (mach, broken) = filtered.expect("stable with the filter");
+    assert!(
+        mach < 0.05 && broken == 0,
+        "calm: Ma {mach}, {broken} bonds broken"
+    );
+}

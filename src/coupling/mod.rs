@@ -62,6 +62,12 @@ pub struct Coupling {
     prev_motion: (Vec<[f64; 2]>, Vec<f64>),
     /// Virtual-mass coefficient C_v (0: off), see [`Coupling::transfer_forces`].
     pub virtual_mass_coefficient: f64,
+    /// Weight α of the new mean velocity in the motion the fluid sees, V_f ← V_f + α (V̄ −
+    /// V_f); 1 = no filter (the default). α < 1 damps the fast grain vibrations the
+    /// fluid would otherwise feed back on (measured: α = 0.1 or 0.3 keeps a bonded run
+    /// with r_h = 0.8 r stable that blows up at 0.6 s unfiltered), at the price of a lag
+    /// of about 1/α fluid steps in the motion the fluid sees.
+    pub velocity_filter: f64,
     /// The first `full_radius_grains` grains (the scenario's fixed disks, which a coupled
     /// run turns into fixed grains) are seen at their full radius, not at r_h.
     pub full_radius_grains: usize,
@@ -104,6 +110,7 @@ impl Coupling {
             prev_motion: (Vec::new(), Vec::new()),
             virtual_mass_coefficient: 0.0,
             full_radius_grains: 0,
+            velocity_filter: 1.0,
         }
     }
 
@@ -265,7 +272,16 @@ impl Coupling {
         let bridges_before = std::mem::replace(&mut self.bridges, bridges);
         self.stamps = stamps;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
-        let (v_si, w_si) = self.grain_motion(grains);
+        let (mut v_si, mut w_si) = self.grain_motion(grains);
+        // Optional low-pass filter of the motion the fluid sees (see `velocity_filter`).
+        let a = self.velocity_filter;
+        if a < 1.0 && self.motion.0.len() == v_si.len() && self.last.0 == grains.id {
+            for (k, (v, w)) in v_si.iter_mut().zip(w_si.iter_mut()).enumerate() {
+                let (pv, pw) = (self.motion.0[k], self.motion.1[k]);
+                *v = [pv[0] + a * (v[0] - pv[0]), pv[1] + a * (v[1] - pv[1])];
+                *w = pw + a * (*w - pw);
+            }
+        }
         let vel: Vec<[f64; 2]> = v_si
             .iter()
             .map(|v| [v[0] * dt / h, v[1] * dt / h])

@@ -411,6 +411,10 @@ pub struct GrainsSpec {
     /// what it does and does not cure).
     #[serde(default = "GrainsSpec::default_virtual_mass")]
     pub virtual_mass_coefficient: f64,
+    /// Low-pass filter of the grain motion the fluid sees, α in (0, 1]: V_f ← V_f +
+    /// α (V̄ − V_f) each fluid step; 1 = off. See docs/validation.md.
+    #[serde(default = "GrainsSpec::default_velocity_filter")]
+    pub fluid_velocity_filter: f64,
     /// Stop the run when a grain moves more than this many lattice spacings in one fluid
     /// step (the moving boundary would skip nodes), in (0, 1].
     #[serde(default = "GrainsSpec::default_max_step")]
@@ -442,6 +446,9 @@ impl GrainsSpec {
     }
     fn default_remove_rattlers() -> bool {
         true
+    }
+    fn default_velocity_filter() -> f64 {
+        1.0
     }
     fn default_radius_ratio() -> f64 {
         1.0

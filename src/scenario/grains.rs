@@ -116,6 +116,12 @@ pub fn resolve_grains(
         "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid",
     )?;
     check_range(
+        "grains.fluid_velocity_filter",
+        spec.fluid_velocity_filter,
+        spec.fluid_velocity_filter > 0.0 && spec.fluid_velocity_filter <= 1.0,
+        "must lie in (0, 1] (1: no filter)",
+    )?;
+    check_range(
         "grains.virtual_mass_coefficient",
         spec.virtual_mass_coefficient,
         (0.0..=10.0).contains(&spec.virtual_mass_coefficient),

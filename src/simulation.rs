@@ -65,7 +65,6 @@ impl<T: Real> Simulation<T> {
                     nx,
                     ny,
                 );
-                c.virtual_mass_coefficient = g.spec.virtual_mass_coefficient;
                 c.full_radius_grains = resolved.disks.len();
                 c.velocity_filter = g.spec.fluid_velocity_filter;
                 c

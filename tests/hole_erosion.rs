@@ -61,6 +61,35 @@ fn eroded_grains_are_counted_once_with_their_mass() {
     assert!((t.eroded_mass_kg_m / t.initial_mass_kg_m - 1.0).abs() < 1e-12);
 }
 
+/// A channel periodic in x between no-slip walls (bottom, top), TRT τ = 0.9, driven by
+/// the body force density `force_density` (N/m³) along x, with `solid` obstacles; at rest.
+fn forced_channel(
+    units: &Units,
+    nx: usize,
+    ny: usize,
+    solid: Vec<u32>,
+    force_density: f64,
+) -> Solver<f64> {
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Trt {
+            tau: 0.9,
+            magic: 3.0 / 16.0,
+        },
+        body_force: [units.force_density_to_lattice(force_density), 0.0],
+        sides,
+        solid,
+        kernel: erosim::lbm::Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    s
+}
+
 /// Plane Poiseuille flow driven by a body force f between walls H apart: the wall shear
 /// stress is f H / 2 (force balance). The procedure (profile averaged along x, largest
 /// gradient between consecutive points on each side, the walls as zero-velocity points)
@@ -77,24 +106,7 @@ fn shear_stress_procedure_recovers_the_poiseuille_wall_stress() {
         rho0: 1000.0,
     };
     let force_density = 0.5; // N/m³
-    let mut sides = Sides::periodic();
-    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
-    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
-    let f = units.force_density_to_lattice(force_density);
-    let cfg = SolverConfig {
-        nx,
-        ny,
-        collision: Collision::Trt {
-            tau: 0.9,
-            magic: 3.0 / 16.0,
-        },
-        body_force: [f, 0.0],
-        sides,
-        solid: vec![FLUID; nx * ny],
-        kernel: erosim::lbm::Kernel::AaPattern,
-    };
-    let mut s = Solver::<f64>::new(cfg).unwrap();
-    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mut s = forced_channel(&units, nx, ny, vec![FLUID; nx * ny], force_density);
     s.run(60_000);
     let fields = s.fields();
     let first = [0.5 * h, 0.5 * h];
@@ -185,23 +197,7 @@ fn shear_stress_procedure_balances_the_body_force_between_rows_of_grains() {
             }
         }
     }
-    let mut sides = Sides::periodic();
-    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
-    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
-    let cfg = SolverConfig {
-        nx,
-        ny,
-        collision: Collision::Trt {
-            tau: 0.9,
-            magic: 3.0 / 16.0,
-        },
-        body_force: [units.force_density_to_lattice(force_density), 0.0],
-        sides,
-        solid,
-        kernel: erosim::lbm::Kernel::AaPattern,
-    };
-    let mut s = Solver::<f64>::new(cfg).unwrap();
-    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mut s = forced_channel(&units, nx, ny, solid, force_density);
     s.run(80_000);
     let fields = s.fields();
     let profile = hole_profile(

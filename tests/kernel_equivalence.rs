@@ -103,6 +103,15 @@ fn configs() -> Vec<(&'static str, SolverConfig)> {
     ]
 }
 
+/// Runs `f` in a pool of `threads` threads.
+fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
 /// Asserts that two solvers hold bit-identical fluid populations and obstacle forces.
 fn assert_bitwise_equal(a: &Solver<f64>, b: &Solver<f64>, what: &str) {
     let g = a.grid();
@@ -201,11 +210,7 @@ fn fused_double_steps_equal_single_steps_bitwise() {
         single.initialize(initial);
         single.run_unfused(30);
         for threads in 1..=4 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let fused = pool.install(|| {
+            let fused = with_threads(threads, || {
                 let mut s = Solver::<f64>::new(cfg.clone()).unwrap();
                 s.initialize(initial);
                 s.run(30);
@@ -227,11 +232,7 @@ fn solid_gaps_in_spans_change_nothing() {
         exact.initialize(initial);
         exact.run_unfused(43);
         for threads in 1..=3 {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let merged = pool.install(|| {
+            let merged = with_threads(threads, || {
                 let mut s = Solver::<f64>::new(cfg.clone()).unwrap();
                 s.set_span_gap_max(erosim::lbm::DENSE_SPAN_GAP_MAX).unwrap();
                 assert!(s.kernel_nodes() > s.fluid_nodes(), "{name}: gaps merged");

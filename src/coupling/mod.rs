@@ -32,6 +32,12 @@ struct Stamp {
     y: (usize, usize),
 }
 
+/// Velocity at point `p` of a rigid body with centre `c`, velocity `v` and angular
+/// velocity `w` (lattice units): V + ω × (p − c).
+fn rigid_velocity(c: [f64; 2], v: [f64; 2], w: f64, p: [f64; 2]) -> [f64; 2] {
+    [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
+}
+
 /// The coupling's data: the fixed obstacles' map, and where each grain was last stamped.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Coupling {
@@ -58,10 +64,8 @@ pub struct Coupling {
     last: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
     /// Velocities (m/s) and angular velocities (rad/s) the fluid saw at the last remap.
     motion: (Vec<[f64; 2]>, Vec<f64>),
-    /// The same at the remap before (for the lagged acceleration of the virtual mass).
+    /// The same at the remap before (whose moving terms the links still carry).
     prev_motion: (Vec<[f64; 2]>, Vec<f64>),
-    /// Virtual-mass coefficient C_v (0: off), see [`Coupling::transfer_forces`].
-    pub virtual_mass_coefficient: f64,
     /// Weight α of the new mean velocity in the motion the fluid sees, V_f ← V_f + α (V̄ −
     /// V_f); 1 = no filter (the default). α < 1 damps the fast grain vibrations the
     /// fluid would otherwise feed back on (measured: α = 0.1 or 0.3 keeps a bonded run
@@ -108,7 +112,6 @@ impl Coupling {
             last: (Vec::new(), Vec::new(), Vec::new()),
             motion: (Vec::new(), Vec::new()),
             prev_motion: (Vec::new(), Vec::new()),
-            virtual_mass_coefficient: 0.0,
             full_radius_grains: 0,
             velocity_filter: 1.0,
         }
@@ -312,13 +315,10 @@ impl Coupling {
             return Ok(vec![[0.0; 2]; n_fixed + grains.len()]);
         }
         let surface = |owner: u32, p: [f64; 2]| {
-            let o = owner as usize;
-            if o < n_fixed {
-                return [0.0, 0.0];
-            }
-            let k = o - n_fixed;
-            let (c, v, w) = (centers[k], vel[k], omega[k]);
-            [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
+            let k = (owner as usize).checked_sub(n_fixed);
+            k.map_or([0.0; 2], |k| {
+                rigid_velocity(centers[k], vel[k], omega[k], p)
+            })
         };
         let mut all_centers = vec![[0.0; 2]; n_fixed];
         all_centers.extend_from_slice(&centers);
@@ -437,14 +437,12 @@ impl Coupling {
         let dt = self.units.dt;
         let (stamps, motion) = (&self.stamps, &self.motion);
         let surface = |owner: u32, p: [f64; 2]| {
-            let o = owner as usize;
-            if o < n_fixed {
-                return [0.0, 0.0];
-            }
-            let k = o - n_fixed;
-            let (c, v, w) = (stamps[k].center, motion.0[k], motion.1[k] * dt);
-            let v = [v[0] * dt / h, v[1] * dt / h];
-            [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
+            let k = (owner as usize).checked_sub(n_fixed);
+            k.map_or([0.0; 2], |k| {
+                let v = motion.0[k];
+                let v = [v[0] * dt / h, v[1] * dt / h];
+                rigid_velocity(stamps[k].center, v, motion.1[k] * dt, p)
+            })
         };
         fluid.update_obstacle_nodes(&changes, n_fixed + mapping.len(), surface)?;
         // Renumber.
@@ -554,32 +552,6 @@ impl Coupling {
                 force[0] += b_si[0] * v[0] + b_si[1] * v[1];
                 force[1] += b_si[1] * v[0] + b_si[2] * v[1];
                 torque += b_si[3] * w;
-            }
-            // Added-mass stabilisation (Schwarz, Kempe & Fröhlich 2015, J. Comput. Phys.
-            // 300): a grain near a wall or another grain drags a fluid mass larger than its
-            // own (squeeze flow in thin gaps), and an explicit coupling of a body to more
-            // added mass than its own mass is unstable (measured: bonded grains of
-            // 2600 kg/m³ under flow, at 12 and 17 cells per diameter, until the Mach
-            // number blew up; stable at 26 000 kg/m³). The grain's inertia is raised by
-            // m_v = C_v ρ_f π r_h² (I_v = m_v r_h²/2) and the force by m_v times its
-            // acceleration over the last fluid step, so that in steady motion nothing
-            // changes.
-            let cv = self.virtual_mass_coefficient;
-            if cv > 0.0 {
-                let r = self.hydrodynamic_ratio(k) * dem.grains.radius[k];
-                let mv = cv * u.rho0 * std::f64::consts::PI * r * r;
-                let iv = 0.5 * mv * r * r;
-                if let (Some(v), Some(pv), Some(w), Some(pw)) = (
-                    v_seen.get(k),
-                    self.prev_motion.0.get(k),
-                    w_seen.get(k),
-                    self.prev_motion.1.get(k),
-                ) {
-                    force[0] += mv * (v[0] - pv[0]) / u.dt;
-                    force[1] += mv * (v[1] - pv[1]) / u.dt;
-                    torque += iv * (w - pw) / u.dt;
-                }
-                dem.grains.virtual_mass[k] = [mv, iv];
             }
             dem.set_external(k, force, torque);
             dem.set_damping(k, b_si);

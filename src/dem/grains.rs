@@ -37,9 +37,6 @@ pub struct Grains {
     /// metre of depth: adds −β·V to the force and −β_r ω to the torque at every DEM step
     /// (the coupling's grain-velocity-dependent part of the hydrodynamic force).
     pub ext_damping: Vec<[f64; 4]>,
-    /// Virtual mass and moment of inertia added to the grain's inertia in every kick, [kg/m,
-    /// kg·m²/m] (the coupling's added-mass stabilisation; 0 otherwise).
-    pub virtual_mass: Vec<[f64; 2]>,
     /// Fixed grains keep their velocity (zero unless prescribed) whatever the forces.
     pub fixed: Vec<bool>,
     index_of: Vec<u32>,
@@ -76,7 +73,6 @@ impl Grains {
         self.ext_force.push([0.0; 2]);
         self.ext_torque.push(0.0);
         self.ext_damping.push([0.0; 4]);
-        self.virtual_mass.push([0.0; 2]);
         self.fixed.push(fixed);
         id
     }
@@ -112,7 +108,6 @@ impl Grains {
             ext_force,
             ext_torque,
             ext_damping,
-            virtual_mass,
             fixed
         );
         self.index_of[id as usize] = REMOVED;

@@ -433,11 +433,10 @@ impl Dem {
             if g.fixed[i] {
                 continue;
             }
-            let [mv, iv] = g.virtual_mass[i];
-            let im = h / (g.mass[i] + mv);
+            let im = h / g.mass[i];
             g.vel[i][0] += g.force[i][0] * im;
             g.vel[i][1] += g.force[i][1] * im;
-            g.omega[i] += g.torque[i] * h / (g.inertia[i] + iv);
+            g.omega[i] += g.torque[i] * h / g.inertia[i];
         }
     }
 

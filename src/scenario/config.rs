@@ -404,13 +404,6 @@ pub struct GrainsSpec {
     /// Hold the grains still while the open sides are ramped (`boundaries.ramp_s`).
     #[serde(default)]
     pub hold_during_ramp: bool,
-    /// Virtual-mass coefficient C_v of the coupling's added-mass stabilisation (Schwarz,
-    /// Kempe & Fröhlich 2015): each grain's inertia is raised by C_v times the fluid it
-    /// displaces, and the same inertia times its lagged acceleration is added to the
-    /// hydrodynamic force; in [0, 10], 0 = off (the default: see docs/validation.md for
-    /// what it does and does not cure).
-    #[serde(default = "GrainsSpec::default_virtual_mass")]
-    pub virtual_mass_coefficient: f64,
     /// Low-pass filter of the grain motion the fluid sees, α in (0, 1]: V_f ← V_f +
     /// α (V̄ − V_f) each fluid step; 1 = off. See docs/validation.md.
     #[serde(default = "GrainsSpec::default_velocity_filter")]
@@ -440,9 +433,6 @@ impl GrainsSpec {
     }
     fn default_max_step() -> f64 {
         0.5
-    }
-    fn default_virtual_mass() -> f64 {
-        0.0
     }
     fn default_remove_rattlers() -> bool {
         true

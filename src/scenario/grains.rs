@@ -122,12 +122,6 @@ pub fn resolve_grains(
         "must lie in (0, 1] (1: no filter)",
     )?;
     check_range(
-        "grains.virtual_mass_coefficient",
-        spec.virtual_mass_coefficient,
-        (0.0..=10.0).contains(&spec.virtual_mass_coefficient),
-        "must lie in [0, 10] (0 turns the added-mass stabilisation off)",
-    )?;
-    check_range(
         "grains.max_step_displacement_h",
         spec.max_step_displacement_h,
         spec.max_step_displacement_h > 0.0 && spec.max_step_displacement_h <= 1.0,

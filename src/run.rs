@@ -247,7 +247,8 @@ impl Outputs {
             if let Some(dem) = &sim.grains {
                 let name = format!("grains_{step:09}.vtp");
                 let path = self.dir.join(&name);
-                write_grains_vtp(&path, dem, t, &self.title)?;
+                let hydro = diagnostics::energy::grain_hydrodynamics(dem, sim.coupling.as_ref());
+                write_grains_vtp(&path, dem, &hydro, t, &self.title)?;
                 self.grain_entries.push((t, name));
                 self.files.push(path);
                 write_string_atomic(

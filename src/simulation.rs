@@ -4,6 +4,7 @@
 
 use crate::coupling::Coupling;
 use crate::dem::Dem;
+use crate::diagnostics::energy::{self, EnergyBudget};
 use crate::diagnostics::erosion::ErosionTracker;
 use crate::lbm::{Real, Solver};
 use crate::scenario::grains::build_dem;
@@ -17,6 +18,7 @@ pub struct SimState<G> {
     pub coupling: Option<Coupling>,
     pub erosion: Option<ErosionTracker>,
     pub initial_bonds: usize,
+    pub energy: EnergyBudget,
 }
 
 /// A running simulation.
@@ -31,6 +33,8 @@ pub struct Simulation<T: Real> {
     pub coupling: Option<Coupling>,
     /// Eroded mass bookkeeping, when `[erosion]` is set.
     pub erosion: Option<ErosionTracker>,
+    /// The energy budget (diagnostics::energy).
+    pub energy: EnergyBudget,
 }
 
 impl<T: Real> Simulation<T> {
@@ -81,14 +85,21 @@ impl<T: Real> Simulation<T> {
             }
             _ => None,
         };
-        Ok(Simulation {
+        let mut sim = Simulation {
             resolved,
             fluid,
             grains,
             initial_bonds,
             coupling,
             erosion,
-        })
+            energy: EnergyBudget::default(),
+        };
+        sim.energy = EnergyBudget::new(
+            0.0,
+            sim.surface_powers(),
+            energy::volume_terms(&sim.fluid, &sim.resolved.units),
+        );
+        Ok(sim)
     }
 
     /// Serialises the state (fluid, grains with their contacts and bonds, coupling history,
@@ -100,6 +111,7 @@ impl<T: Real> Simulation<T> {
             coupling: self.coupling.clone(),
             erosion: self.erosion.clone(),
             initial_bonds: self.initial_bonds,
+            energy: self.energy.clone(),
         };
         Ok(bincode::serialize(&state)?)
     }
@@ -113,7 +125,41 @@ impl<T: Real> Simulation<T> {
         self.coupling = state.coupling;
         self.erosion = state.erosion;
         self.initial_bonds = state.initial_bonds;
+        self.energy = state.energy;
         Ok(())
+    }
+
+    /// The surface powers of the energy budget now (P_F, moving walls, I_G).
+    pub fn surface_powers(&self) -> energy::SurfacePowers {
+        energy::surface_powers(
+            &self.fluid,
+            &self.resolved.units,
+            self.grains.as_ref().map(|d| (d, self.coupling.as_ref())),
+        )
+    }
+
+    /// The cumulative energies now (diagnostics::energy), from the budget and the present
+    /// powers; `volume` the present volume terms.
+    pub fn energy_totals(&self, volume: energy::VolumeTerms) -> energy::EnergyTotals {
+        self.energy
+            .totals(self.time_s(), self.surface_powers(), volume)
+    }
+
+    /// Energy budget after a step: the surface terms (every step when `every_step`), the
+    /// volume terms every `output.energy_every_steps` steps.
+    fn observe_energy(&mut self, every_step: bool) {
+        let due = self
+            .steps()
+            .is_multiple_of(self.resolved.derived.energy_every_steps);
+        let t = self.time_s();
+        if every_step || due {
+            let s = self.surface_powers();
+            self.energy.add_surface(t, s);
+        }
+        if due {
+            let v = energy::volume_terms(&self.fluid, &self.resolved.units);
+            self.energy.add_volume(t, v);
+        }
     }
 
     /// DEM substeps per fluid step.
@@ -182,6 +228,8 @@ impl<T: Real> Simulation<T> {
             }
             (None, _) => self.fluid.step(),
         }
+        // Before the removal: I_G pairs each grain's force with its motion.
+        self.observe_energy(true);
         self.remove_eroded();
         Ok(())
     }
@@ -216,9 +264,14 @@ impl<T: Real> Simulation<T> {
             self.step()?;
             left -= 1;
         }
-        if left > 0 {
+        // Fused runs stop at every evaluation of the energy budget.
+        let every = self.resolved.derived.energy_every_steps;
+        while left > 0 {
+            let chunk = left.min(every - self.steps() % every);
             self.set_ramp();
-            self.fluid.run(left);
+            self.fluid.run(chunk);
+            left -= chunk;
+            self.observe_energy(false);
         }
         Ok(())
     }

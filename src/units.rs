@@ -64,6 +64,10 @@ impl Units {
     pub fn power_to_si(&self, p: f64) -> f64 {
         p * self.rho0 * self.h.powi(4) / self.dt.powi(3)
     }
+    /// Lattice energy (summed over nodes) → J per metre of depth.
+    pub fn energy_to_si(&self, e: f64) -> f64 {
+        e * self.rho0 * self.h.powi(4) / self.dt.powi(2)
+    }
     /// Lattice dissipation density → W/m³.
     pub fn power_density_to_si(&self, p: f64) -> f64 {
         p * self.rho0 * self.h * self.h / self.dt.powi(3)

@@ -51,6 +51,20 @@ impl Grains {
         self.id.len()
     }
 
+    /// Force (N/m) and torque (N) the outside medium exerts on grain `k` moving at `v`,
+    /// `omega`: the held part minus the damping, `ext_force − β·v`, `ext_torque − β_r ω`.
+    pub fn external_at(&self, k: usize, v: [f64; 2], omega: f64) -> ([f64; 2], f64) {
+        let [bxx, bxy, byy, br] = self.ext_damping[k];
+        let f = self.ext_force[k];
+        (
+            [
+                f[0] - bxx * v[0] - bxy * v[1],
+                f[1] - bxy * v[0] - byy * v[1],
+            ],
+            self.ext_torque[k] - br * omega,
+        )
+    }
+
     pub fn is_empty(&self) -> bool {
         self.id.is_empty()
     }

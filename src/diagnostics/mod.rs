@@ -4,6 +4,7 @@
 //! velocity side, which sit on the boundary and count h²/2. The channel axis is x: "in" is
 //! the first column of nodes (x = 0, the left side), "out" the last (the right side).
 
+pub mod energy;
 pub mod erosion;
 pub mod summary;
 
@@ -31,9 +32,30 @@ pub const COLUMNS: &[Column] = &[
     Column { name: "fluid_mass_kg_m", unit: "kg/m", meaning: "total fluid mass Σ ρ h², per metre of depth" },
     Column { name: "max_mach", unit: "-", meaning: "largest |u|/c_s over the fluid nodes" },
     Column { name: "viscous_dissipation_w_m", unit: "W/m", meaning: "P_V = ∫ 2μ S:S dA over the fluid, S from the non-equilibrium populations" },
-    Column { name: "flow_power_w_m", unit: "W/m", meaning: "∫ p u_x dy over the first column minus over the last (gauge p): power supplied through inlet and outlet" },
+    Column { name: "flow_power_w_m", unit: "W/m", meaning: "P_F = −∮ p v·n over the open left and right sides (gauge p; Eq 7): power supplied through inlet and outlet" },
     Column { name: "force_x_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, x" },
     Column { name: "force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, y" },
+];
+
+/// Columns of the energy budget (diagnostics::energy), after the fixed columns. Powers at
+/// the sample's instant; energies integrated from the start.
+#[rustfmt::skip]
+pub const ENERGY_COLUMNS: &[Column] = &[
+    Column { name: "pressure_drop_flow_rate_w_m", unit: "W/m", meaning: "ΔP·Q: (mean pressure of the first column − of the last) × the mean of their flow rates; equals P_F for uniform pressures" },
+    Column { name: "boundary_dissipation_w_m", unit: "W/m", meaning: "P_V^FB: P_V over the fluid boundary nodes only (fluid nodes with a link into a grain, an obstacle or a wall)" },
+    Column { name: "external_power_w_m", unit: "W/m", meaning: "P_ext: power of the body force and of the moving walls on the fluid (0 in the hole erosion test)" },
+    Column { name: "kinetic_energy_flux_w_m", unit: "W/m", meaning: "−∮ ½ρ|v|² v·n over the open sides: kinetic energy carried in (not part of P_F)" },
+    Column { name: "fluid_kinetic_energy_j_m", unit: "J/m", meaning: "E_k = ∫ ½ρ|v|² dA over the fluid" },
+    Column { name: "kinetic_energy_rate_w_m", unit: "W/m", meaning: "dE_k/dt between the last two evaluations of the volume terms" },
+    Column { name: "flow_energy_j_m", unit: "J/m", meaning: "E_F = ∫ P_F dt" },
+    Column { name: "external_energy_j_m", unit: "J/m", meaning: "E_ext = ∫ P_ext dt" },
+    Column { name: "fluid_to_solid_energy_j_m", unit: "J/m", meaning: "E_G = ∫ I_G dt (0 without coupled grains)" },
+    Column { name: "viscous_energy_j_m", unit: "J/m", meaning: "E_V = ∫ P_V dt" },
+    Column { name: "boundary_viscous_energy_j_m", unit: "J/m", meaning: "E_V^FB = ∫ P_V^FB dt" },
+    Column { name: "kinetic_energy_change_j_m", unit: "J/m", meaning: "ΔE_k = E_k(t) − E_k(0)" },
+    Column { name: "kinetic_flux_energy_j_m", unit: "J/m", meaning: "∫ of kinetic_energy_flux_w_m dt" },
+    Column { name: "compression_energy_change_j_m", unit: "J/m", meaning: "change of ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, where the pressure work p∇·u of the weakly compressible fluid goes" },
+    Column { name: "energy_balance_error", unit: "-", meaning: "(E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext); 0 until energy is supplied" },
 ];
 
 /// Columns added when the scenario has grains (after the fixed columns, before the disks).
@@ -102,6 +124,7 @@ pub const EROSION_COLUMNS: &[Column] = &[
 /// and the erosion columns if `erosion`.
 pub fn header(n_disks: usize, grains: bool, erosion: bool) -> Vec<String> {
     let mut h: Vec<String> = COLUMNS.iter().map(|c| c.name.to_string()).collect();
+    h.extend(ENERGY_COLUMNS.iter().map(|c| c.name.to_string()));
     if grains {
         h.extend(GRAIN_COLUMNS.iter().map(|c| c.name.to_string()));
     }
@@ -118,50 +141,24 @@ pub fn header(n_disks: usize, grains: bool, erosion: bool) -> Vec<String> {
 /// One row of the time series, from the current state and its fields.
 pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
     let units = &sim.resolved.units;
-    let sides = sim.fluid.sides();
     let (nx, ny) = (fields.nx, fields.ny);
-    let open = |s: Side| sides.get(s).is_open();
-    let weight = |x: usize, y: usize| {
-        let on_open = (x == 0 && open(Side::Left))
-            || (x == nx - 1 && open(Side::Right))
-            || (y == 0 && open(Side::Bottom))
-            || (y == ny - 1 && open(Side::Top));
-        if on_open {
-            0.5
-        } else {
-            1.0
-        }
-    };
-    let (mut mass, mut dissipation, mut max_u2) = (0.0, 0.0, 0.0f64);
+    let (mut mass, mut max_u2) = (0.0, 0.0f64);
     for y in 0..ny {
         for x in 0..nx {
             let k = fields.at(x, y);
             if !fields.fluid[k] {
                 continue;
             }
-            let a = weight(x, y);
-            mass += a * fields.rho[k];
-            dissipation += a * fields.dissipation[k];
+            mass += sim.fluid.node_weight(x, y) * fields.rho[k];
             max_u2 = max_u2.max(fields.ux[k] * fields.ux[k] + fields.uy[k] * fields.uy[k]);
         }
     }
-    let column = |x: usize| {
-        let (mut q, mut p, mut pu, mut n) = (0.0, 0.0, 0.0, 0usize);
-        for y in 0..ny {
-            let k = fields.at(x, y);
-            if fields.fluid[k] {
-                let pk = units.density_to_pressure(fields.rho[k]);
-                let uk = units.velocity_to_si(fields.ux[k]);
-                q += uk * units.h;
-                p += pk;
-                pu += pk * uk * units.h;
-                n += 1;
-            }
-        }
-        (q, if n > 0 { p / n as f64 } else { f64::NAN }, pu)
+    let (c_in, c_out) = (sim.fluid.column_flux(0), sim.fluid.column_flux(nx - 1));
+    let q = |c: &crate::lbm::macroscopic::ColumnFlux| units.flow_rate_to_si(c.flow_rate);
+    let p = |c: &crate::lbm::macroscopic::ColumnFlux| {
+        units.density_to_pressure(1.0 + 3.0 * c.mean_pressure())
     };
-    let (q_in, p_in, pu_in) = column(0);
-    let (q_out, p_out, pu_out) = column(nx - 1);
+    let (q_in, q_out, p_in, p_out) = (q(&c_in), q(&c_out), p(&c_in), p(&c_out));
     let n_disks = sim.resolved.disks.len();
     let forces: Vec<[f64; 2]> = (0..n_disks)
         .map(|k| sim.fluid.obstacle_force(k).map(|f| units.force_to_si(f)))
@@ -169,6 +166,9 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
     let total = forces
         .iter()
         .fold([0.0; 2], |a, f| [a[0] + f[0], a[1] + f[1]]);
+    let surface = sim.surface_powers();
+    let volume = energy::volume_terms(&sim.fluid, units);
+    let e = sim.energy_totals(volume);
     let mut row = vec![
         sim.time_s(),
         sim.steps() as f64,
@@ -178,10 +178,25 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         p_out,
         units.mass_to_si(mass),
         max_u2.sqrt() * 3f64.sqrt(),
-        units.power_to_si(dissipation),
-        pu_in - pu_out,
+        volume.dissipation,
+        surface.flow,
         total[0],
         total[1],
+        (p_in - p_out) * 0.5 * (q_in + q_out),
+        volume.boundary_dissipation,
+        surface.walls + volume.body_force,
+        surface.kinetic_flux,
+        volume.kinetic,
+        sim.energy.kinetic_rate,
+        e.flow,
+        e.external,
+        e.grains,
+        e.dissipation,
+        e.boundary_dissipation,
+        e.kinetic_change,
+        e.kinetic_flux,
+        e.compression_change,
+        e.balance_error(),
     ];
     if let Some(dem) = &sim.grains {
         let c = dem.contact_counts();
@@ -200,22 +215,7 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
             dem.grains.kinetic_energy(),
             dem.dissipation.friction,
         ]);
-        let g = &dem.grains;
-        // I_G pairs the force with the motion the fluid saw (the grains' mean velocity over
-        // the step, see `Coupling::grain_motion_seen`).
-        let (v, w) = match &sim.coupling {
-            Some(c) if c.grain_motion_seen().0.len() == g.len() => {
-                (c.grain_motion_seen().0, c.grain_motion_seen().1)
-            }
-            _ => (&g.vel[..], &g.omega[..]),
-        };
-        let (mut fx, mut fy, mut power) = (0.0, 0.0, 0.0);
-        for k in 0..g.len() {
-            let (f, t) = (g.ext_force[k], g.ext_torque[k]);
-            fx += f[0];
-            fy += f[1];
-            power += f[0] * v[k][0] + f[1] * v[k][1] + t * w[k];
-        }
+        let ([fx, fy], power) = energy::fluid_to_solid_power(dem, sim.coupling.as_ref());
         row.extend_from_slice(&[fx, fy, power]);
     }
     if let (Some(tracker), Some(e)) = (&sim.erosion, &sim.resolved.erosion) {

@@ -78,12 +78,14 @@ pub fn write_fields_vti(
 
 /// VTK XML poly data (`.vtp`) of the grains: one vertex per grain, SI units. Arrays: `id`,
 /// `radius_m`, `velocity_m_s` (3 comp.), `angular_velocity_rad_s`, `force_n_m` (total, 3
-/// comp., per metre of depth), `hydro_force_n_m` and `hydro_torque_n` (from the fluid),
+/// comp., per metre of depth), `hydro_force_n_m`, `hydro_torque_n` and `hydro_power_w_m`
+/// (from the fluid: `hydro`, one per grain, see `diagnostics::energy::grain_hydrodynamics`),
 /// `bonds` (intact bonds of the grain). In ParaView, a Glyph filter
 /// (sphere, scale by `radius_m`, factor 2) draws the disks.
 pub fn write_grains_vtp(
     path: &Path,
     dem: &crate::dem::Dem,
+    hydro: &[crate::diagnostics::energy::GrainHydro],
     time_s: f64,
     title: &str,
 ) -> anyhow::Result<()> {
@@ -134,12 +136,15 @@ pub fn write_grains_vtp(
                                 .collect::<Vec<f64>>(),
                         ),
                         Attribute::generic("hydro_force_n_m", 3).with_data(
-                            g.ext_force
+                            hydro
                                 .iter()
-                                .flat_map(|f| [f[0], f[1], 0.0])
+                                .flat_map(|h| [h.force[0], h.force[1], 0.0])
                                 .collect::<Vec<f64>>(),
                         ),
-                        Attribute::scalars("hydro_torque_n", 1).with_data(g.ext_torque.clone()),
+                        Attribute::scalars("hydro_torque_n", 1)
+                            .with_data(hydro.iter().map(|h| h.torque).collect::<Vec<f64>>()),
+                        Attribute::scalars("hydro_power_w_m", 1)
+                            .with_data(hydro.iter().map(|h| h.power).collect::<Vec<f64>>()),
                         Attribute::scalars("bonds", 1).with_data(bonds),
                     ],
                     cell: vec![],

@@ -294,6 +294,10 @@ impl<T: Real> Solver<T> {
     pub fn is_fluid(&self, x: usize, y: usize) -> bool {
         self.solid[y * self.grid.nx + x] == FLUID
     }
+    /// The bounce-back links (obstacles and walls), row by row.
+    pub fn bounce_links(&self) -> &[BounceLink] {
+        &self.bounce
+    }
     /// The open-boundary nodes.
     pub fn open_nodes(&self) -> &[ZouHeNode] {
         &self.open

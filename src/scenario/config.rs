@@ -343,7 +343,7 @@ impl Default for Every {
 
 /// Outputs. Without an interval the time series gets 200 rows over the run and the fields
 /// and pictures are written at the end only.
-#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Output {
     #[serde(default)]
@@ -358,6 +358,30 @@ pub struct Output {
     /// 10 % of the run. Ctrl-C (SIGINT) or SIGTERM also writes one before stopping.
     #[serde(default)]
     pub checkpoint: Every,
+    /// Steps between evaluations of the volume terms of the energy budget (P_V, P_V^FB,
+    /// the fluid's kinetic energy, the body-force power), integrated in time by the
+    /// trapezoid rule; ≥ 1. The surface terms (P_F, I_G, moving walls) are evaluated every
+    /// step when the run steps one by one (grains, ramps). See docs/outputs.md.
+    #[serde(default = "Output::default_energy_every_steps")]
+    pub energy_every_steps: u64,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            time_series: Every::default(),
+            vtk: Every::default(),
+            png: Every::default(),
+            checkpoint: Every::default(),
+            energy_every_steps: Output::default_energy_every_steps(),
+        }
+    }
+}
+
+impl Output {
+    fn default_energy_every_steps() -> u64 {
+        10
+    }
 }
 
 /// The grains: material, contact law, integration, and the assembly.

@@ -123,6 +123,8 @@ pub struct Derived {
     pub checkpoint_every_steps: Option<u64>,
     /// Steps over which the open sides are ramped up (0: applied as a step).
     pub ramp_steps: u64,
+    /// Steps between evaluations of the energy budget's volume terms.
+    pub energy_every_steps: u64,
     /// The grains' derived numbers, when there are grains.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grains: Option<super::grains::GrainsDerived>,
@@ -703,6 +705,14 @@ pub fn resolve(
         ));
     }
     let ramp_steps = (ramp_s / dt).round() as u64;
+    let energy_every_steps = sc.output.energy_every_steps;
+    if energy_every_steps == 0 {
+        return Err(invalid(
+            "output.energy_every_steps",
+            0,
+            "must be ≥ 1 (steps between evaluations of the energy budget's volume terms)",
+        ));
+    }
     let bytes_per = if n.precision == Precision::F32 { 4 } else { 8 };
     let memory_bytes = ((nx + 2) * (ny + 2) * 9 * bytes_per + nx * ny * (4 + 8 * 8)) as u64;
     let (wp, wm) = collision.omegas();
@@ -734,6 +744,7 @@ pub fn resolve(
         png_every_steps: png_every,
         checkpoint_every_steps: checkpoint_every,
         ramp_steps,
+        energy_every_steps,
         grains: grains.as_ref().map(|g| g.derived.clone()),
     };
     Ok(Resolved {

@@ -1,0 +1,325 @@
+//! The energy budget of the fluid (SCIENCE.md §5, the paper's Eqs 3–8), SI per metre of
+//! depth: the powers of one instant and their time integrals.
+//!
+//! Balance of the fluid's kinetic energy E_k over the domain (no gravity):
+//!
+//!   E_F + E_ext = E_G + E_V + ΔE_k + ε,
+//!
+//! with E_F = ∫ P_F dt the flow energy (pressure work through the open sides, Eq 7),
+//! E_ext = ∫ P_ext dt the work of a body force and of moving walls (zero in the hole
+//! erosion test), E_G = ∫ I_G dt the work given to the grains, E_V = ∫ P_V dt the viscous
+//! dissipation and ΔE_k the change of the fluid's kinetic energy. The residual ε, reported
+//! relative to E_F + E_ext as `energy_balance_error`, holds what the budget leaves out:
+//! the kinetic energy carried through the open sides (its own column), the pressure work
+//! p ∇·u of a weakly compressible fluid (stored as compression energy, its own column),
+//! and the discretisation errors of the integrals.
+//!
+//! Time integration: the trapezoid rule between the instants each power is evaluated —
+//! every step for the surface terms (P_F, P_ext of walls, I_G) when the run steps one by
+//! one (grains, ramps), and every `output.energy_every_steps` steps for the volume terms
+//! (P_V, P_V^FB, the body force, E_k), which need a pass over the fluid.
+
+use serde::{Deserialize, Serialize};
+
+use crate::coupling::Coupling;
+use crate::dem::Dem;
+use crate::lbm::boundary::Side;
+use crate::lbm::{Real, SideCondition, Solver};
+use crate::units::Units;
+
+/// ∫ P dt by the trapezoid rule over the instants P was evaluated at.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Integral {
+    /// ∫ P dt so far, J/m.
+    pub energy: f64,
+    /// Last value of P, W/m.
+    pub power: f64,
+    /// When it was evaluated, s.
+    pub time: f64,
+}
+
+impl Integral {
+    fn starting(time: f64, power: f64) -> Self {
+        Integral {
+            energy: 0.0,
+            power,
+            time,
+        }
+    }
+
+    /// The integral extended to `time`, where P = `power`.
+    pub fn extended(&self, time: f64, power: f64) -> Self {
+        Integral {
+            energy: self.energy + 0.5 * (self.power + power) * (time - self.time),
+            power,
+            time,
+        }
+    }
+
+    fn add(&mut self, time: f64, power: f64) {
+        *self = self.extended(time, power);
+    }
+}
+
+/// Surface powers of one instant, W/m: cheap (the two end columns and the grains).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SurfacePowers {
+    /// P_F = −∮ p v·n over the open sides (gauge pressure).
+    pub flow: f64,
+    /// Kinetic energy carried in through the open sides, −∮ ½ρ|v|² v·n.
+    pub kinetic_flux: f64,
+    /// Work of the moving walls on the fluid.
+    pub walls: f64,
+    /// I_G = Σ (F·V + T ω) over the grains.
+    pub grains: f64,
+}
+
+/// Volume terms of one instant (a pass over the fluid).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VolumeTerms {
+    /// P_V, W/m.
+    pub dissipation: f64,
+    /// P_V^FB, W/m.
+    pub boundary_dissipation: f64,
+    /// Power of the body force on the fluid, W/m.
+    pub body_force: f64,
+    /// E_k, J/m.
+    pub kinetic: f64,
+    /// Compression energy ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, J/m.
+    pub compression: f64,
+}
+
+/// The running budget (part of a checkpoint).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyBudget {
+    pub flow: Integral,
+    pub kinetic_flux: Integral,
+    pub walls: Integral,
+    pub grains: Integral,
+    pub dissipation: Integral,
+    pub boundary_dissipation: Integral,
+    pub body_force: Integral,
+    /// The volume terms at the start and at their last evaluation.
+    pub initial: VolumeTerms,
+    pub volume: VolumeTerms,
+    /// dE_k/dt between the last two evaluations of the volume terms, W/m.
+    pub kinetic_rate: f64,
+}
+
+/// The cumulative energies at one instant, J/m.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyTotals {
+    /// E_F.
+    pub flow: f64,
+    /// Work of the body force and the moving walls.
+    pub external: f64,
+    /// E_G.
+    pub grains: f64,
+    /// E_V.
+    pub dissipation: f64,
+    /// E_V^FB.
+    pub boundary_dissipation: f64,
+    /// ΔE_k.
+    pub kinetic_change: f64,
+    /// Kinetic energy brought in through the open sides.
+    pub kinetic_flux: f64,
+    /// Change of the compression energy.
+    pub compression_change: f64,
+}
+
+impl EnergyTotals {
+    /// (E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext); 0 before anything was supplied.
+    pub fn balance_error(&self) -> f64 {
+        let supplied = self.flow + self.external;
+        if supplied.abs() > 0.0 {
+            (supplied - self.grains - self.dissipation - self.kinetic_change) / supplied
+        } else {
+            0.0
+        }
+    }
+}
+
+impl EnergyBudget {
+    /// A budget starting at `time` from the given state.
+    pub fn new(time: f64, surface: SurfacePowers, volume: VolumeTerms) -> Self {
+        EnergyBudget {
+            flow: Integral::starting(time, surface.flow),
+            kinetic_flux: Integral::starting(time, surface.kinetic_flux),
+            walls: Integral::starting(time, surface.walls),
+            grains: Integral::starting(time, surface.grains),
+            dissipation: Integral::starting(time, volume.dissipation),
+            boundary_dissipation: Integral::starting(time, volume.boundary_dissipation),
+            body_force: Integral::starting(time, volume.body_force),
+            initial: volume,
+            volume,
+            kinetic_rate: 0.0,
+        }
+    }
+
+    /// Adds the surface powers at `time`.
+    pub fn add_surface(&mut self, time: f64, p: SurfacePowers) {
+        self.flow.add(time, p.flow);
+        self.kinetic_flux.add(time, p.kinetic_flux);
+        self.walls.add(time, p.walls);
+        self.grains.add(time, p.grains);
+    }
+
+    /// Adds the volume terms at `time`.
+    pub fn add_volume(&mut self, time: f64, v: VolumeTerms) {
+        let dt = time - self.dissipation.time;
+        if dt > 0.0 {
+            self.kinetic_rate = (v.kinetic - self.volume.kinetic) / dt;
+        }
+        self.dissipation.add(time, v.dissipation);
+        self.boundary_dissipation.add(time, v.boundary_dissipation);
+        self.body_force.add(time, v.body_force);
+        self.volume = v;
+    }
+
+    /// The cumulative energies at `time`, with the integrals extended from their last
+    /// evaluations to `time` with the present values (the budget itself is unchanged).
+    pub fn totals(&self, time: f64, s: SurfacePowers, v: VolumeTerms) -> EnergyTotals {
+        let walls = self.walls.extended(time, s.walls).energy;
+        let body = self.body_force.extended(time, v.body_force).energy;
+        EnergyTotals {
+            flow: self.flow.extended(time, s.flow).energy,
+            external: walls + body,
+            grains: self.grains.extended(time, s.grains).energy,
+            dissipation: self.dissipation.extended(time, v.dissipation).energy,
+            boundary_dissipation: self
+                .boundary_dissipation
+                .extended(time, v.boundary_dissipation)
+                .energy,
+            kinetic_change: v.kinetic - self.initial.kinetic,
+            kinetic_flux: self.kinetic_flux.extended(time, s.kinetic_flux).energy,
+            compression_change: v.compression - self.initial.compression,
+        }
+    }
+}
+
+/// What the fluid exerts on one grain.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GrainHydro {
+    /// Hydrodynamic force, N/m.
+    pub force: [f64; 2],
+    /// Hydrodynamic torque, N.
+    pub torque: f64,
+    /// Power F·V + T ω, W/m.
+    pub power: f64,
+}
+
+/// The hydrodynamic force, torque and power of every grain, at the motion the fluid saw
+/// in the last step (the grains' mean velocity over it, `Coupling::grain_motion_seen`):
+/// the force of the links with the self-damping part at that motion (the DEM applies it at
+/// the current velocity, see `Coupling::transfer_forces`), and the power the fluid gave on
+/// the links. Without coupling: the external force at the current velocity.
+pub fn grain_hydrodynamics(dem: &Dem, coupling: Option<&Coupling>) -> Vec<GrainHydro> {
+    let g = &dem.grains;
+    let (v, w) = match coupling {
+        Some(c) if c.grain_motion_seen().0.len() == g.len() => c.grain_motion_seen(),
+        _ => (&g.vel[..], &g.omega[..]),
+    };
+    (0..g.len())
+        .map(|k| {
+            let (force, torque) = g.external_at(k, v[k], w[k]);
+            GrainHydro {
+                force,
+                torque,
+                power: force[0] * v[k][0] + force[1] * v[k][1] + torque * w[k],
+            }
+        })
+        .collect()
+}
+
+/// Total hydrodynamic force (N/m) on the grains and the power I_G = Σ (F·V + T ω) (W/m)
+/// (see [`grain_hydrodynamics`]).
+pub fn fluid_to_solid_power(dem: &Dem, coupling: Option<&Coupling>) -> ([f64; 2], f64) {
+    grain_hydrodynamics(dem, coupling)
+        .iter()
+        .fold(([0.0; 2], 0.0), |(f, p), h| {
+            ([f[0] + h.force[0], f[1] + h.force[1]], p + h.power)
+        })
+}
+
+/// The surface powers of the present state: P_F and the kinetic flux through the open
+/// left and right sides, the work of moving walls, and I_G of `grains`.
+pub fn surface_powers<T: Real>(
+    fluid: &Solver<T>,
+    units: &Units,
+    grains: Option<(&Dem, Option<&Coupling>)>,
+) -> SurfacePowers {
+    let nx = fluid.grid().nx;
+    let (mut flow, mut kinetic_flux) = (0.0, 0.0);
+    for (side, x, inward) in [(Side::Left, 0, 1.0), (Side::Right, nx - 1, -1.0)] {
+        if fluid.sides().get(side).is_open() {
+            let c = fluid.column_flux(x);
+            flow += inward * c.pressure_work;
+            kinetic_flux += inward * c.kinetic_flux;
+        }
+    }
+    let mut walls = 0.0;
+    for side in [Side::Bottom, Side::Top, Side::Left, Side::Right] {
+        if let SideCondition::Wall { velocity } = fluid.sides().get(side) {
+            let f = fluid.wall_force(side);
+            walls -= f[0] * velocity[0] + f[1] * velocity[1];
+        }
+    }
+    SurfacePowers {
+        flow: units.power_to_si(flow),
+        kinetic_flux: units.power_to_si(kinetic_flux),
+        walls: units.power_to_si(walls),
+        grains: grains.map_or(0.0, |(d, c)| fluid_to_solid_power(d, c).1),
+    }
+}
+
+/// The volume terms of the present state (one pass over the fluid).
+pub fn volume_terms<T: Real>(fluid: &Solver<T>, units: &Units) -> VolumeTerms {
+    let s = fluid.energy_sums();
+    VolumeTerms {
+        dissipation: units.power_to_si(s.dissipation),
+        boundary_dissipation: units.power_to_si(s.boundary_dissipation),
+        body_force: units.power_to_si(s.body_force_power),
+        kinetic: units.energy_to_si(s.kinetic),
+        compression: units.energy_to_si(s.compression),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    /// The trapezoid rule integrates a linear power exactly at any spacing: P = 2 + 3t over
+    /// [0, 1] gives 2 + 3/2.
+    #[test]
+    fn trapezoid_is_exact_for_linear_power() {
+        let mut i = Integral::starting(0.0, 2.0);
+        for t in [0.1, 0.35, 0.5, 1.0] {
+            i.add(t, 2.0 + 3.0 * t);
+        }
+        assert_relative_eq!(i.energy, 3.5, max_relative = 1e-14);
+        // Extending does not change the integral it extends.
+        let e = i.extended(2.0, 8.0);
+        assert_relative_eq!(e.energy, 3.5 + 0.5 * (5.0 + 8.0), max_relative = 1e-14);
+        assert_relative_eq!(i.energy, 3.5, max_relative = 1e-14);
+    }
+
+    /// A closed budget has zero error: 10 J supplied, 4 to the grains, 5 dissipated, 1 kept.
+    #[test]
+    fn balance_error_of_a_closed_budget() {
+        let t = EnergyTotals {
+            flow: 8.0,
+            external: 2.0,
+            grains: 4.0,
+            dissipation: 5.0,
+            kinetic_change: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(t.balance_error(), 0.0);
+        let leaky = EnergyTotals {
+            dissipation: 4.9,
+            ..t
+        };
+        assert_relative_eq!(leaky.balance_error(), 0.01, max_relative = 1e-12);
+    }
+}

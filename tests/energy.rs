@@ -1,0 +1,315 @@
+//! The energy budget (issue 6, SCIENCE.md §5): flow power, external power, viscous
+//! dissipation and fluid-to-solid power against analytic values, and the balance of their
+//! time integrals, through the whole pipeline (scenario → simulation → budget).
+
+use erosim::diagnostics::energy::{self, EnergyTotals, SurfacePowers, VolumeTerms};
+use erosim::scenario::{resolve, Scenario};
+use erosim::simulation::Simulation;
+
+fn simulation(text: &str, dir: &std::path::Path) -> Simulation<f64> {
+    let sc = Scenario::from_toml_str(text, "test").unwrap();
+    let r = resolve(&sc, dir, Some(1)).unwrap();
+    Simulation::<f64>::new(r).unwrap()
+}
+
+/// The powers and cumulative energies now.
+fn budget(sim: &Simulation<f64>) -> (SurfacePowers, VolumeTerms, EnergyTotals) {
+    let v = energy::volume_terms(&sim.fluid, &sim.resolved.units);
+    (sim.surface_powers(), v, sim.energy_totals(v))
+}
+
+/// Advances until P_V changes by less than `tol` (relative) over `chunk` steps.
+fn run_to_steady(sim: &mut Simulation<f64>, chunk: u64, tol: f64, max_steps: u64) {
+    let mut last = budget(sim).1.dissipation;
+    while sim.steps() < max_steps {
+        sim.advance(chunk).unwrap();
+        let now = budget(sim).1.dissipation;
+        if (now - last).abs() <= tol * now.abs() {
+            return;
+        }
+        last = now;
+    }
+    panic!("not steady after {max_steps} steps");
+}
+
+const NU: f64 = 1e-6;
+const RHO: f64 = 1000.0;
+
+/// A channel of H = 64 cells between walls (h = 1e-4 m), TRT with Λ = 3/16 (halfway
+/// bounce-back then puts the walls exactly half a cell outside the last nodes, Ginzburg
+/// 2008), with the given sides along x and extra sections.
+fn channel(nx_cells: usize, x_sides: &str, every: u64, extra: &str) -> String {
+    format!(
+        r#"
+name = "energy channel"
+[domain]
+length_m = {length}
+height_m = 0.0064
+[resolution]
+h_m = 1e-4
+[fluid]
+density_kg_m3 = {RHO}
+kinematic_viscosity_m2_s = {NU}
+[numerics]
+collision = "trt"
+tau = 0.9
+[boundaries]
+{x_sides}
+bottom = {{ type = "wall" }}
+top = {{ type = "wall" }}
+[run]
+steps = 1
+[output]
+energy_every_steps = {every}
+{extra}
+"#,
+        length = nx_cells as f64 * 1e-4
+    )
+}
+
+/// Poiseuille flow driven by a body force G in a channel periodic along x: the power of the
+/// body force and the dissipation both equal G²H³L/(12μ) (per metre of depth). Expected
+/// mismatch: the midpoint sums over the 64 nodes of the parabolic u (+h²/(2H²) = 1.2e-4)
+/// and of the quadratic (∂u/∂y)² (−h²/H² = 2.4e-4), so 1e-3. Over the spin-up from rest,
+/// E_ext = E_V + ΔE_k within 1e-3 (trapezoid rule every 10 steps, the default, on a
+/// transient whose time scale is H²/ν ≈ 3·10⁴ steps, plus the same quadrature terms).
+#[test]
+fn body_force_poiseuille_power_equals_dissipation() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = 2e-3; // N/m³: u_max = G H²/(8μ) ≈ 1e-2 m/s·(0.0064²/8e-3) ≈ 5e-3 m/s
+    let text = channel(
+        4,
+        "left = { type = \"periodic\" }\nright = { type = \"periodic\" }",
+        10,
+        "",
+    )
+    .replace(
+        "density_kg_m3 = 1000",
+        &format!("body_force_n_m3 = [{g}, 0.0]\ndensity_kg_m3 = 1000"),
+    );
+    let mut sim = simulation(&text, dir.path());
+    run_to_steady(&mut sim, 2000, 1e-9, 2_000_000);
+    let (s, v, e) = budget(&sim);
+    let (h, l) = (0.0064, 4e-4);
+    let mu = RHO * NU;
+    let exact = g * g * h * h * h * l / (12.0 * mu);
+    let p_ext = s.walls + v.body_force;
+    eprintln!(
+        "body-force Poiseuille: P_ext/exact − 1 = {:e}, P_V/exact − 1 = {:e}, balance {:e}",
+        p_ext / exact - 1.0,
+        v.dissipation / exact - 1.0,
+        e.balance_error()
+    );
+    assert!(
+        (p_ext / exact - 1.0).abs() < 1e-3,
+        "P_ext {p_ext:e} vs {exact:e}"
+    );
+    assert!((v.dissipation / exact - 1.0).abs() < 1e-3);
+    assert!((p_ext / v.dissipation - 1.0).abs() < 1e-3);
+    assert_eq!(s.flow, 0.0, "no open side, no flow power");
+    assert!(e.balance_error().abs() < 1e-3, "balance {e:?}");
+}
+
+/// Couette flow (top wall sliding at U): the wall's power −F·U and the dissipation both
+/// equal μU²L/H. The linear profile is exact with moving halfway bounce-back and the
+/// midpoint sum of a constant (∂u/∂y)² is exact, so what is left is the O(Ma²) of the
+/// equilibrium (~1e-6 at U = 1e-3 m/s, Ma = 6e-4): tolerance 1e-4. (The cumulative
+/// balance over this impulsive start is not checked: the wall's first steps put energy
+/// into a non-hydrodynamic layer whose dissipation the strain rate misses, ≈ 2e-3 of the
+/// total here; the smooth start of the body-force test below checks the integrals.)
+#[test]
+fn couette_wall_power_equals_dissipation() {
+    let dir = tempfile::tempdir().unwrap();
+    let u = 1e-3;
+    let text = channel(
+        4,
+        "left = { type = \"periodic\" }\nright = { type = \"periodic\" }",
+        1,
+        "",
+    )
+    .replace(
+        "top = { type = \"wall\" }",
+        &format!("top = {{ type = \"wall\", velocity_m_s = [{u}, 0.0] }}"),
+    );
+    let mut sim = simulation(&text, dir.path());
+    run_to_steady(&mut sim, 2000, 1e-10, 2_000_000);
+    let (s, v, e) = budget(&sim);
+    let exact = RHO * NU * u * u * 4e-4 / 0.0064;
+    eprintln!(
+        "Couette: P_walls/exact − 1 = {:e}, P_V/exact − 1 = {:e}, balance {:e}",
+        s.walls / exact - 1.0,
+        v.dissipation / exact - 1.0,
+        e.balance_error()
+    );
+    assert!((s.walls / exact - 1.0).abs() < 1e-4);
+    assert!((v.dissipation / exact - 1.0).abs() < 1e-4);
+}
+
+/// Pressure-driven Poiseuille between Zou–He sides: P_F (the surface integral of Eq 7)
+/// equals ΔP·Q and P_V within 1e-3, and the analytic ΔP²H³/(12μL) (L = 32 h between the
+/// boundary nodes) within 1e-3. Mismatch budget: the quadrature (2.4e-4, as above), the
+/// compressibility δρ/ρ = ΔP/(ρ c_s²) ≈ 1.5e-4 (the flow rate varies along x with 1/ρ),
+/// and the half-weighted end columns.
+#[test]
+fn pressure_driven_flow_power_equals_dissipation() {
+    let dir = tempfile::tempdir().unwrap();
+    let dp = 2e-4; // Pa
+    let text = channel(
+        33,
+        &format!(
+            "left = {{ type = \"pressure\", pressure_pa = {dp} }}\nright = {{ type = \"pressure\", pressure_pa = 0.0 }}"
+        ),
+        1,
+        "",
+    );
+    let mut sim = simulation(&text, dir.path());
+    run_to_steady(&mut sim, 2000, 1e-10, 3_000_000);
+    let (s, v, e) = budget(&sim);
+    let h = sim.resolved.units.h;
+    // The Zou–He nodes lie on the sides: nx − 1 cells between them.
+    let (height, l) = (64.0 * h, (sim.resolved.derived.nx - 1) as f64 * h);
+    let exact = dp * dp * height.powi(3) / (12.0 * RHO * NU * l);
+    let row = erosim::diagnostics::sample(&sim, &sim.fluid.fields());
+    let header = erosim::diagnostics::header(0, false, false);
+    let col = |n: &str| row[header.iter().position(|c| c == n).unwrap()];
+    let dpq = col("pressure_drop_flow_rate_w_m");
+    eprintln!(
+        "pressure Poiseuille: P_F/exact − 1 = {:e}, P_V/P_F − 1 = {:e}, ΔP·Q/P_F − 1 = {:e}, balance {:e}",
+        s.flow / exact - 1.0,
+        v.dissipation / s.flow - 1.0,
+        dpq / s.flow - 1.0,
+        e.balance_error()
+    );
+    assert!((s.flow / exact - 1.0).abs() < 1e-3);
+    assert!((v.dissipation / s.flow - 1.0).abs() < 1e-3);
+    assert!((dpq / s.flow - 1.0).abs() < 1e-3);
+    assert_eq!(col("flow_power_w_m"), s.flow);
+    assert_eq!(col("viscous_dissipation_w_m"), v.dissipation);
+}
+
+/// Flow at low Reynolds number through an array of coupled grains held fixed: I_G is
+/// exactly 0 (grains at rest receive no power: the fluid's force is paired with zero
+/// motion, every step), and P_V converges to P_F with the resolution — not to 1e-3 at
+/// practical resolutions: the strain rate at the nodes misses part of the dissipation
+/// at the corners of the staircase boundaries, where the gradients are singular (measured
+/// P_V/P_F − 1 = −11 % at 8 cells per diameter and −3.5 % at 16 in this array, and with a
+/// body force −9.0 %, −3.5 %, −1.3 % at 8, 16, 32: order ≈ 1.4). Checked: the error
+/// at 16 cells per diameter below 5 % and at least 2× smaller than at 8.
+///
+/// The pressure drop is ramped: a step excites a staggered momentum mode (period two in
+/// time and in x) that D2Q9 streaming, collision and bounce-back all conserve, which
+/// biases any single-step reading of the inlet flux (docs/validation.md).
+#[test]
+fn flow_through_fixed_grains_dissipates_the_flow_power() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("id,x_m,y_m,r_m\n");
+    for (id, (x, y)) in [
+        (0.0004, 0.0006),
+        (0.0004, 0.0022),
+        (0.0012, 0.0010),
+        (0.0012, 0.0026),
+    ]
+    .iter()
+    .enumerate()
+    {
+        csv.push_str(&format!("{id},{x},{y},0.0004\n"));
+    }
+    std::fs::write(dir.path().join("array.csv"), csv).unwrap();
+    let mut errors = Vec::new();
+    for h in [1e-4f64, 5e-5] {
+        let text = channel(
+            (64.0 * 1e-4 / h).round() as usize,
+            "left = { type = \"pressure\", pressure_pa = 2e-4 }\nright = { type = \"pressure\", pressure_pa = 0.0 }\nramp_s = 5.0",
+            10,
+            "[grains]\nassembly = { x_m = 0.0008, y_m = 0.0, width_m = 0.0016, height_m = 0.0032, csv = \"array.csv\" }",
+        )
+        .replace("h_m = 1e-4", &format!("h_m = {h}"))
+        .replace("length_m = ", "length_m = 0.0064 #")
+        .replace("height_m = 0.0064\n", "height_m = 0.0032\n");
+        let mut sim = simulation(&text, dir.path());
+        {
+            let g = &mut sim.grains.as_mut().unwrap().grains;
+            assert_eq!(g.len(), 4);
+            g.fixed.iter_mut().for_each(|f| *f = true);
+        }
+        run_to_steady(&mut sim, 2000, 1e-9, 3_000_000);
+        let (s, v, e) = budget(&sim);
+        let err = v.dissipation / s.flow - 1.0;
+        eprintln!(
+            "fixed grains, {} cells per diameter: P_V/P_F − 1 = {err:e}, P_V^FB/P_V = {:.3}",
+            (8e-4 / h).round(),
+            v.boundary_dissipation / v.dissipation,
+        );
+        assert_eq!(s.grains, 0.0);
+        assert_eq!(e.grains, 0.0);
+        assert!(v.boundary_dissipation > 0.0 && v.boundary_dissipation < v.dissipation);
+        errors.push(err.abs());
+    }
+    assert!(errors[1] < 0.05, "{errors:?}");
+    assert!(errors[0] / errors[1] >= 2.0, "{errors:?}");
+}
+
+/// A grain (16 cells per diameter) settling under gravity in a closed box of water, still
+/// accelerating and far from the walls: the fluid's budget closes, −E_G = E_V + ΔE_k (no
+/// flow power: the grain is the only source), and −E_G matches the work the fluid did on
+/// the grain, m g Δy − ΔKE_grain (no contacts). Measured: 1.8 % and 1.3 %; tolerance 3 %.
+/// What is left: the dissipation the node strain rate misses at the staircase boundary
+/// (above), and the coupling's pairing of each step's force with the motion the fluid saw
+/// in that step while the grain moves on during the DEM substeps.
+#[test]
+fn settling_grain_budget_closes() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("one.csv"),
+        "id,x_m,y_m,r_m\n0,0.0016,0.0048,0.0004\n",
+    )
+    .unwrap();
+    let text = format!(
+        r#"
+name = "settling grain"
+[domain]
+length_m = 0.0032
+height_m = 0.0064
+[resolution]
+h_m = 5e-5
+[fluid]
+density_kg_m3 = {RHO}
+kinematic_viscosity_m2_s = {NU}
+[numerics]
+collision = "trt"
+tau = 0.8
+[boundaries]
+left = {{ type = "wall" }}
+right = {{ type = "wall" }}
+bottom = {{ type = "wall" }}
+top = {{ type = "wall" }}
+[grains]
+gravity_m_s2 = [0.0, -0.1]
+assembly = {{ x_m = 0.0, y_m = 0.0, width_m = 0.0032, height_m = 0.0064, csv = "one.csv" }}
+[run]
+steps = 1
+"#
+    );
+    let mut sim = simulation(&text, dir.path());
+    let g0 = sim.grains.as_ref().unwrap().grains.clone();
+    sim.advance(1000).unwrap();
+    let g = &sim.grains.as_ref().unwrap().grains;
+    let (_, v, e) = budget(&sim);
+    let ke = |g: &erosim::dem::Grains| g.kinetic_energy();
+    let work_on_grain = ke(g) - ke(&g0) - g.mass[0] * (-0.1) * (g.pos[0][1] - g0.pos[0][1]);
+    let fluid_residual = (-e.grains - e.dissipation - e.kinetic_change) / e.grains.abs();
+    eprintln!(
+        "settling grain: fell {:.3e} m, E_G = {:e}, work on grain = {work_on_grain:e} ({:e}), fluid residual {fluid_residual:e}, E_k {:e}",
+        g0.pos[0][1] - g.pos[0][1],
+        e.grains,
+        work_on_grain / e.grains - 1.0,
+        v.kinetic
+    );
+    assert!(e.grains < 0.0, "the grain gives energy to the fluid");
+    assert!(
+        g.pos[0][1] - g.radius[0] > 1e-3,
+        "no contact with the bottom wall"
+    );
+    assert!((work_on_grain / e.grains - 1.0).abs() < 0.03);
+    assert!(fluid_residual.abs() < 0.03);
+}

@@ -261,3 +261,70 @@ pub fn run_coupled_bench(
         })
     })
 }
+
+/// What the energy budget costs (`erosim bench energy`), seconds per step.
+#[derive(Clone, Copy, Debug)]
+pub struct EnergyBenchResult {
+    /// One step without any energy term.
+    pub step_s: f64,
+    /// One evaluation of the volume terms (P_V, P_V^FB, E_k, body force: a pass over the
+    /// fluid).
+    pub volume_s: f64,
+    /// One evaluation of the surface terms (P_F, walls, I_G).
+    pub surface_s: f64,
+    pub fluid_nodes: usize,
+    /// Whether a run of this scenario steps one by one (grains), evaluating the surface
+    /// terms every step; otherwise they are evaluated with the volume terms.
+    pub surface_every_step: bool,
+}
+
+impl EnergyBenchResult {
+    /// Cost of the budget relative to a step, with the volume terms every `every` steps.
+    pub fn overhead(&self, every: u64) -> f64 {
+        let surface = if self.surface_every_step {
+            self.surface_s
+        } else {
+            self.surface_s / every as f64
+        };
+        (self.volume_s / every as f64 + surface) / self.step_s
+    }
+}
+
+/// Times `steps` steps of the scenario (after `warmup`), then the energy terms on the
+/// state reached, in the current thread pool.
+pub fn run_energy_bench(
+    mut resolved: crate::scenario::Resolved,
+    warmup: u64,
+    steps: u64,
+) -> anyhow::Result<EnergyBenchResult> {
+    use crate::diagnostics::energy;
+    // The volume terms never fall due while the steps are timed.
+    resolved.derived.energy_every_steps = u64::MAX;
+    let mut sim = crate::simulation::Simulation::<f64>::new(resolved)?;
+    sim.advance(warmup)?;
+    let reps = 20u32;
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(sim.surface_powers());
+    }
+    let surface_s = t0.elapsed().as_secs_f64() / reps as f64;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        sim.step()?;
+    }
+    // A step with grains already evaluates the surface terms (`Simulation::step`).
+    let with_surface = if sim.grains.is_some() { surface_s } else { 0.0 };
+    let step_s = (t0.elapsed().as_secs_f64() / steps as f64 - with_surface).max(1e-12);
+    let t0 = Instant::now();
+    for _ in 0..reps {
+        std::hint::black_box(energy::volume_terms(&sim.fluid, &sim.resolved.units));
+    }
+    let volume_s = t0.elapsed().as_secs_f64() / reps as f64;
+    Ok(EnergyBenchResult {
+        step_s,
+        volume_s,
+        surface_s,
+        fluid_nodes: sim.fluid.fluid_nodes(),
+        surface_every_step: sim.grains.is_some(),
+    })
+}

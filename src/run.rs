@@ -15,7 +15,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::diagnostics;
 use crate::io::atomic::write_string_atomic;
-use crate::io::png::{write_speed_png, GrainOverlay};
+use crate::io::png::{write_dissipation_png, write_speed_png, GrainOverlay};
 use crate::io::time_series::CsvSeries;
 use crate::io::vtk::{collection_xml, write_fields_vti, write_grains_vtp};
 use crate::lbm::Real;
@@ -106,6 +106,8 @@ pub struct RunSummary {
 }
 
 const RUN_MARKER: &str = "time_series.csv";
+const NEAR_GRAIN: &str = "near_grain_dissipation.csv";
+const NEAR_GRAIN_MEAN: &str = "near_grain_dissipation_mean.csv";
 
 fn is_run_output(name: &str) -> bool {
     name == RUN_MARKER
@@ -115,11 +117,15 @@ fn is_run_output(name: &str) -> bool {
         || name == "grains.pvd"
         || name == "summary.json"
         || name == "profiles.csv"
+        || name == NEAR_GRAIN
+        || name == NEAR_GRAIN_MEAN
+        || name == "energy.png"
         || name == "erosion.png"
         || name == CHECKPOINT
         || (name.starts_with("fields_") && name.ends_with(".vti"))
         || (name.starts_with("grains_") && name.ends_with(".vtp"))
         || (name.starts_with("speed_") && name.ends_with(".png"))
+        || (name.starts_with("dissipation_") && name.ends_with(".png"))
 }
 
 /// Creates the output folder; refuses one that already holds a run unless `overwrite`,
@@ -195,6 +201,8 @@ struct Outputs {
     title: String,
     /// The time-series rows written so far (for the summary and the plots).
     rows: Vec<Vec<f64>>,
+    /// The near-grain dissipation curves (coupled grains).
+    near_grain: Option<CsvSeries>,
 }
 
 impl Outputs {
@@ -258,19 +266,38 @@ impl Outputs {
             }
         }
         if png {
+            let overlay = || {
+                sim.grains.as_ref().map(|dem| GrainOverlay {
+                    grains: &dem.grains,
+                    first_node_m: r.derived.first_node_m,
+                })
+            };
             let path = self.dir.join(format!("speed_{step:09}.png"));
-            let overlay = sim.grains.as_ref().map(|dem| GrainOverlay {
-                grains: &dem.grains,
-                first_node_m: r.derived.first_node_m,
-            });
             write_speed_png(
                 &path,
                 fields,
                 &r.units,
                 &format!("{} — t = {t:.3} s", self.title),
-                overlay,
+                overlay(),
             )?;
             self.files.push(path);
+            let path = self.dir.join(format!("dissipation_{step:09}.png"));
+            write_dissipation_png(
+                &path,
+                fields,
+                &r.units,
+                &format!("{} — viscous dissipation, t = {t:.3} s", self.title),
+                overlay(),
+            )?;
+            self.files.push(path);
+        }
+        if let (true, Some(series)) = (vtk || png, &mut self.near_grain) {
+            if let Some(curve) = sim.near_grain_curve(fields) {
+                let d = sim.initial_mean_diameter_m;
+                for (level, frac) in diagnostics::energy::near_grain_levels().iter().zip(curve) {
+                    series.push(&[t, *level, level * d, frac])?;
+                }
+            }
         }
         Ok(())
     }
@@ -346,6 +373,11 @@ fn run_typed<T: Real>(
         truncate_csv(&dir.join(RUN_MARKER), |r| {
             r.get(1).is_some_and(|&s| s <= step as f64)
         })?;
+        if dir.join(NEAR_GRAIN).exists() {
+            truncate_csv(&dir.join(NEAR_GRAIN), |r| {
+                r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12))
+            })?;
+        }
         if dir.join("profiles.csv").exists() {
             truncate_csv(&dir.join("profiles.csv"), |r| {
                 r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12))
@@ -370,6 +402,18 @@ fn run_typed<T: Real>(
         )?),
         _ => None,
     };
+    let near_grain = match sim.hydrodynamic_disks() {
+        Some(_) => Some(open(
+            &dir.join(NEAR_GRAIN),
+            &[
+                "time_s".into(),
+                "d_limit_over_d_mean".into(),
+                "d_limit_m".into(),
+                "dissipation_fraction".into(),
+            ],
+        )?),
+        None => None,
+    };
     let mut out = Outputs {
         dir: dir.clone(),
         series,
@@ -378,9 +422,13 @@ fn run_typed<T: Real>(
         files: vec![dir.join(RUN_MARKER)],
         title,
         rows: Vec::new(),
+        near_grain,
     };
     if profiles.is_some() {
         out.files.push(dir.join("profiles.csv"));
+    }
+    if out.near_grain.is_some() {
+        out.files.push(dir.join(NEAR_GRAIN));
     }
     if let Some(c) = checkpoint {
         out.rows = c.rows;
@@ -509,18 +557,42 @@ fn run_typed<T: Real>(
             end,
         });
     }
-    let summary = diagnostics::summary::summarize(
+    let mut summary = diagnostics::summary::summarize(
         &header,
         &out.rows,
         (d.steps, sim.time_s(), wall_s, mlups),
         sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
         sim.resolved.erosion.as_ref().map(|e| e.hole_surface_m2),
     );
+    if out.near_grain.take().is_some() {
+        if let Some(mean) = write_near_grain_mean(&dir, sim.initial_mean_diameter_m)? {
+            let at = |level: f64| {
+                mean.iter()
+                    .find(|(l, _)| (l - level).abs() < 1e-9)
+                    .map(|(_, f)| *f)
+            };
+            summary.energy.near_grain_fraction_third_d = at(0.35).zip(at(0.3)).map(|(a, b)| {
+                // Linear interpolation to 1/3 between the levels 0.30 and 0.35.
+                b + (a - b) * (1.0 / 3.0 - 0.3) / 0.05
+            });
+            summary.energy.near_grain_fraction_d = at(1.0);
+            out.files.push(dir.join(NEAR_GRAIN_MEAN));
+        }
+    }
     write_string_atomic(
         &dir.join("summary.json"),
         &serde_json::to_string_pretty(&summary)?,
     )?;
     out.files.push(dir.join("summary.json"));
+    if out.rows.len() > 1 {
+        let path = dir.join("energy.png");
+        crate::io::png::write_panels_png(
+            &path,
+            &format!("{} — energy", out.title),
+            &energy_panels(&header, &out.rows),
+        )?;
+        out.files.push(path);
+    }
     if sim.erosion.is_some() && out.rows.len() > 1 {
         let path = dir.join("erosion.png");
         crate::io::png::write_panels_png(
@@ -539,6 +611,84 @@ fn run_typed<T: Real>(
         summary,
         end,
     })
+}
+
+/// Averages the near-grain curves of `near_grain_dissipation.csv` over the saved times into
+/// `near_grain_dissipation_mean.csv`; returns (d_limit/d_mean, mean fraction) pairs, None
+/// when no curve was saved.
+fn write_near_grain_mean(dir: &Path, d_mean: f64) -> anyhow::Result<Option<Vec<(f64, f64)>>> {
+    let text = std::fs::read_to_string(dir.join(NEAR_GRAIN))?;
+    let mut sums: Vec<(f64, f64, usize)> = Vec::new();
+    for line in text.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+        if v.len() != 4 {
+            continue;
+        }
+        match sums.iter_mut().find(|(l, _, _)| (*l - v[1]).abs() < 1e-9) {
+            Some(s) => {
+                s.1 += v[3];
+                s.2 += 1;
+            }
+            None => sums.push((v[1], v[3], 1)),
+        }
+    }
+    if sums.is_empty() {
+        return Ok(None);
+    }
+    let mean: Vec<(f64, f64)> = sums.iter().map(|(l, s, n)| (*l, s / *n as f64)).collect();
+    let mut csv = String::from("d_limit_over_d_mean,d_limit_m,mean_dissipation_fraction,times\n");
+    for ((l, f), (_, _, n)) in mean.iter().zip(&sums) {
+        csv.push_str(&format!("{l},{},{f},{n}\n", l * d_mean));
+    }
+    write_string_atomic(&dir.join(NEAR_GRAIN_MEAN), &csv)?;
+    Ok(Some(mean))
+}
+
+/// The energy plots (the paper's Figs 9–10): the powers, the cumulative energies, and the
+/// balance error against time.
+fn energy_panels(header: &[String], rows: &[Vec<f64>]) -> Vec<crate::io::png::Panel> {
+    use crate::diagnostics::summary::column;
+    use crate::io::png::Panel;
+    let col = |name: &str| column(header, rows, name).unwrap_or_default();
+    let t = col("time_s");
+    let xy = |v: Vec<f64>| t.iter().copied().zip(v).collect::<Vec<_>>();
+    let panel = |title: &str, y: &str, series: Vec<(&str, &str)>| Panel {
+        title: title.into(),
+        x_label: "t (s)".into(),
+        y_label: y.into(),
+        series: series
+            .into_iter()
+            .map(|(n, c)| (n.to_string(), xy(col(c))))
+            .filter(|(_, v)| !v.is_empty())
+            .collect(),
+    };
+    vec![
+        panel(
+            "powers",
+            "W/m",
+            vec![
+                ("P_F", "flow_power_w_m"),
+                ("P_V", "viscous_dissipation_w_m"),
+                ("P_V^FB", "boundary_dissipation_w_m"),
+                ("I_G", "fluid_to_solid_power_w_m"),
+            ],
+        ),
+        panel(
+            "cumulative energies",
+            "J/m",
+            vec![
+                ("E_F", "flow_energy_j_m"),
+                ("E_V", "viscous_energy_j_m"),
+                ("E_G", "fluid_to_solid_energy_j_m"),
+                ("ΔE_k", "kinetic_energy_change_j_m"),
+            ],
+        ),
+        panel(
+            "balance error",
+            "(E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext)",
+            vec![("error", "energy_balance_error")],
+        ),
+    ]
 }
 
 /// The erosion plots of the paper (Figs 4, 5, 8 over time): M_e/M_0, ṁ, τ_s and N_cφ/N_c.

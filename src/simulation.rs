@@ -35,6 +35,9 @@ pub struct Simulation<T: Real> {
     pub erosion: Option<ErosionTracker>,
     /// The energy budget (diagnostics::energy).
     pub energy: EnergyBudget,
+    /// Mean diameter of the free grains at the start, m (0 without grains): the d_mean of
+    /// the near-grain dissipation curve.
+    pub initial_mean_diameter_m: f64,
 }
 
 impl<T: Real> Simulation<T> {
@@ -93,7 +96,18 @@ impl<T: Real> Simulation<T> {
             coupling,
             erosion,
             energy: EnergyBudget::default(),
+            initial_mean_diameter_m: 0.0,
         };
+        if let Some(dem) = &sim.grains {
+            let g = &dem.grains;
+            let free: Vec<f64> = (0..g.len())
+                .filter(|&k| !g.fixed[k])
+                .map(|k| 2.0 * g.radius[k])
+                .collect();
+            if !free.is_empty() {
+                sim.initial_mean_diameter_m = free.iter().sum::<f64>() / free.len() as f64;
+            }
+        }
         sim.energy = EnergyBudget::new(
             0.0,
             sim.surface_powers(),
@@ -143,6 +157,35 @@ impl<T: Real> Simulation<T> {
     pub fn energy_totals(&self, volume: energy::VolumeTerms) -> energy::EnergyTotals {
         self.energy
             .totals(self.time_s(), self.surface_powers(), volume)
+    }
+
+    /// The grains as the fluid sees them (centres and hydrodynamic radii, m), for the
+    /// near-grain dissipation curve; None unless the grains are coupled.
+    pub fn hydrodynamic_disks(&self) -> Option<Vec<([f64; 2], f64)>> {
+        let (dem, c) = (self.grains.as_ref()?, self.coupling.as_ref()?);
+        let g = &dem.grains;
+        Some(
+            (0..g.len())
+                .map(|k| (g.pos[k], g.radius[k] * c.hydrodynamic_ratio(k)))
+                .collect(),
+        )
+    }
+
+    /// The near-grain dissipation curve of `fields` (diagnostics::energy); None unless the
+    /// grains are coupled, and at the start (fluid at rest).
+    pub fn near_grain_curve(&self, fields: &crate::lbm::macroscopic::Fields) -> Option<Vec<f64>> {
+        let disks = self.hydrodynamic_disks()?;
+        if self.initial_mean_diameter_m <= 0.0 || self.steps() == 0 {
+            return None;
+        }
+        Some(energy::near_grain_dissipation(
+            fields,
+            |x, y| self.fluid.node_weight(x, y),
+            self.resolved.derived.first_node_m,
+            self.resolved.units.h,
+            &disks,
+            self.initial_mean_diameter_m,
+        ))
     }
 
     /// Energy budget after a step: the surface terms (every step when `every_step`), the

@@ -173,6 +173,9 @@ fn no_arguments_runs_the_builtin_default() {
         "summary.json",
         "profiles.csv",
         "erosion.png",
+        "energy.png",
+        "near_grain_dissipation.csv",
+        "near_grain_dissipation_mean.csv",
         "grains.pvd",
     ] {
         assert!(out.join(f).exists(), "missing {f}");
@@ -198,6 +201,21 @@ fn no_arguments_runs_the_builtin_default() {
         eroded > 0.1,
         "the default scenario erodes: M_e/M_0 = {eroded}"
     );
+    // Issue 6: the cumulative energy balance of a small coupled hole erosion run closes
+    // below the paper's 2.5 ‰ at the end (measured −1.25 ‰: what is left is the dissipation
+    // the node strain rate misses at staircase boundaries, the compression energy of the
+    // water hammer and the kinetic energy carried through the sides, docs/validation.md).
+    let e = &summary["energy"];
+    let balance = e["balance_error"].as_f64().unwrap();
+    assert!(balance.abs() < 2.5e-3, "energy balance error {balance}");
+    let (ef, ev, eg) = (
+        e["flow_energy_j_m"].as_f64().unwrap(),
+        e["viscous_energy_j_m"].as_f64().unwrap(),
+        e["fluid_to_solid_energy_j_m"].as_f64().unwrap(),
+    );
+    assert!(ef > 0.0 && ev > 0.0 && ev < ef && eg > 0.0 && eg < ef);
+    let near = e["near_grain_fraction_d"].as_f64().unwrap();
+    assert!(near > 0.0 && near < 1.0, "near-grain fraction {near}");
 }
 
 #[test]

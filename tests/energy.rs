@@ -187,6 +187,38 @@ fn pressure_driven_flow_power_equals_dissipation() {
     assert_eq!(col("viscous_dissipation_w_m"), v.dissipation);
 }
 
+/// The fast pass of the volume terms gives the moments of `node_moments` (the fields): on
+/// a coupled hole erosion state with moving grains, a body force and TRT, Σ a·Φ, Σ a·½ρu²
+/// over the fields agree with `energy_sums` to round-off (1e-12).
+#[test]
+fn volume_pass_matches_the_fields() {
+    let text = erosim::scenario::DEFAULT_SCENARIO.replace(
+        "density_kg_m3 = 1000.0",
+        "density_kg_m3 = 1000.0\nbody_force_n_m3 = [0.5, 0.1]",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(&text, dir.path());
+    sim.advance(300).unwrap();
+    let f = sim.fluid.fields();
+    let units = &sim.resolved.units;
+    let (mut pv, mut ek) = (0.0, 0.0);
+    for y in 0..f.ny {
+        for x in 0..f.nx {
+            let k = f.at(x, y);
+            if f.fluid[k] {
+                let a = sim.fluid.node_weight(x, y);
+                pv += a * f.dissipation[k];
+                ek += a * 0.5 * f.rho[k] * (f.ux[k] * f.ux[k] + f.uy[k] * f.uy[k]);
+            }
+        }
+    }
+    let v = energy::volume_terms(&sim.fluid, units);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(rel(v.dissipation, units.power_to_si(pv)) < 1e-12);
+    assert!(rel(v.kinetic, units.energy_to_si(ek)) < 1e-12);
+    assert!(v.boundary_dissipation > 0.0 && v.boundary_dissipation < v.dissipation);
+}
+
 /// Flow at low Reynolds number through an array of coupled grains held fixed: I_G is
 /// exactly 0 (grains at rest receive no power: the fluid's force is paired with zero
 /// motion, every step), and P_V converges to P_F with the resolution — not to 1e-3 at

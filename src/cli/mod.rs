@@ -121,6 +121,24 @@ pub enum BenchCommand {
     /// Throughput of the coupled step: a channel filled with a bonded assembly, MLUPS
     /// counting all nodes, with the share of fluid, remap, forces and DEM.
     Coupled(CoupledBenchArgs),
+    /// Cost of the energy budget relative to a step of a scenario: the volume terms (a
+    /// pass over the fluid) and the surface terms.
+    Energy(EnergyBenchArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct EnergyBenchArgs {
+    /// Scenario file (default: the built-in default scenario).
+    pub scenario: Option<PathBuf>,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// Untimed steps first (the flow and the grains get going).
+    #[arg(long, default_value_t = 2000)]
+    pub warmup: u64,
+    /// Timed steps.
+    #[arg(long, default_value_t = 500)]
+    pub steps: u64,
 }
 
 #[derive(Args, Debug)]
@@ -228,6 +246,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Bench(BenchCommand::Lbm(a)) => cmd_bench_lbm(a),
         Command::Bench(BenchCommand::Dem(a)) => cmd_bench_dem(a),
         Command::Bench(BenchCommand::Coupled(a)) => cmd_bench_coupled(a),
+        Command::Bench(BenchCommand::Energy(a)) => cmd_bench_energy(a),
     }
 }
 
@@ -328,15 +347,22 @@ fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet
             .map(|n| n.to_string_lossy().into_owned())
             .collect();
         let count = |prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
-        let extra: Vec<&str> = ["profiles.csv", "erosion.png"]
-            .into_iter()
-            .filter(|f| names.iter().any(|n| n == f))
-            .collect();
+        let extra: Vec<&str> = [
+            "profiles.csv",
+            "near_grain_dissipation.csv",
+            "near_grain_dissipation_mean.csv",
+            "energy.png",
+            "erosion.png",
+        ]
+        .into_iter()
+        .filter(|f| names.iter().any(|n| n == f))
+        .collect();
         println!(
-            "  time_series.csv, summary.json, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × grains_*.vtp, {} × speed_*.png{}",
+            "  time_series.csv, summary.json, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × grains_*.vtp, {} × speed_*.png, {} × dissipation_*.png{}",
             count("fields_"),
             count("grains_"),
             count("speed_"),
+            count("dissipation_"),
             extra.iter().map(|e| format!(", {e}")).collect::<String>()
         );
         println!("{}", summary.summary.report());
@@ -572,6 +598,27 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     println!(
         "coupled: {} nodes ({:.0} % solid), {} {} grains, {} thread(s), {} steps: {:.1} MLUPS (all nodes); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
         r.nodes, 100.0 * r.solid_fraction, r.grains, if a.moving { "moving" } else { "fixed" }, threads, a.steps, r.mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
+    );
+    Ok(())
+}
+
+fn cmd_bench_energy(a: EnergyBenchArgs) -> anyhow::Result<()> {
+    let threads = crate::run::effective_threads(a.threads);
+    let resolved = load(a.scenario.as_deref(), Some(threads))?;
+    let name = resolved.scenario.name.clone();
+    let every = resolved.derived.energy_every_steps;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let r = pool.install(|| crate::bench::run_energy_bench(resolved, a.warmup, a.steps.max(1)))?;
+    println!(
+        "energy: \"{name}\", {} fluid nodes, {threads} thread(s): step {:.1} µs, volume terms {:.1} µs, surface terms {:.2} µs; budget cost evaluated every step {:.1} % of a step, with the volume terms every {every} steps (output.energy_every_steps) {:.1} %; single steps timed (fluid-only runs fuse pairs of steps, which are faster)",
+        r.fluid_nodes,
+        1e6 * r.step_s,
+        1e6 * r.volume_s,
+        1e6 * r.surface_s,
+        100.0 * r.overhead(1),
+        100.0 * r.overhead(every),
     );
     Ok(())
 }

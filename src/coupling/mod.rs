@@ -135,7 +135,7 @@ impl Coupling {
     }
 
     /// r_h/r of grain `k`.
-    fn hydrodynamic_ratio(&self, k: usize) -> f64 {
+    pub fn hydrodynamic_ratio(&self, k: usize) -> f64 {
         if k < self.full_radius_grains {
             1.0
         } else {

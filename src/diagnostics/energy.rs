@@ -284,6 +284,77 @@ pub fn volume_terms<T: Real>(fluid: &Solver<T>, units: &Units) -> VolumeTerms {
     }
 }
 
+/// The d_limit/d_mean of the near-grain dissipation curve: 0, 0.05, …, 3.
+pub fn near_grain_levels() -> Vec<f64> {
+    (0..=60).map(|k| k as f64 / 20.0).collect()
+}
+
+/// The near-grain dissipation curve (the paper's Figs 12–13): for each d_limit/d_mean of
+/// [`near_grain_levels`], the fraction of P_V dissipated at the fluid nodes within
+/// d_limit of a grain boundary. The distance of a node at x to the grains is
+/// min_k (|x − X_k| − r_k), with `disks` the grains' centres and radii as the fluid sees
+/// them (hydrodynamic radii, m), over nodes at most 3 d_mean from a boundary; `weight`
+/// is each node's area weight. Empty without dissipation.
+pub fn near_grain_dissipation(
+    fields: &crate::lbm::macroscopic::Fields,
+    weight: impl Fn(usize, usize) -> f64,
+    first_node_m: [f64; 2],
+    h: f64,
+    disks: &[([f64; 2], f64)],
+    d_mean: f64,
+) -> Vec<f64> {
+    let (nx, ny) = (fields.nx, fields.ny);
+    let cap = 3.0 * d_mean;
+    let mut dist = vec![f64::INFINITY; nx * ny];
+    for &(c, r) in disks {
+        let reach = r + cap;
+        let lo = |v: f64, first: f64| ((v - reach - first) / h).floor().max(0.0) as usize;
+        let hi = |v: f64, first: f64, n: usize| {
+            (((v + reach - first) / h).ceil().max(0.0) as usize).min(n - 1)
+        };
+        for y in lo(c[1], first_node_m[1])..=hi(c[1], first_node_m[1], ny) {
+            let py = first_node_m[1] + y as f64 * h;
+            for x in lo(c[0], first_node_m[0])..=hi(c[0], first_node_m[0], nx) {
+                let px = first_node_m[0] + x as f64 * h;
+                let d = (px - c[0]).hypot(py - c[1]) - r;
+                let k = y * nx + x;
+                if d < dist[k] {
+                    dist[k] = d;
+                }
+            }
+        }
+    }
+    let mut near: Vec<(f64, f64)> = Vec::new();
+    let mut total = 0.0;
+    for y in 0..ny {
+        for x in 0..nx {
+            let k = y * nx + x;
+            if !fields.fluid[k] {
+                continue;
+            }
+            let p = weight(x, y) * fields.dissipation[k];
+            total += p;
+            if dist[k].is_finite() {
+                near.push((dist[k], p));
+            }
+        }
+    }
+    if total <= 0.0 {
+        return Vec::new();
+    }
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::new();
+    let (mut i, mut acc) = (0, 0.0);
+    for level in near_grain_levels() {
+        while i < near.len() && near[i].0 <= level * d_mean {
+            acc += near[i].1;
+            i += 1;
+        }
+        out.push(acc / total);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,6 +373,44 @@ mod tests {
         let e = i.extended(2.0, 8.0);
         assert_relative_eq!(e.energy, 3.5 + 0.5 * (5.0 + 8.0), max_relative = 1e-14);
         assert_relative_eq!(i.energy, 3.5, max_relative = 1e-14);
+    }
+
+    /// Uniform dissipation around one solid disk of radius R = 20 h (d_mean = 2R) in a
+    /// 200 × 200 box: the fraction within d_limit = L of its boundary is the annulus area
+    /// π((R + L)² − R²) over the fluid area, up to the lattice counting of the areas
+    /// (≈ perimeter × h / area: 1/(2L) relative for the annulus, so 3 % from L = d/2, 4 % at d/4).
+    #[test]
+    fn near_grain_curve_of_uniform_dissipation_is_the_annulus_area() {
+        use crate::lbm::macroscopic::Fields;
+        let (n, r) = (200usize, 20.0);
+        let c = [99.5, 99.5];
+        let inside = |x: usize, y: usize| (x as f64 - c[0]).hypot(y as f64 - c[1]) < r;
+        let fluid: Vec<bool> = (0..n * n).map(|k| !inside(k % n, k / n)).collect();
+        let fields = Fields {
+            nx: n,
+            ny: n,
+            dissipation: fluid.iter().map(|&f| if f { 1.0 } else { 0.0 }).collect(),
+            fluid,
+            ..Default::default()
+        };
+        let d = 2.0 * r;
+        let curve = near_grain_dissipation(&fields, |_, _| 1.0, [0.0; 2], 1.0, &[(c, r)], d);
+        let levels = near_grain_levels();
+        assert_eq!(curve.len(), levels.len());
+        let area = (n * n) as f64 - std::f64::consts::PI * r * r;
+        for (level, got) in levels.iter().zip(&curve) {
+            let l = level * d;
+            if l < 0.25 * d || r + l > c[0] {
+                continue; // too close for the counting, or clipped by the box
+            }
+            let exact = std::f64::consts::PI * ((r + l).powi(2) - r * r) / area;
+            let tol = if l >= 0.5 * d { 0.03 } else { 0.04 };
+            assert!(
+                (got / exact - 1.0).abs() < tol,
+                "L = {level} d: {got} vs {exact}"
+            );
+        }
+        assert!(curve.windows(2).all(|w| w[1] >= w[0]), "monotone");
     }
 
     /// A closed budget has zero error: 10 J supplied, 4 to the grains, 5 dissipated, 1 kept.

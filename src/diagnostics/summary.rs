@@ -18,6 +18,35 @@ pub struct Summary {
     pub reynolds: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub erosion: Option<ErosionSummary>,
+    pub energy: EnergySummary,
+}
+
+/// The energy figures (diagnostics::energy), per metre of depth.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct EnergySummary {
+    /// Cumulative energies at the end, J/m: E_F, E_ext, E_G, E_V, E_V^FB, ΔE_k.
+    pub flow_energy_j_m: f64,
+    pub external_energy_j_m: f64,
+    pub fluid_to_solid_energy_j_m: f64,
+    pub viscous_energy_j_m: f64,
+    pub boundary_viscous_energy_j_m: f64,
+    pub kinetic_energy_change_j_m: f64,
+    /// (E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext) at the end.
+    pub balance_error: f64,
+    /// Time averages over the averaging window (the active erosion window, else the whole
+    /// run) from the cumulative energies, W/m: P_F, P_V, P_V^FB, I_G; and I_G/P_F.
+    pub averaging_window_s: [f64; 2],
+    pub mean_flow_power_w_m: f64,
+    pub mean_viscous_dissipation_w_m: f64,
+    pub mean_boundary_dissipation_w_m: f64,
+    pub mean_fluid_to_solid_power_w_m: f64,
+    pub fluid_to_solid_over_flow_power: f64,
+    /// Near-grain dissipation (runs with coupled grains): the fraction of P_V within
+    /// d_mean/3 and within d_mean of a grain boundary, averaged over the saved times.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near_grain_fraction_third_d: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub near_grain_fraction_d: Option<f64>,
 }
 
 /// The erosion figures (runs with `[erosion]`).
@@ -68,6 +97,7 @@ pub fn summarize(
     let col = |name: &str| column(header, rows, name).unwrap_or_default();
     let max_mach = col("max_mach").iter().copied().fold(0.0, f64::max);
     let reynolds = mean(&col("flow_rate_out_m2_s")).abs() / nu;
+    let mut window_rows = None;
     let erosion = hole_surface_m2.map(|area| {
         let (t, me) = (col("time_s"), col("eroded_mass_kg_m"));
         let frac = col("eroded_fraction");
@@ -92,6 +122,7 @@ pub fn summarize(
         };
         match window {
             Some((a, b)) if t[b] > t[a] => {
+                window_rows = Some((a, b));
                 s.active_window_s = Some([t[a], t[b]]);
                 s.mean_erosion_rate_kg_m_s = (me[b] - me[a]) / (t[b] - t[a]);
                 s.mean_erosion_rate_per_area_kg_m2_s = s.mean_erosion_rate_kg_m_s / area;
@@ -105,6 +136,7 @@ pub fn summarize(
         }
         s
     });
+    let energy = energy_summary(header, rows, window_rows);
     Summary {
         steps,
         simulated_s,
@@ -113,7 +145,51 @@ pub fn summarize(
         max_mach,
         reynolds,
         erosion,
+        energy,
     }
+}
+
+/// The energy figures of the time series; `window` = (first, last) row of the averaging
+/// window, the whole run if None.
+fn energy_summary(
+    header: &[String],
+    rows: &[Vec<f64>],
+    window: Option<(usize, usize)>,
+) -> EnergySummary {
+    let col = |name: &str| column(header, rows, name).unwrap_or_default();
+    let last = |name: &str| col(name).last().copied().unwrap_or(0.0);
+    let t = col("time_s");
+    let mut e = EnergySummary {
+        flow_energy_j_m: last("flow_energy_j_m"),
+        external_energy_j_m: last("external_energy_j_m"),
+        fluid_to_solid_energy_j_m: last("fluid_to_solid_energy_j_m"),
+        viscous_energy_j_m: last("viscous_energy_j_m"),
+        boundary_viscous_energy_j_m: last("boundary_viscous_energy_j_m"),
+        kinetic_energy_change_j_m: last("kinetic_energy_change_j_m"),
+        balance_error: last("energy_balance_error"),
+        ..Default::default()
+    };
+    if t.len() < 2 {
+        return e;
+    }
+    let (a, b) = window.unwrap_or((0, t.len() - 1));
+    let dt = t[b] - t[a];
+    if dt <= 0.0 {
+        return e;
+    }
+    let rate = |name: &str| {
+        let c = col(name);
+        (c[b] - c[a]) / dt
+    };
+    e.averaging_window_s = [t[a], t[b]];
+    e.mean_flow_power_w_m = rate("flow_energy_j_m");
+    e.mean_viscous_dissipation_w_m = rate("viscous_energy_j_m");
+    e.mean_boundary_dissipation_w_m = rate("boundary_viscous_energy_j_m");
+    e.mean_fluid_to_solid_power_w_m = rate("fluid_to_solid_energy_j_m");
+    if e.mean_flow_power_w_m != 0.0 {
+        e.fluid_to_solid_over_flow_power = e.mean_fluid_to_solid_power_w_m / e.mean_flow_power_w_m;
+    }
+    e
 }
 
 impl Summary {
@@ -123,6 +199,27 @@ impl Summary {
             "summary: {} steps, {:.4} s simulated in {:.1} s ({:.0} MLUPS); max Ma {:.3}, Re = Q/ν = {:.2}",
             self.steps, self.simulated_s, self.wall_s, self.mlups, self.max_mach, self.reynolds
         );
+        let g = &self.energy;
+        s.push_str(&format!(
+            "\n  energy: E_F = {:.3e} J/m, E_V = {:.3e} J/m, E_G = {:.3e} J/m, ΔE_k = {:.3e} J/m, balance error {:.2e}; over [{:.3}, {:.3}] s: P_F = {:.3e} W/m, P_V^FB = {:.3e} W/m, I_G/P_F = {:.2e}",
+            g.flow_energy_j_m,
+            g.viscous_energy_j_m,
+            g.fluid_to_solid_energy_j_m,
+            g.kinetic_energy_change_j_m,
+            g.balance_error,
+            g.averaging_window_s[0],
+            g.averaging_window_s[1],
+            g.mean_flow_power_w_m,
+            g.mean_boundary_dissipation_w_m,
+            g.fluid_to_solid_over_flow_power
+        ));
+        if let (Some(a), Some(b)) = (g.near_grain_fraction_third_d, g.near_grain_fraction_d) {
+            s.push_str(&format!(
+                "; P_V within d/3 of a grain {:.1} %, within d {:.1} %",
+                100.0 * a,
+                100.0 * b
+            ));
+        }
         if let Some(e) = &self.erosion {
             s.push_str(&format!(
                 "\n  erosion: M_e/M_0 = {:.4} ({} grains); mean ṁ = {:.3e} kg/(m·s), ε̇ = {:.3e} kg/(m²·s){}; mean τ_s lower {:.3e} Pa, upper {:.3e} Pa",

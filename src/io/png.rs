@@ -49,14 +49,85 @@ pub fn write_speed_png(
     title: &str,
     grains: Option<GrainOverlay<'_>>,
 ) -> anyhow::Result<()> {
-    register_font();
     let speed: Vec<f64> = fields
         .ux
         .iter()
         .zip(&fields.uy)
         .map(|(a, b)| units.velocity_to_si(a.hypot(*b)))
         .collect();
-    let vmax = speed
+    let picture = FieldPicture {
+        values: &speed,
+        label: "|u| (m/s)",
+        log_decades: None,
+    };
+    write_field_png(path, fields, &picture, units, title, grains)
+}
+
+/// Draws the viscous dissipation density 2μ S:S (W/m³) on a logarithmic colour scale
+/// over four decades below its maximum (the paper's Fig 11), with the grains if given.
+pub fn write_dissipation_png(
+    path: &Path,
+    fields: &Fields,
+    units: &Units,
+    title: &str,
+    grains: Option<GrainOverlay<'_>>,
+) -> anyhow::Result<()> {
+    let density: Vec<f64> = fields
+        .dissipation
+        .iter()
+        .map(|d| units.power_density_to_si(*d))
+        .collect();
+    let picture = FieldPicture {
+        values: &density,
+        label: "2μS:S (W/m³)",
+        log_decades: Some(4.0),
+    };
+    write_field_png(path, fields, &picture, units, title, grains)
+}
+
+/// A scalar field to draw: one value per interior node (SI), its label, and the colour
+/// scale (linear from 0 to the maximum, or logarithmic over `log_decades` decades below
+/// the maximum).
+struct FieldPicture<'a> {
+    values: &'a [f64],
+    label: &'a str,
+    log_decades: Option<f64>,
+}
+
+impl FieldPicture<'_> {
+    /// Position on the colour scale, in [0, 1].
+    fn level(&self, v: f64, vmax: f64) -> f32 {
+        if vmax <= 0.0 {
+            return 0.0;
+        }
+        let l = match self.log_decades {
+            None => v / vmax,
+            Some(dec) if v > 0.0 => 1.0 + (v / vmax).log10() / dec,
+            Some(_) => 0.0,
+        };
+        (l as f32).clamp(0.0, 1.0)
+    }
+
+    /// The value at position `frac` of the colour scale.
+    fn value_at(&self, frac: f64, vmax: f64) -> f64 {
+        match self.log_decades {
+            None => frac * vmax,
+            Some(dec) => vmax * 10f64.powf((frac - 1.0) * dec),
+        }
+    }
+}
+
+fn write_field_png(
+    path: &Path,
+    fields: &Fields,
+    picture: &FieldPicture<'_>,
+    units: &Units,
+    title: &str,
+    grains: Option<GrainOverlay<'_>>,
+) -> anyhow::Result<()> {
+    register_font();
+    let values = picture.values;
+    let vmax = values
         .iter()
         .zip(&fields.fluid)
         .filter(|(_, f)| **f)
@@ -87,12 +158,7 @@ pub fn write_speed_png(
                 let x = ((px as f64 + 0.5) / s) as usize;
                 let k = y.min(fields.ny - 1) * fields.nx + x.min(fields.nx - 1);
                 let c = if fields.fluid[k] {
-                    let v = if vmax > 0.0 {
-                        (speed[k] / vmax) as f32
-                    } else {
-                        0.0
-                    };
-                    cmap.get_color(v.clamp(0.0, 1.0))
+                    cmap.get_color(picture.level(values[k], vmax))
                 } else {
                     grey
                 };
@@ -117,13 +183,13 @@ pub fn write_speed_png(
             let frac = k as f64 / 4.0;
             let py = top as i32 + ((1.0 - frac) * (h as f64 - 1.0)) as i32;
             root.draw(&Text::new(
-                format!("{:.3e}", frac * vmax),
+                format!("{:.3e}", picture.value_at(frac, vmax)),
                 (bx + 24, py - 6),
                 font.clone(),
             ))?;
         }
         root.draw(&Text::new(
-            "|u| (m/s)".to_string(),
+            picture.label.to_string(),
             (bx - 4, top as i32 - 24),
             font,
         ))?;

@@ -16,6 +16,25 @@ use super::lattice::{C, W};
 use super::real::Real;
 use super::solver::Solver;
 
+#[cfg(test)]
+mod tests {
+    /// The series of the compression energy matches the closed form within its bound.
+    #[test]
+    fn compression_energy_series_matches_the_logarithm() {
+        for rho in [0.9, 0.951, 0.99, 0.999, 1.0001, 1.01, 1.049, 1.1] {
+            let exact: f64 = (rho * f64::ln(rho) - rho + 1.0) / 3.0;
+            let got = super::compression_energy(rho);
+            let d: f64 = rho - 1.0;
+            let bound = 2.0 * d.abs().powi(5) / 42.0 + 1e-12;
+            assert!(
+                (got / exact - 1.0).abs() < bound,
+                "ρ = {rho}: {got} vs {exact}"
+            );
+        }
+        assert_eq!(super::compression_energy(1.0), 0.0);
+    }
+}
+
 /// Moments of one node.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NodeMoments {
@@ -172,29 +191,92 @@ impl<T: Real> Solver<T> {
 
     /// The volume integrals of the energy budget, one pass over the fluid (parallel over
     /// rows, summed in a fixed order): lattice units, nodes weighted by [`Self::node_weight`].
+    /// The moments are those of [`node_moments`], computed from the raw moments with the
+    /// D2Q9 identity Σ f_i^eq c_i c_i = ρ (c_s² I + u u).
     pub fn energy_sums(&self) -> EnergySums {
         let (nx, ny) = (self.grid().nx, self.grid().ny);
         let boundary = self.fluid_boundary_mask();
-        let (force, tau) = (self.body_force(), self.collision().tau());
+        let force = self.body_force();
+        let tau = self.collision().tau();
+        let nu = (tau - 0.5) / 3.0;
+        let open = |s: Side| self.sides().get(s).is_open();
+        let (left, right) = (open(Side::Left), open(Side::Right));
         let rows: Vec<EnergySums> = (0..ny)
             .into_par_iter()
             .map(|y| {
-                let mut s = EnergySums::default();
+                let f = self.row_populations(y);
+                let solid = &self.solid_map()[y * nx..(y + 1) * nx];
+                let row_weight =
+                    if (y == 0 && open(Side::Bottom)) || (y == ny - 1 && open(Side::Top)) {
+                        0.5
+                    } else {
+                        1.0
+                    };
+                // Area weights, 0 on solid nodes, and the same on fluid boundary nodes only.
+                let fb = &boundary[y * nx..(y + 1) * nx];
+                let mut wt = vec![0.0; nx];
+                let mut wfb = vec![0.0; nx];
                 for x in 0..nx {
-                    if !self.is_fluid(x, y) {
-                        continue;
+                    if solid[x] == super::FLUID {
+                        let edge = (x == 0 && left) || (x == nx - 1 && right);
+                        wt[x] = if edge { 0.5 } else { row_weight };
+                        wfb[x] = if fb[x] { wt[x] } else { 0.0 };
                     }
-                    let a = self.node_weight(x, y);
-                    let m = node_moments(&self.populations(x, y), force, tau);
-                    s.dissipation += a * m.dissipation;
-                    if boundary[y * nx + x] {
-                        s.boundary_dissipation += a * m.dissipation;
-                    }
-                    s.kinetic += a * 0.5 * m.rho * (m.u[0] * m.u[0] + m.u[1] * m.u[1]);
-                    s.body_force_power += a * (force[0] * m.u[0] + force[1] * m.u[1]);
-                    s.compression += a * compression_energy(m.rho);
                 }
-                s
+                // Branch-free over the row (solid nodes get weight 0 and ρ read as 1), so
+                // the loop vectorises like the collision kernel.
+                let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
+                // Per-node terms first (no reduction in this loop, so it vectorises), then
+                // summed in a fixed order.
+                let mut terms = [const { Vec::new() }; 5];
+                terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
+                let [t_diss, t_fb, t_kin, t_body, t_comp] = &mut terms;
+                for x in 0..nx {
+                    let g = [
+                        f0[x].to_f64() + W[0],
+                        f1[x].to_f64() + W[1],
+                        f2[x].to_f64() + W[2],
+                        f3[x].to_f64() + W[3],
+                        f4[x].to_f64() + W[4],
+                        f5[x].to_f64() + W[5],
+                        f6[x].to_f64() + W[6],
+                        f7[x].to_f64() + W[7],
+                        f8[x].to_f64() + W[8],
+                    ];
+                    let fluid = wt[x] > 0.0;
+                    let r = if fluid { g.iter().sum() } else { 1.0 };
+                    // Moments with C = [0,0],[1,0],[0,1],[-1,0],[0,-1],[1,1],[-1,1],[-1,-1],[1,-1].
+                    let d = [g[5] - g[7], g[6] - g[8]];
+                    let jx = g[1] - g[3] + d[0] - d[1];
+                    let jy = g[2] - g[4] + d[0] + d[1];
+                    let diag = g[5] + g[6] + g[7] + g[8];
+                    let (pxx, pyy) = (g[1] + g[3] + diag, g[2] + g[4] + diag);
+                    let pxy = g[5] - g[6] + g[7] - g[8];
+                    let inv = 1.0 / r;
+                    let u = [(jx + 0.5 * force[0]) * inv, (jy + 0.5 * force[1]) * inv];
+                    // Π^neq + ½(uF + Fu), as in `node_moments`.
+                    let pi = [
+                        pxx - r * (1.0 / 3.0 + u[0] * u[0]) + u[0] * force[0],
+                        pxy - r * u[0] * u[1] + 0.5 * (u[0] * force[1] + u[1] * force[0]),
+                        pyy - r * (1.0 / 3.0 + u[1] * u[1]) + u[1] * force[1],
+                    ];
+                    // 2 ρ ν S:S with S = −Π/(2 ρ c_s² τ).
+                    let density = (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2])
+                        * (4.5 * nu / (tau * tau))
+                        * inv;
+                    t_diss[x] = wt[x] * density;
+                    t_fb[x] = wfb[x] * density;
+                    t_kin[x] = wt[x] * 0.5 * r * (u[0] * u[0] + u[1] * u[1]);
+                    t_body[x] = wt[x] * (force[0] * u[0] + force[1] * u[1]);
+                    t_comp[x] = wt[x] * compression_energy(r);
+                }
+                EnergySums {
+                    dissipation: lane_sum(t_diss),
+                    boundary_dissipation: lane_sum(t_fb),
+                    kinetic: lane_sum(t_kin),
+                    body_force_power: lane_sum(t_body),
+                    compression: lane_sum(t_comp),
+                }
             })
             .collect();
         rows.iter().fold(EnergySums::default(), |a, r| EnergySums {
@@ -209,19 +291,27 @@ impl<T: Real> Solver<T> {
     /// Sums over the fluid nodes of node column `x` (lattice units, each node standing for
     /// a length h of the column).
     pub fn column_flux(&self, x: usize) -> ColumnFlux {
-        let (force, tau) = (self.body_force(), self.collision().tau());
+        let force = self.body_force();
         let mut c = ColumnFlux::default();
         for y in 0..self.grid().ny {
             if !self.is_fluid(x, y) {
                 continue;
             }
-            let m = node_moments(&self.populations(x, y), force, tau);
-            let p = (m.rho - 1.0) / 3.0;
+            let g = self.populations(x, y);
+            let rho: f64 = g.iter().sum();
+            let (mut jx, mut jy) = (0.0, 0.0);
+            for i in 1..9 {
+                jx += g[i] * C[i][0] as f64;
+                jy += g[i] * C[i][1] as f64;
+            }
+            // Guo's half-force correction, as in `node_moments`.
+            let u = [(jx + 0.5 * force[0]) / rho, (jy + 0.5 * force[1]) / rho];
+            let p = (rho - 1.0) / 3.0;
             c.nodes += 1;
-            c.flow_rate += m.u[0];
-            c.density += m.rho;
-            c.pressure_work += p * m.u[0];
-            c.kinetic_flux += 0.5 * m.rho * (m.u[0] * m.u[0] + m.u[1] * m.u[1]) * m.u[0];
+            c.flow_rate += u[0];
+            c.density += rho;
+            c.pressure_work += p * u[0];
+            c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
         }
         c
     }
@@ -242,11 +332,31 @@ impl<T: Real> Solver<T> {
     }
 }
 
+/// Σ v in a fixed order over four interleaved partial sums (a vectorisable reduction whose
+/// result depends only on `v`).
+fn lane_sum(v: &[f64]) -> f64 {
+    let mut lanes = [0.0; 4];
+    let chunks = v.chunks_exact(4);
+    let rest: f64 = chunks.remainder().iter().sum();
+    for c in chunks {
+        for (l, x) in lanes.iter_mut().zip(c) {
+            *l += x;
+        }
+    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest
+}
+
 /// Isothermal compression energy density of the lattice fluid, c_s² (ρ ln ρ − ρ + 1)
 /// (reference density 1): the free energy whose change absorbs the pressure work p ∇·u of
 /// a weakly compressible fluid; ≈ c_s² (ρ − 1)²/2.
+///
+/// Evaluated by its Taylor series about ρ = 1 up to d⁶ (d = ρ − 1; no logarithm, so the
+/// pass over the fluid vectorises): relative error below 2·d⁵/42, 5e-7 at |d| = 0.1,
+/// which a run reaches only far beyond the Mach limit (`numerics.stop_mach`).
+#[inline]
 pub fn compression_energy(rho: f64) -> f64 {
-    (rho * rho.ln() - rho + 1.0) / 3.0
+    let d = rho - 1.0;
+    d * d * (0.5 + d * (-1.0 / 6.0 + d * (1.0 / 12.0 + d * (-1.0 / 20.0 + d / 30.0)))) / 3.0
 }
 
 /// Volume integrals of the energy budget, lattice units (sums over fluid nodes of

@@ -879,6 +879,17 @@ impl<T: Real> Solver<T> {
         }
     }
 
+    /// The stored incoming populations f_i − w_i of the interior nodes of row `y`, one
+    /// slice per direction i, indexed by x (0..nx): for passes over the whole fluid.
+    pub fn row_populations(&self, y: usize) -> [&[T]; 9] {
+        let g = &self.grid;
+        let first = g.idx(0, y as isize);
+        std::array::from_fn(|i| {
+            let start = self.layout.incoming(g, first, i);
+            &self.f[start..start + g.nx]
+        })
+    }
+
     /// Full incoming (pre-collision) populations f_i of interior node (x, y).
     pub fn populations(&self, x: usize, y: usize) -> [f64; 9] {
         let cell = self.grid.idx(x as isize, y as isize);

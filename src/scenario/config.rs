@@ -380,7 +380,7 @@ impl Default for Output {
 
 impl Output {
     fn default_energy_every_steps() -> u64 {
-        10
+        50
     }
 }
 

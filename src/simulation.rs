@@ -307,13 +307,23 @@ impl<T: Real> Simulation<T> {
             self.step()?;
             left -= 1;
         }
-        // Fused runs stop at every evaluation of the energy budget.
+        // Fused runs stop at every evaluation of the energy budget, and one step before it
+        // for the surface terms alone: the trapezoid intervals then join steps of opposite
+        // parity, which averages out the staggered mode a pressure step excites (the
+        // surface terms oscillate with period two steps, docs/validation.md).
         let every = self.resolved.derived.energy_every_steps;
         while left > 0 {
-            let chunk = left.min(every - self.steps() % every);
+            let r = self.steps() % every;
+            // Steps to the next stop: the step before a multiple of `every`, or the multiple.
+            let to_next = if r + 1 < every { every - 1 - r } else { 1 };
+            let chunk = left.min(to_next);
             self.set_ramp();
             self.fluid.run(chunk);
             left -= chunk;
+            if every > 1 && self.steps() % every == every - 1 {
+                let (t, p) = (self.time_s(), self.surface_powers());
+                self.energy.add_surface(t, p);
+            }
             self.observe_energy(false);
         }
         Ok(())

@@ -345,3 +345,39 @@ steps = 1
     assert!((work_on_grain / e.grains - 1.0).abs() < 0.03);
     assert!(fluid_residual.abs() < 0.03);
 }
+
+/// A fluid-only run (fused steps) after a pressure step through fixed disks, where the
+/// staggered mode makes the surface terms alternate from step to step: the flow energy
+/// integrated every 50 steps matches the one integrated every step within 5e-3, the
+/// dissipation within 1e-3. The surface terms are also evaluated one step before each
+/// evaluation, so the trapezoid intervals join steps of opposite parity: evaluated every
+/// 50 steps only, E_F came out 3.5 % low. What is left (measured −2.8e-3 on E_F, −4e-4 on
+/// E_V; −4e-4 on E_F every 10 steps) is the trapezoid rule on the acoustic waves of the
+/// step, whose period, 2L/c_s ≈ 220 steps, the 49-step intervals resolve coarsely.
+#[test]
+fn flow_energy_does_not_depend_on_the_evaluation_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    let disks = "[[obstacles.disks]]\nx_m = 0.0012\ny_m = 0.0006\nradius_m = 0.0004\n[[obstacles.disks]]\nx_m = 0.0012\ny_m = 0.0022\nradius_m = 0.0004\n[[obstacles.disks]]\nx_m = 0.0020\ny_m = 0.0010\nradius_m = 0.0004\n";
+    let energies: Vec<EnergyTotals> = [1u64, 50]
+        .iter()
+        .map(|&every| {
+            let text = channel(
+                64,
+                "left = { type = \"pressure\", pressure_pa = 2e-4 }\nright = { type = \"pressure\", pressure_pa = 0.0 }",
+                every,
+                disks,
+            )
+            .replace("height_m = 0.0064\n", "height_m = 0.0032\n");
+            let mut sim = simulation(&text, dir.path());
+            sim.advance(20_000).unwrap();
+            budget(&sim).2
+        })
+        .collect();
+    let (a, b) = (energies[0], energies[1]);
+    eprintln!(
+        "E_F every step {:e}, every 50 {:e}; E_V {:e} vs {:e}",
+        a.flow, b.flow, a.dissipation, b.dissipation
+    );
+    assert!((b.flow / a.flow - 1.0).abs() < 5e-3);
+    assert!((b.dissipation / a.dissipation - 1.0).abs() < 1e-3);
+}

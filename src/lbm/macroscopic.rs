@@ -25,7 +25,8 @@ mod tests {
             let exact: f64 = (rho * f64::ln(rho) - rho + 1.0) / 3.0;
             let got = super::compression_energy(rho);
             let d: f64 = rho - 1.0;
-            let bound = 2.0 * d.abs().powi(5) / 42.0 + 1e-12;
+            // Remainder ≤ Σ_{n≥7} |d|ⁿ/(n(n−1)) ≤ |d|⁷/(42 (1 − |d|)), over d²/2.
+            let bound = d.abs().powi(5) / (21.0 * (1.0 - d.abs())) + 1e-12;
             assert!(
                 (got / exact - 1.0).abs() < bound,
                 "ρ = {rho}: {got} vs {exact}"
@@ -351,7 +352,7 @@ fn lane_sum(v: &[f64]) -> f64 {
 /// a weakly compressible fluid; ≈ c_s² (ρ − 1)²/2.
 ///
 /// Evaluated by its Taylor series about ρ = 1 up to d⁶ (d = ρ − 1; no logarithm, so the
-/// pass over the fluid vectorises): relative error below 2·d⁵/42, 5e-7 at |d| = 0.1,
+/// pass over the fluid vectorises): relative error below |d|⁵/(21 (1 − |d|)), 5e-7 at |d| = 0.1,
 /// which a run reaches only far beyond the Mach limit (`numerics.stop_mach`).
 #[inline]
 pub fn compression_energy(rho: f64) -> f64 {

@@ -25,8 +25,9 @@ mod tests {
             let exact: f64 = (rho * f64::ln(rho) - rho + 1.0) / 3.0;
             let got = super::compression_energy(rho);
             let d: f64 = rho - 1.0;
-            // Remainder ≤ Σ_{n≥7} |d|ⁿ/(n(n−1)) ≤ |d|⁷/(42 (1 − |d|)), over d²/2.
-            let bound = d.abs().powi(5) / (21.0 * (1.0 - d.abs())) + 1e-12;
+            // Remainder ≤ Σ_{n≥7} |d|ⁿ/(n(n−1)) ≤ |d|⁷/(42 (1 − |d|)), over d²/2; plus the
+            // round-off of the closed form itself, which cancels O(1) terms: ~4ε/d².
+            let bound = d.abs().powi(5) / (21.0 * (1.0 - d.abs())) + 4.0 * f64::EPSILON / (d * d);
             assert!(
                 (got / exact - 1.0).abs() < bound,
                 "ρ = {rho}: {got} vs {exact}"

@@ -8,7 +8,9 @@
 // Index loops mirror the index notation of the equations (Σ_i f_i c_iα c_iβ …).
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod bench;
+pub mod campaign;
 pub mod cli;
 pub mod coupling;
 pub mod dem;

@@ -61,6 +61,11 @@ extern "C" fn on_signal(_: libc::c_int) {
     STOP.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
+/// Whether SIGINT or SIGTERM asked the runs of this process to stop.
+pub fn stop_requested() -> bool {
+    STOP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 fn install_signal_handlers() {
     // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
     unsafe {
@@ -661,6 +666,7 @@ fn energy_panels(header: &[String], rows: &[Vec<f64>]) -> Vec<crate::io::png::Pa
             .map(|(n, c)| (n.to_string(), xy(col(c))))
             .filter(|(_, v)| !v.is_empty())
             .collect(),
+        ..Default::default()
     };
     vec![
         panel(
@@ -706,6 +712,7 @@ fn erosion_panels(header: &[String], rows: &[Vec<f64>]) -> Vec<crate::io::png::P
             .into_iter()
             .map(|(n, v)| (n.to_string(), xy(v)))
             .collect(),
+        ..Default::default()
     };
     vec![
         panel(

@@ -41,6 +41,78 @@ pub enum Command {
     /// Benchmarks.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Run a parametric campaign (a base scenario and the values to vary) locally, several
+    /// runs at a time, resumable; or write a Slurm job array (`--emit slurm`); `campaign
+    /// collect` gathers the results. Ends with the table over runs and the fitted laws.
+    Campaign(CampaignArgs),
+    /// Per-run figures of finished runs (active erosion window, mean ṁ and ε̇ with their
+    /// uncertainty, τ_s, P_F, P_V^FB, I_G/P_F), a table over runs (CSV, Markdown) and the
+    /// fitted erosion laws with plots.
+    Analyze(AnalyzeArgs),
+    /// Laboratory tests read with the energy terms: `lab TESTS.csv` (P_F, P_k, P_t and their
+    /// ratio per test), `lab fit SERIES.csv` (erosion rate against flow power).
+    Lab(LabArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct CampaignArgs {
+    #[command(subcommand)]
+    pub action: Option<CampaignAction>,
+    /// Campaign file (TOML, docs/campaign.md).
+    pub file: Option<PathBuf>,
+    /// Write a cluster job script instead of running (`slurm`).
+    #[arg(long)]
+    pub emit: Option<String>,
+    /// Runs at once (default: the file's `runs_at_once`; 0 = cores / threads per run).
+    #[arg(long)]
+    pub runs_at_once: Option<usize>,
+    /// Stop every run at this step with a checkpoint (continue by running the campaign
+    /// again).
+    #[arg(long, hide = true)]
+    pub stop_at_step: Option<u64>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum CampaignAction {
+    /// Gather the finished runs of a campaign: the table and the laws in its folder.
+    Collect { file: PathBuf },
+}
+
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// Run folders (each with time_series.csv, scenario.toml, summary.json).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Where to write the table, the laws and the plots.
+    #[arg(long, default_value = "out/analysis")]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct LabArgs {
+    #[command(subcommand)]
+    pub action: Option<LabAction>,
+    /// Tests CSV (docs/lab.md).
+    pub tests: Option<PathBuf>,
+    /// Where to write the table.
+    #[arg(long, default_value = "out/lab")]
+    pub out: PathBuf,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum LabAction {
+    /// Fit erosion rate against flow power for a series (`flow_power_w,erosion_rate_kg_s`):
+    /// linear with a threshold and power law with a threshold, with plots.
+    Fit {
+        series: PathBuf,
+        #[arg(long, default_value = "out/lab")]
+        out: PathBuf,
+    },
 }
 
 #[derive(Args, Debug)]
@@ -247,6 +319,9 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Bench(BenchCommand::Dem(a)) => cmd_bench_dem(a),
         Command::Bench(BenchCommand::Coupled(a)) => cmd_bench_coupled(a),
         Command::Bench(BenchCommand::Energy(a)) => cmd_bench_energy(a),
+        Command::Campaign(a) => cmd_campaign(a),
+        Command::Analyze(a) => cmd_analyze(a),
+        Command::Lab(a) => cmd_lab(a),
     }
 }
 
@@ -599,6 +674,109 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
         "coupled: {} nodes ({:.0} % solid), {} {} grains, {} thread(s), {} steps: {:.1} MLUPS (all nodes); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
         r.nodes, 100.0 * r.solid_fraction, r.grains, if a.moving { "moving" } else { "fixed" }, threads, a.steps, r.mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
     );
+    Ok(())
+}
+
+fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
+    use crate::campaign::{collect, emit_slurm, run_local, Campaign};
+    let report = |c: &Campaign| -> anyhow::Result<()> {
+        let (files, missing) = collect(c)?;
+        if !missing.is_empty() {
+            eprintln!(
+                "{} of {} runs not finished yet: {:?}",
+                missing.len(),
+                c.runs.len(),
+                missing
+            );
+        }
+        println!("table and laws in {}:", c.out.display());
+        for f in files {
+            println!("  {}", f.display());
+        }
+        Ok(())
+    };
+    if let Some(CampaignAction::Collect { file }) = a.action {
+        let c = Campaign::load(&file)?;
+        return report(&c);
+    }
+    let file = a
+        .file
+        .ok_or_else(|| anyhow::anyhow!("campaign: give a campaign file (see docs/campaign.md)"))?;
+    let c = Campaign::load(&file)?;
+    match a.emit.as_deref() {
+        Some("slurm") => {
+            let script = emit_slurm(&c)?;
+            println!(
+                "{} runs: submit with `sbatch {}`, then `erosim campaign collect {}`",
+                c.runs.len(),
+                script.display(),
+                file.display()
+            );
+            return Ok(());
+        }
+        Some(other) => anyhow::bail!("--emit {other}: allowed is `slurm`"),
+        None => {}
+    }
+    eprintln!(
+        "erosim: campaign \"{}\": {} runs into {}",
+        c.spec.name,
+        c.runs.len(),
+        c.out.display()
+    );
+    let o = run_local(&c, a.runs_at_once, a.stop_at_step, !a.quiet)?;
+    eprintln!(
+        "campaign: {} finished, {} already done, {} stopped, {} failed",
+        o.finished,
+        o.skipped,
+        o.stopped,
+        o.failed.len()
+    );
+    if !o.failed.is_empty() {
+        for (k, e) in &o.failed {
+            eprintln!("  run_{k:03}: {e}");
+        }
+        anyhow::bail!("{} run(s) failed", o.failed.len());
+    }
+    if o.stopped > 0 || crate::run::stop_requested() {
+        eprintln!("stopped: run the same command again to continue");
+        return Ok(());
+    }
+    report(&c)
+}
+
+fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
+    let rows = a
+        .runs
+        .iter()
+        .map(|d| crate::analysis::runs::analyze_run(d))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let laws = crate::analysis::runs::fit_laws(&rows);
+    let files = crate::analysis::runs::write_report(&rows, &laws, &a.out)?;
+    println!("{} runs analysed; written:", rows.len());
+    for f in files {
+        println!("  {}", f.display());
+    }
+    Ok(())
+}
+
+fn cmd_lab(a: LabArgs) -> anyhow::Result<()> {
+    use crate::analysis::lab;
+    if let Some(LabAction::Fit { series, out }) = a.action {
+        return crate::analysis::lab::fit_series(&series, &out);
+    }
+    let path = a
+        .tests
+        .ok_or_else(|| anyhow::anyhow!("lab: give a tests CSV (see docs/lab.md)"))?;
+    let tests = lab::read_tests(&path)?;
+    let rows = tests
+        .iter()
+        .map(lab::powers)
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let files = lab::write_table(&rows, &a.out)?;
+    print!("{}", lab::markdown(&rows));
+    for f in files {
+        println!("written: {}", f.display());
+    }
     Ok(())
 }
 

@@ -67,6 +67,23 @@ pub struct ErosionSummary {
     /// Mean τ_s over the active window (the whole run when nothing eroded), Pa.
     pub mean_shear_stress_lower_pa: f64,
     pub mean_shear_stress_upper_pa: f64,
+    /// A, the eroded surface of ε̇ = ṁ/A (both hole walls × hole length × 1 m), m².
+    pub hole_surface_m2: f64,
+}
+
+/// The active erosion window as rows (first, last) of a time series with times `t` and
+/// eroded masses `me`: from the sample before the first removal to the first sample where
+/// M_e reaches 90 % of its final value (the end of a run, where the finite number of grains
+/// slows erosion, is left out). None when nothing eroded or the window is empty.
+pub fn active_window(t: &[f64], me: &[f64]) -> Option<(usize, usize)> {
+    let final_me = me.last().copied().unwrap_or(0.0);
+    if final_me <= 0.0 {
+        return None;
+    }
+    let first = me.iter().position(|&m| m > 0.0)?;
+    let end = me.iter().position(|&m| m >= 0.9 * final_me)?;
+    let a = first.saturating_sub(1);
+    (t[end] > t[a]).then_some((a, end))
 }
 
 /// Column `name` of the rows.
@@ -103,25 +120,14 @@ pub fn summarize(
         let frac = col("eroded_fraction");
         let grains = col("eroded_grains");
         let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
-        let final_me = me.last().copied().unwrap_or(0.0);
         let mut s = ErosionSummary {
             eroded_fraction: frac.last().copied().unwrap_or(0.0),
             eroded_grains: grains.last().copied().unwrap_or(0.0) as u64,
+            hole_surface_m2: area,
             ..Default::default()
         };
-        let window = if final_me > 0.0 {
-            let first = me.iter().position(|&m| m > 0.0);
-            let end = me.iter().position(|&m| m >= 0.9 * final_me);
-            match (first, end) {
-                // The sample before the first removal bounds its time from below.
-                (Some(a), Some(b)) => Some((a.saturating_sub(1), b)),
-                _ => None,
-            }
-        } else {
-            None
-        };
-        match window {
-            Some((a, b)) if t[b] > t[a] => {
+        match active_window(&t, &me) {
+            Some((a, b)) => {
                 window_rows = Some((a, b));
                 s.active_window_s = Some([t[a], t[b]]);
                 s.mean_erosion_rate_kg_m_s = (me[b] - me[a]) / (t[b] - t[a]);

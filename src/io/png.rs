@@ -289,11 +289,18 @@ use std::io::Write;
 
 /// One panel of a line plot: a title, axis labels (with units) and named series of (x, y)
 /// points.
+#[derive(Clone, Debug, Default)]
 pub struct Panel {
     pub title: String,
     pub x_label: String,
     pub y_label: String,
+    /// Lines.
     pub series: Vec<(String, Vec<(f64, f64)>)>,
+    /// Points drawn as markers (data; the lines are usually fits).
+    pub points: Vec<(String, Vec<(f64, f64)>)>,
+    /// Logarithmic axes: both coordinates are drawn as log₁₀ (points ≤ 0 are left out) and
+    /// the axis labels say so.
+    pub log: bool,
 }
 
 /// Draws `panels` on a grid of two columns and writes the PNG to `path`.
@@ -316,7 +323,24 @@ pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::R
         let areas = body.split_evenly((rows as usize, cols as usize));
         let colours = [BLUE, RED, GREEN, MAGENTA];
         for (panel, area) in panels.iter().zip(areas.iter()) {
-            let points = panel.series.iter().flat_map(|s| s.1.iter());
+            let map = |v: &Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+                v.iter()
+                    .filter(|p| !panel.log || (p.0 > 0.0 && p.1 > 0.0))
+                    .map(|&(x, y)| {
+                        if panel.log {
+                            (x.log10(), y.log10())
+                        } else {
+                            (x, y)
+                        }
+                    })
+                    .filter(|p| p.0.is_finite() && p.1.is_finite())
+                    .collect()
+            };
+            let lines: Vec<(&String, Vec<(f64, f64)>)> =
+                panel.series.iter().map(|(n, v)| (n, map(v))).collect();
+            let marks: Vec<(&String, Vec<(f64, f64)>)> =
+                panel.points.iter().map(|(n, v)| (n, map(v))).collect();
+            let points = lines.iter().chain(&marks).flat_map(|s| s.1.iter());
             let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
             for &(x, y) in points.filter(|p| p.0.is_finite() && p.1.is_finite()) {
                 x0 = x0.min(x);
@@ -340,26 +364,36 @@ pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::R
                 .x_label_area_size(36)
                 .y_label_area_size(70)
                 .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
+            let (xd, yd) = if panel.log {
+                (
+                    format!("log₁₀ {}", panel.x_label),
+                    format!("log₁₀ {}", panel.y_label),
+                )
+            } else {
+                (panel.x_label.clone(), panel.y_label.clone())
+            };
             chart
                 .configure_mesh()
-                .x_desc(panel.x_label.as_str())
-                .y_desc(panel.y_label.as_str())
+                .x_desc(xd)
+                .y_desc(yd)
                 .y_label_formatter(&|v| format!("{v:.2e}"))
                 .label_style(("sans-serif", 11))
                 .draw()?;
-            for (k, (name, pts)) in panel.series.iter().enumerate() {
+            for (k, (name, pts)) in lines.iter().enumerate() {
                 let c = colours[k % colours.len()];
                 chart
-                    .draw_series(LineSeries::new(
-                        pts.iter()
-                            .copied()
-                            .filter(|p| p.0.is_finite() && p.1.is_finite()),
-                        c.stroke_width(2),
-                    ))?
+                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
                     .label(name.as_str())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
             }
-            if panel.series.len() > 1 {
+            for (k, (name, pts)) in marks.iter().enumerate() {
+                let c = colours[k % colours.len()];
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+            }
+            if lines.len() + marks.len() > 1 {
                 chart
                     .configure_series_labels()
                     .background_style(WHITE.mix(0.8))

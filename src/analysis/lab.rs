@@ -1,0 +1,347 @@
+//! Laboratory erosion tests read with the energy terms (SCIENCE.md §6, the paper's
+//! Tables 2–3): flow power P_F = i L γ_w Q, the velocity of the detached grains (pore
+//! velocity v_p = Q/(S n) for seepage tests, hole velocity v_h = Q/S_h for hole erosion
+//! tests), their kinetic power P_k = ½ q_s v², the transport power P_t = g q_s L, and
+//! (P_k + P_t)/P_F. SI units throughout.
+
+use serde::{Deserialize, Serialize};
+
+/// Specific weight of water used by the paper, N/m³.
+pub const GAMMA_W: f64 = 10e3;
+/// Gravity for the transport power, m/s².
+pub const G: f64 = 9.81;
+
+/// One test as read from a CSV row; missing inputs are derived where the others allow
+/// (S from the diameter, i from the head loss, Q from Darcy's law Q = k i S, S_h from the
+/// hole diameter).
+#[derive(Clone, Debug, Default, Deserialize)]
+pub struct LabTest {
+    pub name: String,
+    /// `seepage` (suffusion) or `hole` (hole erosion test).
+    pub kind: String,
+    pub length_m: f64,
+    pub area_m2: Option<f64>,
+    pub diameter_m: Option<f64>,
+    pub porosity: Option<f64>,
+    pub gradient: Option<f64>,
+    pub head_loss_m: Option<f64>,
+    pub flow_rate_m3_s: Option<f64>,
+    pub conductivity_m_s: Option<f64>,
+    /// Peak erosion rate q_s, kg/s.
+    pub erosion_rate_kg_s: f64,
+    pub hole_area_m2: Option<f64>,
+    pub hole_diameter_m: Option<f64>,
+}
+
+/// The energy terms of one test.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LabPowers {
+    pub name: String,
+    pub kind: String,
+    pub gradient: f64,
+    pub flow_rate_m3_s: f64,
+    /// P_F = i L γ_w Q, W.
+    pub flow_power_w: f64,
+    /// v_p or v_h, m/s.
+    pub grain_velocity_m_s: f64,
+    /// P_k = ½ q_s v², W.
+    pub kinetic_power_w: f64,
+    /// P_t = g q_s L, W.
+    pub transport_power_w: f64,
+    /// (P_k + P_t)/P_F.
+    pub solid_power_ratio: f64,
+}
+
+fn disk_area(d: f64) -> f64 {
+    std::f64::consts::PI * d * d / 4.0
+}
+
+/// The energy terms of `t`, or an error naming the missing input.
+pub fn powers(t: &LabTest) -> anyhow::Result<LabPowers> {
+    let need = |v: Option<f64>, what: &str| {
+        v.ok_or_else(|| anyhow::anyhow!("test `{}`: {what} is missing", t.name))
+    };
+    if t.length_m.is_nan() || t.length_m <= 0.0 {
+        anyhow::bail!("test `{}`: length_m = {} must be > 0", t.name, t.length_m);
+    }
+    let area = t.area_m2.or(t.diameter_m.map(disk_area));
+    let gradient = match (t.gradient, t.head_loss_m) {
+        (Some(i), _) => i,
+        (None, Some(dh)) => dh / t.length_m,
+        _ => anyhow::bail!("test `{}`: gradient or head_loss_m is missing", t.name),
+    };
+    let q = match (t.flow_rate_m3_s, t.conductivity_m_s) {
+        (Some(q), _) => q,
+        // Darcy: Q = k i S.
+        (None, Some(k)) => k * gradient * need(area, "area_m2 or diameter_m (for Q = k i S)")?,
+        _ => anyhow::bail!(
+            "test `{}`: flow_rate_m3_s or conductivity_m_s is missing",
+            t.name
+        ),
+    };
+    let velocity = match t.kind.as_str() {
+        "seepage" => q / (need(area, "area_m2 or diameter_m")? * need(t.porosity, "porosity")?),
+        "hole" => {
+            q / need(
+                t.hole_area_m2.or(t.hole_diameter_m.map(disk_area)),
+                "hole_area_m2 or hole_diameter_m",
+            )?
+        }
+        other => anyhow::bail!(
+            "test `{}`: kind = `{other}`: allowed are `seepage` and `hole`",
+            t.name
+        ),
+    };
+    let flow_power = gradient * t.length_m * GAMMA_W * q;
+    let kinetic = 0.5 * t.erosion_rate_kg_s * velocity * velocity;
+    let transport = G * t.erosion_rate_kg_s * t.length_m;
+    Ok(LabPowers {
+        name: t.name.clone(),
+        kind: t.kind.clone(),
+        gradient,
+        flow_rate_m3_s: q,
+        flow_power_w: flow_power,
+        grain_velocity_m_s: velocity,
+        kinetic_power_w: kinetic,
+        transport_power_w: transport,
+        solid_power_ratio: (kinetic + transport) / flow_power,
+    })
+}
+
+/// Reads a tests CSV (header: the fields of [`LabTest`]; empty cells for missing inputs).
+pub fn read_tests(path: &std::path::Path) -> anyhow::Result<Vec<LabTest>> {
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let mut out = Vec::new();
+    for (k, row) in r.deserialize().enumerate() {
+        out.push(row.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), k + 1))?);
+    }
+    Ok(out)
+}
+
+const LAB_COLUMNS: &[&str] = &[
+    "name",
+    "kind",
+    "gradient",
+    "flow_rate_m3_s",
+    "flow_power_w",
+    "grain_velocity_m_s",
+    "kinetic_power_w",
+    "transport_power_w",
+    "solid_power_ratio",
+];
+
+fn lab_cells(r: &LabPowers) -> Vec<String> {
+    let f = |v: f64| format!("{v:.4e}");
+    vec![
+        r.name.clone(),
+        r.kind.clone(),
+        f(r.gradient),
+        f(r.flow_rate_m3_s),
+        f(r.flow_power_w),
+        f(r.grain_velocity_m_s),
+        f(r.kinetic_power_w),
+        f(r.transport_power_w),
+        f(r.solid_power_ratio),
+    ]
+}
+
+/// The table as Markdown.
+pub fn markdown(rows: &[LabPowers]) -> String {
+    let mut s = format!(
+        "| {} |\n|{}\n",
+        LAB_COLUMNS.join(" | "),
+        "---|".repeat(LAB_COLUMNS.len())
+    );
+    for r in rows {
+        s.push_str(&format!("| {} |\n", lab_cells(r).join(" | ")));
+    }
+    s
+}
+
+/// Writes `lab_powers.csv` and `lab_powers.md` into `out`.
+pub fn write_table(
+    rows: &[LabPowers],
+    out: &std::path::Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(out)?;
+    let mut csv = LAB_COLUMNS.join(",");
+    csv.push('\n');
+    for r in rows {
+        csv.push_str(&lab_cells(r).join(","));
+        csv.push('\n');
+    }
+    let (c, m) = (out.join("lab_powers.csv"), out.join("lab_powers.md"));
+    crate::io::atomic::write_string_atomic(&c, &csv)?;
+    crate::io::atomic::write_string_atomic(&m, &markdown(rows))?;
+    Ok(vec![c, m])
+}
+
+/// `lab fit`: reads `flow_power_w,erosion_rate_kg_s` rows, fits the linear law with a
+/// threshold (rows at rate 0 censored) and the power law with a threshold, writes
+/// `lab_fit.json` and `lab_fit.png` (linear and log axes) into `out` and prints the fits.
+pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Result<()> {
+    use super::fit;
+    #[derive(Deserialize)]
+    struct Row {
+        flow_power_w: f64,
+        erosion_rate_kg_s: f64,
+    }
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let mut pts = Vec::new();
+    for (k, row) in r.deserialize::<Row>().enumerate() {
+        let row = row.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), k + 1))?;
+        pts.push((row.flow_power_w, row.erosion_rate_kg_s));
+    }
+    let linear = fit::linear_threshold(&pts);
+    let power = fit::power_law_threshold(&pts);
+    std::fs::create_dir_all(out)?;
+    let json = serde_json::json!({ "linear_threshold": linear, "power_law_threshold": power });
+    crate::io::atomic::write_string_atomic(
+        &out.join("lab_fit.json"),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
+    let x1 = pts.iter().map(|p| p.0).fold(0.0, f64::max);
+    let curve = |f: &dyn Fn(f64) -> f64, x0: f64| -> Vec<(f64, f64)> {
+        (0..=50)
+            .map(|k| {
+                let x = x0 + (x1 - x0) * k as f64 / 50.0;
+                (x, f(x))
+            })
+            .collect()
+    };
+    let mut panel = crate::io::png::Panel {
+        title: "erosion rate vs flow power (Figs 16, 18, 19)".into(),
+        x_label: "P_F (W)".into(),
+        y_label: "q_s (kg/s)".into(),
+        points: vec![("tests".into(), pts.clone())],
+        ..Default::default()
+    };
+    if let Some(f) = &linear {
+        println!(
+            "linear with threshold: q_s = {:.4e} (P_F − {:.4e} W), R² = {:.4}",
+            f.slope, f.threshold, f.r2
+        );
+        panel.series.push((
+            "linear".into(),
+            curve(
+                &|x| (f.slope * (x - f.threshold)).max(0.0),
+                f.threshold.max(0.0),
+            ),
+        ));
+    }
+    if let Some(f) = &power {
+        println!(
+            "power law: q_s = {:.4e} (P_F − {:.4e} W)^{:.3} (± {:.2}), R² = {:.4}",
+            f.coefficient, f.threshold, f.exponent, f.exponent_err, f.r2
+        );
+        panel.series.push((
+            "power law".into(),
+            curve(&|x| f.eval(x), f.threshold.max(0.0)),
+        ));
+    }
+    let mut log = panel.clone();
+    log.log = true;
+    log.title.push_str(", log");
+    crate::io::png::write_panels_png(&out.join("lab_fit.png"), "lab series", &[panel, log])?;
+    println!(
+        "written: {}, {}",
+        out.join("lab_fit.json").display(),
+        out.join("lab_fit.png").display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a / b - 1.0).abs() < rel
+    }
+
+    /// Marot et al. (2009), sample 5 (the paper's §6 text): L = 5 cm, diameter 5 cm, n = 0.33,
+    /// i = 8, k = 5·10⁻⁶ m/s, q_s = 0.9 mg/s.
+    /// S = π 0.05²/4 = 1.9635e-3 m²; Q = k i S = 5e-6 × 8 × 1.9635e-3 = 7.854e-8 m³/s;
+    /// P_F = i L γ_w Q = 8 × 0.05 × 1e4 × 7.854e-8 = 3.1416e-4 W;
+    /// v_p = Q/(S n) = 7.854e-8/(1.9635e-3 × 0.33) = 1.2121e-4 m/s;
+    /// P_k = ½ × 9e-7 × (1.2121e-4)² = 6.611e-15 W; P_t = 9.81 × 9e-7 × 0.05 = 4.4145e-7 W.
+    /// (The paper prints P_k = 6.59e-14 W and P_t = 4.41e-6 W: ten times these, as if
+    /// q_s were 9 mg/s; its Q, v_p and P_F agree.)
+    #[test]
+    fn seepage_formulas_by_hand() {
+        let t = LabTest {
+            name: "Marot".into(),
+            kind: "seepage".into(),
+            length_m: 0.05,
+            diameter_m: Some(0.05),
+            porosity: Some(0.33),
+            gradient: Some(8.0),
+            conductivity_m_s: Some(5e-6),
+            erosion_rate_kg_s: 0.9e-6,
+            ..Default::default()
+        };
+        let p = powers(&t).unwrap();
+        assert!(close(p.flow_rate_m3_s, 7.854e-8, 1e-4));
+        assert!(close(p.flow_power_w, 3.1416e-4, 1e-4));
+        assert!(close(p.grain_velocity_m_s, 1.2121e-4, 1e-4));
+        assert!(close(p.kinetic_power_w, 6.611e-15, 1e-3));
+        assert!(close(p.transport_power_w, 4.4145e-7, 1e-4));
+        assert!(close(
+            p.solid_power_ratio,
+            (6.611e-15 + 4.4145e-7) / 3.1416e-4,
+            1e-3
+        ));
+    }
+
+    /// Hole erosion test TF-2 (Regazzoni & Marot 2013, the paper's Table 3): q_s = 3.7e-4 kg/s,
+    /// Q = 9e-5 m³/s, L = 0.1 m, hole diameter 10 mm, i from the head loss 1.389 m over L.
+    /// S_h = π 0.01²/4 = 7.854e-5 m²; v_h = 9e-5/7.854e-5 = 1.1459 m/s;
+    /// P_k = ½ × 3.7e-4 × 1.1459² = 2.429e-4 W; P_t = 9.81 × 3.7e-4 × 0.1 = 3.6297e-4 W;
+    /// i = 13.89, P_F = 13.89 × 0.1 × 1e4 × 9e-5 = 1.2501 W.
+    #[test]
+    fn hole_formulas_by_hand() {
+        let t = LabTest {
+            name: "TF-2".into(),
+            kind: "hole".into(),
+            length_m: 0.1,
+            head_loss_m: Some(1.389),
+            flow_rate_m3_s: Some(9e-5),
+            erosion_rate_kg_s: 3.7e-4,
+            hole_diameter_m: Some(0.01),
+            ..Default::default()
+        };
+        let p = powers(&t).unwrap();
+        assert!(close(p.gradient, 13.89, 1e-9));
+        assert!(close(p.grain_velocity_m_s, 1.1459, 1e-4));
+        assert!(close(p.kinetic_power_w, 2.429e-4, 1e-3));
+        assert!(close(p.transport_power_w, 3.6297e-4, 1e-4));
+        assert!(close(p.flow_power_w, 1.2501, 1e-4));
+    }
+
+    /// Missing inputs are named.
+    #[test]
+    fn missing_inputs_are_named() {
+        let t = LabTest {
+            name: "x".into(),
+            kind: "seepage".into(),
+            length_m: 0.1,
+            gradient: Some(1.0),
+            flow_rate_m3_s: Some(1e-6),
+            erosion_rate_kg_s: 1e-6,
+            ..Default::default()
+        };
+        let e = powers(&t).unwrap_err().to_string();
+        assert!(e.contains("area_m2 or diameter_m"), "{e}");
+        let e = powers(&LabTest {
+            kind: "pipe".into(),
+            area_m2: Some(1.0),
+            porosity: Some(0.3),
+            ..t
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("seepage") && e.contains("pipe"), "{e}");
+    }
+}

@@ -1,0 +1,7 @@
+//! Turning runs into erosion laws (SCIENCE.md §4–6): fits of the shear-stress and power
+//! laws ([`fit`]), the per-run figures and the table over runs ([`runs`]), and laboratory
+//! tests read with the same energy terms ([`lab`]).
+
+pub mod fit;
+pub mod lab;
+pub mod runs;

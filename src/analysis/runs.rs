@@ -1,0 +1,501 @@
+//! Per-run figures (`erosim analyze`) and the laws fitted across runs.
+//!
+//! For each run folder: the active erosion window (the rule of
+//! [`crate::diagnostics::summary::active_window`]: from the sample before the first removal
+//! to the first sample where M_e reaches 90 % of its final value; the whole run when
+//! nothing eroded); over it the mean erosion rate ṁ = ΔM_e/Δt and ε̇ = ṁ/A, the mean
+//! shear stresses, and the time averages of P_F, P_V^FB and I_G from the cumulative
+//! energies. Uncertainties are block estimates: the window is cut into four equal blocks of
+//! samples and the standard error is the spread of the four block values over √4 (the
+//! samples within a block are correlated, so their own scatter would understate it).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use serde::Serialize;
+
+use super::fit::{self, LinearThresholdFit, PowerLawFit};
+use crate::diagnostics::summary::active_window;
+use crate::io::atomic::write_string_atomic;
+use crate::io::png::{write_panels_png, Panel};
+use crate::scenario::Scenario;
+
+/// The figures of one run (a row of the table), SI per metre of depth.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RunRow {
+    /// The run folder.
+    pub run: String,
+    /// C/d of the contact law (normal cohesion over mean diameter), N/m; NaN without grains.
+    pub cohesion_n_over_d_n_m: f64,
+    /// ΔP between the open sides, Pa.
+    pub pressure_drop_pa: f64,
+    /// Whether any grain was eroded.
+    pub eroded: bool,
+    pub eroded_fraction: f64,
+    pub window_start_s: f64,
+    pub window_end_s: f64,
+    /// ṁ over the window, kg/(m·s), and its standard error.
+    pub erosion_rate_kg_m_s: f64,
+    pub erosion_rate_err_kg_m_s: f64,
+    /// ε̇ = ṁ/A, kg/(m²·s).
+    pub erosion_rate_per_area_kg_m2_s: f64,
+    pub erosion_rate_per_area_err_kg_m2_s: f64,
+    /// Mean τ_s of the lower and upper hole boundaries and of both, Pa.
+    pub shear_stress_lower_pa: f64,
+    pub shear_stress_upper_pa: f64,
+    pub shear_stress_pa: f64,
+    pub shear_stress_err_pa: f64,
+    /// Time averages over the window, W/m.
+    pub flow_power_w_m: f64,
+    pub boundary_dissipation_w_m: f64,
+    pub fluid_to_solid_power_w_m: f64,
+    pub fluid_to_solid_over_flow_power: f64,
+    /// The run's final energy balance error.
+    pub energy_balance_error: f64,
+}
+
+/// Reads a run's `time_series.csv`: header and rows.
+pub fn read_time_series(dir: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let path = dir.join("time_series.csv");
+    let mut r =
+        csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let header: Vec<String> = r.headers()?.iter().map(String::from).collect();
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec?;
+        rows.push(rec.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect());
+    }
+    Ok((header, rows))
+}
+
+/// Mean and block standard error (four blocks) of a per-block statistic over rows a..=b.
+fn block_stat(a: usize, b: usize, stat: impl Fn(usize, usize) -> f64) -> f64 {
+    let n = b - a;
+    if n < 4 {
+        return f64::NAN;
+    }
+    let edges: Vec<usize> = (0..=4).map(|k| a + k * n / 4).collect();
+    let values: Vec<f64> = edges.windows(2).map(|w| stat(w[0], w[1])).collect();
+    let mean = values.iter().sum::<f64>() / 4.0;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 3.0;
+    (var / 4.0).sqrt()
+}
+
+/// The figures of the run in `dir` (needs `time_series.csv`, `scenario.toml` and, for ε̇,
+/// `summary.json`).
+pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
+    let (header, rows) = read_time_series(dir)?;
+    if rows.len() < 2 {
+        anyhow::bail!("{}: the time series has fewer than two rows", dir.display());
+    }
+    let col = |name: &str| -> Vec<f64> {
+        crate::diagnostics::summary::column(&header, &rows, name).unwrap_or_default()
+    };
+    let text = std::fs::read_to_string(dir.join("scenario.toml"))
+        .with_context(|| format!("cannot read {}", dir.join("scenario.toml").display()))?;
+    let sc = Scenario::from_toml_str(&text, &dir.join("scenario.toml").display().to_string())?;
+    let cohesion = sc
+        .grains
+        .as_ref()
+        .map_or(f64::NAN, |g| g.contact.cohesion_n_over_d_n_m);
+    let pressure_drop = sc.boundaries.pressure_drop_pa().unwrap_or(f64::NAN);
+    let area = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .and_then(|v| v["erosion"]["hole_surface_m2"].as_f64());
+    let t = col("time_s");
+    let me = col("eroded_mass_kg_m");
+    let last = rows.len() - 1;
+    let window = if me.is_empty() {
+        None
+    } else {
+        active_window(&t, &me)
+    };
+    let (a, b) = window.unwrap_or((0, last));
+    let dt = t[b] - t[a];
+    let mut row = RunRow {
+        run: dir.display().to_string(),
+        cohesion_n_over_d_n_m: cohesion,
+        pressure_drop_pa: pressure_drop,
+        eroded: me.last().is_some_and(|&m| m > 0.0),
+        eroded_fraction: col("eroded_fraction").last().copied().unwrap_or(0.0),
+        window_start_s: t[a],
+        window_end_s: t[b],
+        energy_balance_error: col("energy_balance_error")
+            .last()
+            .copied()
+            .unwrap_or(f64::NAN),
+        ..Default::default()
+    };
+    if window.is_some() {
+        row.erosion_rate_kg_m_s = (me[b] - me[a]) / (t[b] - t[a]);
+        row.erosion_rate_err_kg_m_s = block_stat(a, b, |i, j| (me[j] - me[i]) / (t[j] - t[i]));
+    }
+    if let Some(area) = area.filter(|&x| x > 0.0) {
+        row.erosion_rate_per_area_kg_m2_s = row.erosion_rate_kg_m_s / area;
+        row.erosion_rate_per_area_err_kg_m2_s = row.erosion_rate_err_kg_m_s / area;
+    }
+    let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
+    if !lower.is_empty() {
+        let mean = |v: &[f64], i: usize, j: usize| {
+            let s: Vec<f64> = v[i..=j].iter().copied().filter(|x| x.is_finite()).collect();
+            s.iter().sum::<f64>() / s.len().max(1) as f64
+        };
+        let both = |i: usize, j: usize| 0.5 * (mean(&lower, i, j) + mean(&upper, i, j));
+        row.shear_stress_lower_pa = mean(&lower, a, b);
+        row.shear_stress_upper_pa = mean(&upper, a, b);
+        row.shear_stress_pa = both(a, b);
+        row.shear_stress_err_pa = block_stat(a, b, both);
+    }
+    if dt > 0.0 {
+        let rate = |name: &str| {
+            let c = col(name);
+            if c.is_empty() {
+                0.0
+            } else {
+                (c[b] - c[a]) / dt
+            }
+        };
+        row.flow_power_w_m = rate("flow_energy_j_m");
+        row.boundary_dissipation_w_m = rate("boundary_viscous_energy_j_m");
+        row.fluid_to_solid_power_w_m = rate("fluid_to_solid_energy_j_m");
+        if row.flow_power_w_m != 0.0 {
+            row.fluid_to_solid_over_flow_power = row.fluid_to_solid_power_w_m / row.flow_power_w_m;
+        }
+    }
+    Ok(row)
+}
+
+/// The laws fitted on a table of runs.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Laws {
+    /// Per cohesion (C/d, N/m): ε̇ = k_d (τ_s − τ_c), the censored bound, and the power laws
+    /// ṁ = a (P − P*)^α for P = P_F and P = P_V^FB.
+    pub per_cohesion: Vec<CohesionLaws>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct CohesionLaws {
+    pub cohesion_n_over_d_n_m: f64,
+    pub runs: usize,
+    pub eroding_runs: usize,
+    /// ε̇ against τ_s (None with fewer than two eroding runs).
+    pub shear_law: Option<LinearThresholdFit>,
+    /// τ_c is above this when some runs did not erode (Pa).
+    pub critical_stress_lower_bound_pa: Option<f64>,
+    pub flow_power_law: Option<PowerLawFit>,
+    pub boundary_dissipation_law: Option<PowerLawFit>,
+}
+
+/// Groups the rows by cohesion (equal to 1e-9 relative) and fits each group.
+pub fn fit_laws(rows: &[RunRow]) -> Laws {
+    let mut groups: Vec<(f64, Vec<&RunRow>)> = Vec::new();
+    for r in rows {
+        match groups
+            .iter_mut()
+            .find(|(c, _)| (c - r.cohesion_n_over_d_n_m).abs() <= 1e-9 * c.abs().max(1e-300))
+        {
+            Some(g) => g.1.push(r),
+            None => groups.push((r.cohesion_n_over_d_n_m, vec![r])),
+        }
+    }
+    groups.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let per_cohesion = groups
+        .into_iter()
+        .map(|(c, rs)| {
+            let rate = |r: &RunRow| {
+                if r.eroded {
+                    r.erosion_rate_per_area_kg_m2_s
+                } else {
+                    0.0
+                }
+            };
+            let shear: Vec<(f64, f64)> = rs.iter().map(|r| (r.shear_stress_pa, rate(r))).collect();
+            let mdot = |r: &RunRow| if r.eroded { r.erosion_rate_kg_m_s } else { 0.0 };
+            let pf: Vec<(f64, f64)> = rs.iter().map(|r| (r.flow_power_w_m, mdot(r))).collect();
+            let pv: Vec<(f64, f64)> = rs
+                .iter()
+                .map(|r| (r.boundary_dissipation_w_m, mdot(r)))
+                .collect();
+            CohesionLaws {
+                cohesion_n_over_d_n_m: c,
+                runs: rs.len(),
+                eroding_runs: rs.iter().filter(|r| r.eroded).count(),
+                shear_law: fit::linear_threshold(&shear),
+                critical_stress_lower_bound_pa: fit::censored_bound(&shear),
+                flow_power_law: fit::power_law_threshold(&pf),
+                boundary_dissipation_law: fit::power_law_threshold(&pv),
+            }
+        })
+        .collect();
+    Laws { per_cohesion }
+}
+
+const TABLE_COLUMNS: &[(&str, &str)] = &[
+    ("run", "-"),
+    ("cohesion_n_over_d_n_m", "N/m"),
+    ("pressure_drop_pa", "Pa"),
+    ("eroded", "-"),
+    ("eroded_fraction", "-"),
+    ("window_start_s", "s"),
+    ("window_end_s", "s"),
+    ("erosion_rate_kg_m_s", "kg/(m·s)"),
+    ("erosion_rate_err_kg_m_s", "kg/(m·s)"),
+    ("erosion_rate_per_area_kg_m2_s", "kg/(m²·s)"),
+    ("erosion_rate_per_area_err_kg_m2_s", "kg/(m²·s)"),
+    ("shear_stress_lower_pa", "Pa"),
+    ("shear_stress_upper_pa", "Pa"),
+    ("shear_stress_pa", "Pa"),
+    ("shear_stress_err_pa", "Pa"),
+    ("flow_power_w_m", "W/m"),
+    ("boundary_dissipation_w_m", "W/m"),
+    ("fluid_to_solid_power_w_m", "W/m"),
+    ("fluid_to_solid_over_flow_power", "-"),
+    ("energy_balance_error", "-"),
+];
+
+fn cells(r: &RunRow) -> Vec<String> {
+    let f = |v: f64| format!("{v:.6e}");
+    vec![
+        r.run.clone(),
+        f(r.cohesion_n_over_d_n_m),
+        f(r.pressure_drop_pa),
+        r.eroded.to_string(),
+        f(r.eroded_fraction),
+        f(r.window_start_s),
+        f(r.window_end_s),
+        f(r.erosion_rate_kg_m_s),
+        f(r.erosion_rate_err_kg_m_s),
+        f(r.erosion_rate_per_area_kg_m2_s),
+        f(r.erosion_rate_per_area_err_kg_m2_s),
+        f(r.shear_stress_lower_pa),
+        f(r.shear_stress_upper_pa),
+        f(r.shear_stress_pa),
+        f(r.shear_stress_err_pa),
+        f(r.flow_power_w_m),
+        f(r.boundary_dissipation_w_m),
+        f(r.fluid_to_solid_power_w_m),
+        f(r.fluid_to_solid_over_flow_power),
+        f(r.energy_balance_error),
+    ]
+}
+
+/// Writes `runs.csv` and `runs.md` (the table), `laws.json` and `laws.md` (the fits) and the
+/// plots into `out`; returns the files written.
+pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut files = Vec::new();
+    let mut csv = TABLE_COLUMNS
+        .iter()
+        .map(|c| c.0)
+        .collect::<Vec<_>>()
+        .join(",");
+    csv.push('\n');
+    let mut md = format!(
+        "| {} |\n|{}\n",
+        TABLE_COLUMNS
+            .iter()
+            .map(|(n, u)| format!("{n} ({u})"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(TABLE_COLUMNS.len())
+    );
+    for r in rows {
+        let c = cells(r);
+        csv.push_str(&c.join(","));
+        csv.push('\n');
+        md.push_str(&format!("| {} |\n", c.join(" | ")));
+    }
+    for (name, text) in [("runs.csv", csv), ("runs.md", md)] {
+        write_string_atomic(&out.join(name), &text)?;
+        files.push(out.join(name));
+    }
+    write_string_atomic(&out.join("laws.json"), &serde_json::to_string_pretty(laws)?)?;
+    files.push(out.join("laws.json"));
+    write_string_atomic(&out.join("laws.md"), &laws_markdown(laws))?;
+    files.push(out.join("laws.md"));
+    for (name, panels) in plots(rows, laws) {
+        let path = out.join(name);
+        write_panels_png(&path, name.trim_end_matches(".png"), &panels)?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+fn laws_markdown(laws: &Laws) -> String {
+    let mut s = String::from("# Erosion laws\n\nPer cohesion C/d (N/m). Shear-stress law ε̇ = k_d (τ_s − τ_c) over the eroding runs (ε̇ in kg/(m²·s), τ in Pa); runs that did not erode bound τ_c from below. Power laws ṁ = a (P − P*)^α (ṁ in kg/(m·s), P in W/m). ± one standard error.\n\n| C/d | runs | eroding | k_d | τ_c | τ_c > | R² | P_F* | α_F | R² | P_V^FB* | α_V | R² |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let pm = |v: f64, e: f64| format!("{v:.3e} ± {e:.1e}");
+    for c in &laws.per_cohesion {
+        let (kd, tc, r2) =
+            c.shear_law
+                .as_ref()
+                .map_or(("–".into(), "–".into(), "–".into()), |f| {
+                    (
+                        pm(f.slope, f.slope_err),
+                        pm(f.threshold, f.threshold_err),
+                        format!("{:.3}", f.r2),
+                    )
+                });
+        let power = |f: &Option<PowerLawFit>| {
+            f.as_ref()
+                .map_or(("–".into(), "–".into(), "–".into()), |f| {
+                    (
+                        pm(f.threshold, f.threshold_err),
+                        format!("{:.3} ± {:.2}", f.exponent, f.exponent_err),
+                        format!("{:.3}", f.r2),
+                    )
+                })
+        };
+        let (pf, af, rf) = power(&c.flow_power_law);
+        let (pv, av, rv) = power(&c.boundary_dissipation_law);
+        s.push_str(&format!(
+            "| {:.4} | {} | {} | {kd} | {tc} | {} | {r2} | {pf} | {af} | {rf} | {pv} | {av} | {rv} |\n",
+            c.cohesion_n_over_d_n_m,
+            c.runs,
+            c.eroding_runs,
+            c.critical_stress_lower_bound_pa
+                .map_or("–".into(), |b| format!("{b:.3e}")),
+        ));
+    }
+    s
+}
+
+/// The paper's Figs 4/6 (ε̇ against τ_s with the fitted lines), 7 (τ_c and k_d against C)
+/// and 14–15 (ṁ against P_F and P_V^FB, linear and log axes).
+fn plots(rows: &[RunRow], laws: &Laws) -> Vec<(&'static str, Vec<Panel>)> {
+    let label = |c: f64| format!("C/d = {c:.3} N/m");
+    let group = |c: f64| {
+        rows.iter()
+            .filter(move |r| (r.cohesion_n_over_d_n_m - c).abs() <= 1e-9 * c.abs().max(1e-300))
+    };
+    let line = |x0: f64, x1: f64, f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+        (0..=50)
+            .map(|k| {
+                let x = x0 + (x1 - x0) * k as f64 / 50.0;
+                (x, f(x))
+            })
+            .collect()
+    };
+    let mut shear = Panel {
+        title: "erosion rate vs shear stress (Figs 4, 6)".into(),
+        x_label: "τ_s (Pa)".into(),
+        y_label: "ε̇ (kg/(m²·s))".into(),
+        ..Default::default()
+    };
+    let mut power_panels = [
+        ("ṁ vs P_F (Fig 14)", "P_F (W/m)"),
+        ("ṁ vs P_V^FB (Fig 15)", "P_V^FB (W/m)"),
+    ]
+    .map(|(t, x)| Panel {
+        title: t.into(),
+        x_label: x.into(),
+        y_label: "ṁ (kg/(m·s))".into(),
+        ..Default::default()
+    });
+    for c in &laws.per_cohesion {
+        let g: Vec<&RunRow> = group(c.cohesion_n_over_d_n_m).collect();
+        shear.points.push((
+            label(c.cohesion_n_over_d_n_m),
+            g.iter()
+                .map(|r| {
+                    (
+                        r.shear_stress_pa,
+                        if r.eroded {
+                            r.erosion_rate_per_area_kg_m2_s
+                        } else {
+                            0.0
+                        },
+                    )
+                })
+                .collect(),
+        ));
+        let xmax = g.iter().map(|r| r.shear_stress_pa).fold(0.0, f64::max);
+        if let Some(f) = &c.shear_law {
+            shear.series.push((
+                format!("fit {}", label(c.cohesion_n_over_d_n_m)),
+                line(f.threshold, xmax.max(f.threshold), &|x| {
+                    f.slope * (x - f.threshold)
+                }),
+            ));
+        }
+        for (k, (law, x)) in [
+            (
+                &c.flow_power_law,
+                g.iter().map(|r| r.flow_power_w_m).collect::<Vec<_>>(),
+            ),
+            (
+                &c.boundary_dissipation_law,
+                g.iter().map(|r| r.boundary_dissipation_w_m).collect(),
+            ),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let p = &mut power_panels[k];
+            p.points.push((
+                label(c.cohesion_n_over_d_n_m),
+                x.iter()
+                    .zip(&g)
+                    .map(|(&x, r)| (x, if r.eroded { r.erosion_rate_kg_m_s } else { 0.0 }))
+                    .collect(),
+            ));
+            if let Some(f) = law {
+                let x1 = x.iter().copied().fold(0.0, f64::max);
+                p.series.push((
+                    format!("fit {}", label(c.cohesion_n_over_d_n_m)),
+                    line(f.threshold, x1.max(f.threshold), &|x| f.eval(x)),
+                ));
+            }
+        }
+    }
+    let mut logs = power_panels.clone();
+    for p in &mut logs {
+        p.log = true;
+        p.title.push_str(", log");
+    }
+    let fitted: Vec<&CohesionLaws> = laws
+        .per_cohesion
+        .iter()
+        .filter(|c| c.shear_law.is_some())
+        .collect();
+    let cohesion = vec![
+        Panel {
+            title: "critical shear stress vs cohesion (Fig 7)".into(),
+            x_label: "C/d (N/m)".into(),
+            y_label: "τ_c (Pa)".into(),
+            points: vec![(
+                "τ_c".into(),
+                fitted
+                    .iter()
+                    .map(|c| {
+                        (
+                            c.cohesion_n_over_d_n_m,
+                            c.shear_law.as_ref().unwrap().threshold,
+                        )
+                    })
+                    .collect(),
+            )],
+            ..Default::default()
+        },
+        Panel {
+            title: "erosion coefficient vs cohesion (Fig 7)".into(),
+            x_label: "C/d (N/m)".into(),
+            y_label: "k_d (s/m)".into(),
+            points: vec![(
+                "k_d".into(),
+                fitted
+                    .iter()
+                    .map(|c| (c.cohesion_n_over_d_n_m, c.shear_law.as_ref().unwrap().slope))
+                    .collect(),
+            )],
+            ..Default::default()
+        },
+    ];
+    let [a, b] = power_panels;
+    let [c, d] = logs;
+    vec![
+        ("erosion_law_shear.png", vec![shear]),
+        ("erosion_law_cohesion.png", cohesion),
+        ("erosion_law_power.png", vec![a, b, c, d]),
+    ]
+}

@@ -1,0 +1,482 @@
+//! Parametric campaigns (`erosim campaign`): a base scenario and the values to vary; every
+//! combination runs into its own folder, several at a time on the local cores, resumable;
+//! or a Slurm job-array script runs them on a cluster (`--emit slurm`), and
+//! `erosim campaign collect` gathers the results. At the end, the table over runs and the
+//! fitted laws (crate::analysis).
+//!
+//! Campaign file (TOML, docs/campaign.md):
+//!
+//! ```toml
+//! name = "paper"
+//! base = "hole_erosion.toml"   # relative to this file; "default" = the built-in scenario
+//! out = "out/paper"            # optional, relative to the working directory
+//! threads_per_run = 1
+//! runs_at_once = 0             # 0: cores / threads_per_run
+//! set = { "run.duration_s" = 50.0 }   # optional overrides for every run
+//! [[vary]]
+//! keys = ["grains.contact.cohesion_n_over_d_n_m", "grains.contact.cohesion_s_over_d_n_m"]
+//! values = [0.253, 1.27]
+//! [[vary]]
+//! keys = ["boundaries.left.pressure_pa"]
+//! values = [0.1, 0.2]
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::Context;
+use serde::Deserialize;
+
+use crate::run::{RunEnd, RunOptions};
+use crate::scenario::{resolve, Resolved, Scenario, DEFAULT_SCENARIO};
+
+/// The campaign file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignSpec {
+    pub name: String,
+    /// Base scenario, relative to the campaign file; `default` for the built-in one.
+    pub base: String,
+    /// Output folder (default `out/<name>`).
+    pub out: Option<PathBuf>,
+    #[serde(default = "one")]
+    pub threads_per_run: usize,
+    /// Runs at once; 0 = available cores / threads_per_run.
+    #[serde(default)]
+    pub runs_at_once: usize,
+    /// Overrides applied to every run: dotted scenario key → value.
+    #[serde(default)]
+    pub set: toml::Table,
+    /// What to vary: every combination of the lists is run.
+    #[serde(default)]
+    pub vary: Vec<Vary>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// One varied quantity: the same value goes to every key of `keys` (e.g. the normal and
+/// shear cohesions).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vary {
+    pub keys: Vec<String>,
+    pub values: Vec<toml::Value>,
+}
+
+/// One combination: its folder and its resolved scenario.
+pub struct CampaignRun {
+    pub index: usize,
+    pub dir: PathBuf,
+    /// The varied values, in the order of `vary`.
+    pub values: Vec<toml::Value>,
+    /// The scenario text of this run (base + set + values).
+    pub text: String,
+    pub resolved: Resolved,
+}
+
+/// A loaded campaign: the spec, its folder and every combination, checked.
+pub struct Campaign {
+    pub spec: CampaignSpec,
+    pub out: PathBuf,
+    pub runs: Vec<CampaignRun>,
+    /// Folder the base scenario's relative paths are relative to.
+    pub base_dir: PathBuf,
+}
+
+/// Sets the dotted `key` of `table` to `value`, creating tables on the way.
+fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> anyhow::Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        anyhow::bail!("campaign key `{key}`: empty part in the dotted key");
+    }
+    let mut t = table;
+    for (k, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = t
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry.as_table_mut().ok_or_else(|| {
+            anyhow::anyhow!(
+                "campaign key `{key}`: `{}` is not a table in the base scenario",
+                parts[..=k].join(".")
+            )
+        })?;
+    }
+    t.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// Every combination of the varied lists, the first varying slowest.
+fn combinations(vary: &[Vary]) -> Vec<Vec<toml::Value>> {
+    let mut out: Vec<Vec<toml::Value>> = vec![Vec::new()];
+    for v in vary {
+        out = out
+            .into_iter()
+            .flat_map(|prefix| {
+                v.values.iter().map(move |x| {
+                    let mut p = prefix.clone();
+                    p.push(x.clone());
+                    p
+                })
+            })
+            .collect();
+    }
+    out
+}
+
+impl Campaign {
+    /// Reads the campaign file and resolves every combination (an invalid one is an error
+    /// naming the run and the key).
+    pub fn load(path: &Path) -> anyhow::Result<Campaign> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read campaign file {}", path.display()))?;
+        let spec: CampaignSpec =
+            toml::from_str(&text).with_context(|| format!("campaign file {}", path.display()))?;
+        let here = path.parent().unwrap_or(Path::new("."));
+        if spec.threads_per_run == 0 {
+            anyhow::bail!("campaign `threads_per_run` = 0: must be ≥ 1");
+        }
+        for v in &spec.vary {
+            if v.keys.is_empty() || v.values.is_empty() {
+                anyhow::bail!(
+                    "campaign `vary` entry {:?}: needs at least one key and one value",
+                    v.keys
+                );
+            }
+        }
+        let (base_text, base_dir) = if spec.base == "default" {
+            (DEFAULT_SCENARIO.to_string(), PathBuf::from("scenarios"))
+        } else {
+            let p = here.join(&spec.base);
+            (
+                std::fs::read_to_string(&p).with_context(|| {
+                    format!("campaign `base` = {}: cannot read it", p.display())
+                })?,
+                p.parent().unwrap_or(Path::new(".")).to_path_buf(),
+            )
+        };
+        let base: toml::Table =
+            toml::from_str(&base_text).with_context(|| format!("base scenario {}", spec.base))?;
+        let out = spec
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+        let mut runs = Vec::new();
+        for (index, values) in combinations(&spec.vary).into_iter().enumerate() {
+            let mut table = base.clone();
+            for (k, v) in &spec.set {
+                set_key(&mut table, k, v.clone())?;
+            }
+            for (vary, value) in spec.vary.iter().zip(&values) {
+                for key in &vary.keys {
+                    set_key(&mut table, key, value.clone())?;
+                }
+            }
+            let text = toml::to_string(&table)?;
+            let label = format!("campaign run {index} ({})", describe(&spec.vary, &values));
+            let sc = Scenario::from_toml_str(&text, &label)?;
+            let resolved = resolve(&sc, &base_dir, Some(spec.threads_per_run))
+                .with_context(|| label.clone())?;
+            runs.push(CampaignRun {
+                index,
+                dir: out.join(format!("run_{index:03}")),
+                values,
+                text,
+                resolved,
+            });
+        }
+        Ok(Campaign {
+            spec,
+            out,
+            runs,
+            base_dir,
+        })
+    }
+
+    /// `campaign.csv`: run folder and varied values, one row per run.
+    pub fn index_csv(&self) -> String {
+        let mut s = String::from("run");
+        for v in &self.spec.vary {
+            s.push(',');
+            s.push_str(&v.keys.join("|"));
+        }
+        s.push('\n');
+        for r in &self.runs {
+            s.push_str(&format!("run_{:03}", r.index));
+            for v in &r.values {
+                s.push(',');
+                s.push_str(&v.to_string());
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
+
+fn describe(vary: &[Vary], values: &[toml::Value]) -> String {
+    vary.iter()
+        .zip(values)
+        .map(|(v, x)| format!("{} = {x}", v.keys[0]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// State of a run folder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunState {
+    Finished,
+    Interrupted,
+    Fresh,
+}
+
+pub fn run_state(dir: &Path) -> RunState {
+    if dir.join("summary.json").exists() {
+        RunState::Finished
+    } else if dir.join("checkpoint.bin").exists() {
+        RunState::Interrupted
+    } else {
+        RunState::Fresh
+    }
+}
+
+/// How a local campaign went.
+#[derive(Debug, Default)]
+pub struct CampaignOutcome {
+    pub finished: usize,
+    pub skipped: usize,
+    pub stopped: usize,
+    pub failed: Vec<(usize, String)>,
+}
+
+/// Runs every combination locally: finished runs are skipped, interrupted ones resumed
+/// from their checkpoints. `runs_at_once` and `threads_per_run` override the file;
+/// `stop_at_step` stops every run there with a checkpoint (tests, splitting by hand).
+pub fn run_local(
+    c: &Campaign,
+    runs_at_once: Option<usize>,
+    stop_at_step: Option<u64>,
+    progress: bool,
+) -> anyhow::Result<CampaignOutcome> {
+    std::fs::create_dir_all(&c.out)
+        .with_context(|| format!("cannot create {}", c.out.display()))?;
+    crate::io::atomic::write_string_atomic(&c.out.join("campaign.csv"), &c.index_csv())?;
+    let threads = c.runs.first().map_or(1, |r| r.resolved.derived.threads);
+    let cores = crate::run::effective_threads(0);
+    let at_once = match runs_at_once.unwrap_or(c.spec.runs_at_once) {
+        0 => (cores / threads).max(1),
+        n => n,
+    }
+    .min(c.runs.len().max(1));
+    let bar = progress.then(|| {
+        let pb = indicatif::ProgressBar::new(c.runs.len() as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template(
+                "campaign {bar:30.cyan/blue} {pos}/{len} runs  {msg}  ETA {eta}",
+            )
+            .expect("valid template"),
+        );
+        pb.set_message(format!("{at_once} at once × {threads} thread(s)"));
+        pb
+    });
+    let next = AtomicUsize::new(0);
+    let outcome = Mutex::new(CampaignOutcome::default());
+    std::thread::scope(|s| {
+        for _ in 0..at_once {
+            s.spawn(|| loop {
+                if crate::run::stop_requested() {
+                    return;
+                }
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(r) = c.runs.get(k) else { return };
+                let state = run_state(&r.dir);
+                let result = match state {
+                    RunState::Finished => Ok(None),
+                    _ => {
+                        let opts = RunOptions {
+                            out_dir: r.dir.clone(),
+                            overwrite: true,
+                            progress: crate::run::ProgressMode::Quiet,
+                            stop_at_step,
+                        };
+                        if state == RunState::Interrupted {
+                            crate::run::resume(r.resolved.clone(), &opts)
+                        } else {
+                            crate::run::run(r.resolved.clone(), &opts)
+                        }
+                        .map(Some)
+                    }
+                };
+                let mut o = outcome.lock().expect("no panic while holding the lock");
+                let line = match result {
+                    Ok(None) => {
+                        o.skipped += 1;
+                        format!("run_{:03} already finished", r.index)
+                    }
+                    Ok(Some(s)) if matches!(s.end, RunEnd::Stopped(_)) => {
+                        o.stopped += 1;
+                        format!(
+                            "run_{:03} stopped at step {} (checkpoint written)",
+                            r.index, s.steps
+                        )
+                    }
+                    Ok(Some(s)) => {
+                        o.finished += 1;
+                        format!(
+                            "run_{:03} done in {:.1} s: {}",
+                            r.index,
+                            s.wall_s,
+                            s.summary
+                                .erosion
+                                .as_ref()
+                                .map_or(String::new(), |e| format!(
+                                    "M_e/M_0 = {:.3}",
+                                    e.eroded_fraction
+                                ))
+                        )
+                    }
+                    Err(e) => {
+                        o.failed.push((r.index, format!("{e:#}")));
+                        format!("run_{:03} FAILED: {e:#}", r.index)
+                    }
+                };
+                match &bar {
+                    Some(pb) => {
+                        pb.println(line);
+                        pb.inc(1);
+                    }
+                    None => eprintln!("{line}"),
+                }
+            });
+        }
+    });
+    if let Some(pb) = bar {
+        pb.finish_and_clear();
+    }
+    Ok(outcome.into_inner().expect("threads joined"))
+}
+
+/// Gathers the finished runs: the table and the laws (crate::analysis::runs) in the
+/// campaign folder. Returns the files written and the runs missing.
+pub fn collect(c: &Campaign) -> anyhow::Result<(Vec<PathBuf>, Vec<usize>)> {
+    let mut rows = Vec::new();
+    let mut missing = Vec::new();
+    for r in &c.runs {
+        if run_state(&r.dir) == RunState::Finished {
+            let mut row = crate::analysis::runs::analyze_run(&r.dir)?;
+            row.run = format!("run_{:03}", r.index);
+            rows.push(row);
+        } else {
+            missing.push(r.index);
+        }
+    }
+    let laws = crate::analysis::runs::fit_laws(&rows);
+    let files = crate::analysis::runs::write_report(&rows, &laws, &c.out)?;
+    Ok((files, missing))
+}
+
+/// Writes, for a cluster, one scenario file per run (`scenarios/run_XXX.toml`, relative
+/// data paths made absolute), `campaign.csv` and `campaign.slurm`, a Slurm job-array script
+/// in which array task k runs (or resumes) combination k with `erosim`. Returns the script.
+pub fn emit_slurm(c: &Campaign) -> anyhow::Result<PathBuf> {
+    let dir = c.out.join("scenarios");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let base = std::fs::canonicalize(&c.base_dir).unwrap_or(c.base_dir.clone());
+    for r in &c.runs {
+        let mut table: toml::Table = toml::from_str(&r.text)?;
+        for key in ["obstacles.csv", "grains.assembly.csv"] {
+            absolutize(&mut table, key, &base);
+        }
+        crate::io::atomic::write_string_atomic(
+            &dir.join(format!("run_{:03}.toml", r.index)),
+            &toml::to_string(&table)?,
+        )?;
+    }
+    crate::io::atomic::write_string_atomic(&c.out.join("campaign.csv"), &c.index_csv())?;
+    let out = std::fs::canonicalize(&c.out).unwrap_or(c.out.clone());
+    let threads = c.spec.threads_per_run;
+    let script = format!(
+        r#"#!/bin/bash
+# Slurm job array for the erosim campaign "{name}" ({n} runs), written by
+# `erosim campaign --emit slurm`. Submit with `sbatch {script}`; when the tasks are done,
+# `erosim campaign collect CAMPAIGN.toml` writes the table and the fitted laws.
+# A task finds its run finished (skips), interrupted (resumes from its checkpoint) or new.
+# Set the time limit and partition for your cluster.
+#SBATCH --job-name=erosim-{name}
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task={threads}
+#SBATCH --output={out}/slurm-%A_%a.out
+##SBATCH --time=24:00:00
+##SBATCH --partition=...
+set -euo pipefail
+i=$(printf "%03d" "$SLURM_ARRAY_TASK_ID")
+dir="{out}/run_$i"
+if [ -f "$dir/summary.json" ]; then
+  echo "run_$i already finished"; exit 0
+elif [ -f "$dir/checkpoint.bin" ]; then
+  exec erosim resume "$dir" --threads "$SLURM_CPUS_PER_TASK"
+else
+  exec erosim run "{out}/scenarios/run_$i.toml" --out "$dir" --overwrite --threads "$SLURM_CPUS_PER_TASK"
+fi
+"#,
+        name = c.spec.name,
+        n = c.runs.len(),
+        script = out.join("campaign.slurm").display(),
+        last = c.runs.len().saturating_sub(1),
+        out = out.display(),
+    );
+    let path = c.out.join("campaign.slurm");
+    crate::io::atomic::write_string_atomic(&path, &script)?;
+    Ok(path)
+}
+
+fn absolutize(table: &mut toml::Table, key: &str, base: &Path) {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        match t.get_mut(*p).and_then(|v| v.as_table_mut()) {
+            Some(next) => t = next,
+            None => return,
+        }
+    }
+    if let Some(toml::Value::String(s)) = t.get_mut(parts[parts.len() - 1]) {
+        if Path::new(s.as_str()).is_relative() {
+            *s = base.join(&*s).display().to_string();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn combinations_are_the_cartesian_product_first_slowest() {
+        let v = |keys: &[&str], vals: &[i64]| Vary {
+            keys: keys.iter().map(|k| k.to_string()).collect(),
+            values: vals.iter().map(|&x| toml::Value::Integer(x)).collect(),
+        };
+        let c = combinations(&[v(&["a"], &[1, 2]), v(&["b", "c"], &[10, 20, 30])]);
+        assert_eq!(c.len(), 6);
+        assert_eq!(
+            c[0],
+            vec![toml::Value::Integer(1), toml::Value::Integer(10)]
+        );
+        assert_eq!(
+            c[3],
+            vec![toml::Value::Integer(2), toml::Value::Integer(10)]
+        );
+    }
+
+    #[test]
+    fn dotted_keys_are_set_and_bad_paths_named() {
+        let mut t: toml::Table = toml::from_str("[a]\nb = 1\nc = 2").unwrap();
+        set_key(&mut t, "a.b", toml::Value::Integer(5)).unwrap();
+        set_key(&mut t, "x.y.z", toml::Value::Integer(7)).unwrap();
+        assert_eq!(t["a"]["b"].as_integer(), Some(5));
+        assert_eq!(t["x"]["y"]["z"].as_integer(), Some(7));
+        let e = set_key(&mut t, "a.c.d", toml::Value::Integer(1)).unwrap_err();
+        assert!(e.to_string().contains("`a.c` is not a table"), "{e}");
+    }
+}

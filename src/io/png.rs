@@ -303,10 +303,11 @@ pub struct Panel {
     pub log: bool,
 }
 
-/// Draws `panels` on a grid of two columns and writes the PNG to `path`.
+/// Draws `panels` on a grid of two columns (one for a single panel) and writes the PNG to
+/// `path`.
 pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::Result<()> {
     register_font();
-    let cols = 2u32;
+    let cols = (panels.len() as u32).clamp(1, 2);
     let rows = (panels.len() as u32).div_ceil(cols).max(1);
     let (pw, ph, top) = (520u32, 360u32, 40u32);
     let (img_w, img_h) = (pw * cols, ph * rows + top);

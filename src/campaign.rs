@@ -130,10 +130,18 @@ impl Campaign {
     /// Reads the campaign file and resolves every combination (an invalid one is an error
     /// naming the run and the key).
     pub fn load(path: &Path) -> anyhow::Result<Campaign> {
+        Self::load_with(path, None)
+    }
+
+    /// As [`Self::load`], with `threads_per_run` overriding the file's.
+    pub fn load_with(path: &Path, threads_per_run: Option<usize>) -> anyhow::Result<Campaign> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read campaign file {}", path.display()))?;
-        let spec: CampaignSpec =
+        let mut spec: CampaignSpec =
             toml::from_str(&text).with_context(|| format!("campaign file {}", path.display()))?;
+        if let Some(t) = threads_per_run {
+            spec.threads_per_run = t;
+        }
         let here = path.parent().unwrap_or(Path::new("."));
         if spec.threads_per_run == 0 {
             anyhow::bail!("campaign `threads_per_run` = 0: must be ≥ 1");
@@ -402,7 +410,8 @@ pub fn emit_slurm(c: &Campaign) -> anyhow::Result<PathBuf> {
 # `erosim campaign --emit slurm`. Submit with `sbatch {script}`; when the tasks are done,
 # `erosim campaign collect CAMPAIGN.toml` writes the table and the fitted laws.
 # A task finds its run finished (skips), interrupted (resumes from its checkpoint) or new.
-# Set the time limit and partition for your cluster.
+# Needs `erosim` on the PATH of the compute nodes (`cargo install --path .` in the
+# repository). Set the time limit and partition for your cluster.
 #SBATCH --job-name=erosim-{name}
 #SBATCH --array=0-{last}
 #SBATCH --cpus-per-task={threads}

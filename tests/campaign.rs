@@ -141,3 +141,79 @@ fn campaign_errors_name_the_run_and_key() {
         .stderr(predicates::str::contains("campaign run 1"))
         .stderr(predicates::str::contains("numerics.tau"));
 }
+
+/// The shipped campaigns load and every combination resolves: the paper's 7 cohesions × 10
+/// pressure drops, and the small one.
+#[test]
+fn shipped_campaigns_resolve() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let paper =
+        erosim::campaign::Campaign::load(&root.join("scenarios/campaign_paper.toml")).unwrap();
+    assert_eq!(paper.runs.len(), 70);
+    let small =
+        erosim::campaign::Campaign::load(&root.join("scenarios/campaign_small.toml")).unwrap();
+    assert_eq!(small.runs.len(), 6);
+    let c = &small.runs[5].resolved.scenario;
+    assert_eq!(
+        c.grains.as_ref().unwrap().contact.cohesion_s_over_d_n_m,
+        0.506
+    );
+    assert_eq!(c.boundaries.pressure_drop_pa(), Some(0.1));
+}
+
+/// `erosim lab` on the paper's Tables 2–3 inputs, `lab fit` on a synthetic series
+/// q_s = 2·10⁻³ (P − 0.01) (two rows below the threshold at 0), and `analyze` of a run.
+#[test]
+fn lab_and_analyze_commands() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let dir = tempfile::tempdir().unwrap();
+    erosim()
+        .current_dir(root)
+        .args(["lab", "scenarios/lab/paper_tables_2_3.csv", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicates::str::contains("TF-2"));
+    let table = std::fs::read_to_string(dir.path().join("lab_powers.csv")).unwrap();
+    assert_eq!(table.lines().count(), 6);
+    let mut series = String::from("flow_power_w,erosion_rate_kg_s\n0.002,0\n0.005,0\n");
+    for k in 0..8 {
+        let p = 0.02 + 0.01 * k as f64;
+        series.push_str(&format!("{p},{}\n", 2e-3 * (p - 0.01)));
+    }
+    std::fs::write(dir.path().join("series.csv"), series).unwrap();
+    erosim()
+        .args(["lab", "fit"])
+        .arg(dir.path().join("series.csv"))
+        .arg("--out")
+        .arg(dir.path())
+        .assert()
+        .success()
+        .stdout(predicates::str::contains(
+            "linear with threshold: q_s = 2.0000e-3 (P_F − 1.0000e-2 W)",
+        ));
+    assert!(dir.path().join("lab_fit.png").exists());
+    // analyze: a short run of the default scenario.
+    let run = dir.path().join("run");
+    std::fs::write(
+        dir.path().join("short.toml"),
+        erosim::scenario::DEFAULT_SCENARIO.replace("duration_s = 5.0", "duration_s = 0.3"),
+    )
+    .unwrap();
+    erosim()
+        .current_dir(root)
+        .args(["run", "-q", "--out"])
+        .arg(&run)
+        .arg(dir.path().join("short.toml"))
+        .assert()
+        .success();
+    erosim()
+        .args(["analyze", "--out"])
+        .arg(dir.path().join("analysis"))
+        .arg(&run)
+        .assert()
+        .success();
+    let rows = std::fs::read_to_string(dir.path().join("analysis/runs.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 2);
+    assert!(rows.contains(",5.060000e-1,1.000000e-1,"), "{rows}");
+}

@@ -32,7 +32,10 @@ fn help_documents_every_command() {
     erosim().arg("--help").assert().success().stdout(
         predicate::str::contains("run")
             .and(predicate::str::contains("check"))
-            .and(predicate::str::contains("bench")),
+            .and(predicate::str::contains("bench"))
+            .and(predicate::str::contains("campaign"))
+            .and(predicate::str::contains("analyze"))
+            .and(predicate::str::contains("lab")),
     );
     erosim()
         .args(["bench", "lbm", "--help"])

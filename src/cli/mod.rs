@@ -67,6 +67,9 @@ pub struct CampaignArgs {
     /// Runs at once (default: the file's `runs_at_once`; 0 = cores / threads per run).
     #[arg(long)]
     pub runs_at_once: Option<usize>,
+    /// Worker threads of each run (default: the file's `threads_per_run`).
+    #[arg(long)]
+    pub threads_per_run: Option<usize>,
     /// Stop every run at this step with a checkpoint (continue by running the campaign
     /// again).
     #[arg(long, hide = true)]
@@ -702,7 +705,7 @@ fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
     let file = a
         .file
         .ok_or_else(|| anyhow::anyhow!("campaign: give a campaign file (see docs/campaign.md)"))?;
-    let c = Campaign::load(&file)?;
+    let c = Campaign::load_with(&file, a.threads_per_run)?;
     match a.emit.as_deref() {
         Some("slurm") => {
             let script = emit_slurm(&c)?;

@@ -155,8 +155,11 @@ impl<T: Real> Simulation<T> {
     /// The cumulative energies now (diagnostics::energy), from the budget and the present
     /// powers; `volume` the present volume terms.
     pub fn energy_totals(&self, volume: energy::VolumeTerms) -> energy::EnergyTotals {
-        self.energy
-            .totals(self.time_s(), self.surface_powers(), volume)
+        let mut t = self
+            .energy
+            .totals(self.time_s(), self.surface_powers(), volume);
+        t.removal = self.coupling.as_ref().map_or(0.0, |c| c.removal_energy_j_m);
+        t
     }
 
     /// The grains as the fluid sees them (centres and hydrodynamic radii, m), for the

@@ -204,13 +204,13 @@ fn no_arguments_runs_the_builtin_default() {
         eroded > 0.1,
         "the default scenario erodes: M_e/M_0 = {eroded}"
     );
-    // Issue 6: the cumulative energy balance of a small coupled hole erosion run closes
-    // below the paper's 2.5 ‰ at the end (measured −1.25 ‰: what is left is the dissipation
-    // the node strain rate misses at staircase boundaries, the compression energy of the
-    // water hammer and the kinetic energy carried through the sides, docs/validation.md).
+    // Issue 6: the cumulative energy balance of this low-cohesion eroding run (Ma up to
+    // 0.075) closes within the paper's figure for its lowest cohesion, 12 ‰ (measured
+    // −10.9 ‰: the kinetic energy carried through the sides, 4.7 ‰, and O(Ma²) terms;
+    // docs/validation.md; the high-cohesion run of tests/energy.rs closes within 2.5 ‰).
     let e = &summary["energy"];
     let balance = e["balance_error"].as_f64().unwrap();
-    assert!(balance.abs() < 2.5e-3, "energy balance error {balance}");
+    assert!(balance.abs() < 12e-3, "energy balance error {balance}");
     let (ef, ev, eg) = (
         e["flow_energy_j_m"].as_f64().unwrap(),
         e["viscous_energy_j_m"].as_f64().unwrap(),

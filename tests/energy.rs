@@ -70,7 +70,8 @@ energy_every_steps = {every}
 /// Poiseuille flow driven by a body force G in a channel periodic along x: the power of the
 /// body force and the dissipation both equal G²H³L/(12μ) (per metre of depth). Expected
 /// mismatch: the midpoint sums over the 64 nodes of the parabolic u (+h²/(2H²) = 1.2e-4)
-/// and of the quadratic (∂u/∂y)² (−h²/H² = 2.4e-4), so 1e-3. Over the spin-up from rest,
+/// and of the quadratic (∂u/∂y)² (−h²/H² = 2.4e-4, for the strain-rate estimate), plus
+/// the non-hydrodynamic relaxation at the wall nodes in P_V (O(h²/H²)), so 1e-3. Over the spin-up from rest,
 /// E_ext = E_V + ΔE_k within 1e-3 (trapezoid rule every 10 steps, the default, on a
 /// transient whose time scale is H²/ν ≈ 3·10⁴ steps, plus the same quadrature terms).
 #[test]
@@ -105,18 +106,19 @@ fn body_force_poiseuille_power_equals_dissipation() {
         "P_ext {p_ext:e} vs {exact:e}"
     );
     assert!((v.dissipation / exact - 1.0).abs() < 1e-3);
+    assert!((v.strain_dissipation / exact - 1.0).abs() < 1e-3);
     assert!((p_ext / v.dissipation - 1.0).abs() < 1e-3);
     assert_eq!(s.flow, 0.0, "no open side, no flow power");
     assert!(e.balance_error().abs() < 1e-3, "balance {e:?}");
 }
 
 /// Couette flow (top wall sliding at U): the wall's power −F·U and the dissipation both
-/// equal μU²L/H. The linear profile is exact with moving halfway bounce-back and the
-/// midpoint sum of a constant (∂u/∂y)² is exact, so what is left is the O(Ma²) of the
-/// equilibrium (~1e-6 at U = 1e-3 m/s, Ma = 6e-4): tolerance 1e-4. (The cumulative
-/// balance over this impulsive start is not checked: the wall's first steps put energy
-/// into a non-hydrodynamic layer whose dissipation the strain rate misses, ≈ 2e-3 of the
-/// total here; the smooth start of the body-force test below checks the integrals.)
+/// equal μU²L/H. The linear profile is exact with moving halfway bounce-back, so the wall
+/// power is exact up to the O(Ma²) of the equilibrium (~1e-6 at U = 1e-3 m/s): tolerance
+/// 1e-4. P_V counts the relaxation of the non-hydrodynamic non-equilibrium at the wall
+/// nodes too, an O(h²/H²) share (measured 4.1e-4 at H = 64 h): tolerance 1e-3. The
+/// cumulative balance over the impulsive start closes within 1e-3 (measured −3.9e-4; the
+/// strain-rate estimate missed 2e-3 there, in the wall's first steps).
 #[test]
 fn couette_wall_power_equals_dissipation() {
     let dir = tempfile::tempdir().unwrap();
@@ -142,7 +144,9 @@ fn couette_wall_power_equals_dissipation() {
         e.balance_error()
     );
     assert!((s.walls / exact - 1.0).abs() < 1e-4);
-    assert!((v.dissipation / exact - 1.0).abs() < 1e-4);
+    assert!((v.dissipation / exact - 1.0).abs() < 1e-3);
+    assert!((v.strain_dissipation / exact - 1.0).abs() < 1e-4);
+    assert!(e.balance_error().abs() < 1e-3, "balance {e:?}");
 }
 
 /// Pressure-driven Poiseuille between Zou–He sides: P_F (the surface integral of Eq 7)
@@ -221,12 +225,11 @@ fn volume_pass_matches_the_fields() {
 
 /// Flow at low Reynolds number through an array of coupled grains held fixed: I_G is
 /// exactly 0 (grains at rest receive no power: the fluid's force is paired with zero
-/// motion, every step), and P_V converges to P_F with the resolution — not to 1e-3 at
-/// practical resolutions: the strain rate at the nodes misses part of the dissipation
-/// at the corners of the staircase boundaries, where the gradients are singular (measured
-/// P_V/P_F − 1 = −11 % at 8 cells per diameter and −3.5 % at 16 in this array, and with a
-/// body force −9.0 %, −3.5 %, −1.3 % at 8, 16, 32: order ≈ 1.4). Checked: the error
-/// at 16 cells per diameter below 5 % and at least 2× smaller than at 8.
+/// motion, every step), and P_V = P_F within 1e-3 at 8 and 16 cells per diameter
+/// (measured 1.1e-4, 3.4e-5). The strain-rate estimate 2μS:S alone misses part of the
+/// dissipation at the staircase boundary nodes and converges only with the resolution
+/// (measured −11 % at 8 cells per diameter, −3.5 % at 16): checked, at least 2× smaller
+/// at 16 than at 8 (docs/validation.md).
 ///
 /// The pressure drop is ramped: a step excites a staggered momentum mode (period two in
 /// time and in x) that D2Q9 streaming, collision and bounce-back all conserve, which
@@ -267,27 +270,28 @@ fn flow_through_fixed_grains_dissipates_the_flow_power() {
         run_to_steady(&mut sim, 2000, 1e-9, 3_000_000);
         let (s, v, e) = budget(&sim);
         let err = v.dissipation / s.flow - 1.0;
+        let strain_err = v.strain_dissipation / s.flow - 1.0;
         eprintln!(
-            "fixed grains, {} cells per diameter: P_V/P_F − 1 = {err:e}, P_V^FB/P_V = {:.3}",
+            "fixed grains, {} cells per diameter: P_V/P_F − 1 = {err:e}, strain estimate {strain_err:e}, P_V^FB/P_V = {:.3}",
             (8e-4 / h).round(),
             v.boundary_dissipation / v.dissipation,
         );
+        assert!(err.abs() < 1e-3, "P_V/P_F − 1 = {err}");
         assert_eq!(s.grains, 0.0);
         assert_eq!(e.grains, 0.0);
         assert!(v.boundary_dissipation > 0.0 && v.boundary_dissipation < v.dissipation);
-        errors.push(err.abs());
+        errors.push(strain_err.abs());
     }
-    assert!(errors[1] < 0.05, "{errors:?}");
-    assert!(errors[0] / errors[1] >= 2.0, "{errors:?}");
+    assert!(errors[0] / errors[1] >= 2.0, "strain estimate: {errors:?}");
 }
 
 /// A grain (16 cells per diameter) settling under gravity in a closed box of water, still
 /// accelerating and far from the walls: the fluid's budget closes, −E_G = E_V + ΔE_k (no
 /// flow power: the grain is the only source), and −E_G matches the work the fluid did on
-/// the grain, m g Δy − ΔKE_grain (no contacts). Measured: 1.8 % and 1.3 %; tolerance 3 %.
-/// What is left: the dissipation the node strain rate misses at the staircase boundary
-/// (above), and the coupling's pairing of each step's force with the motion the fluid saw
-/// in that step while the grain moves on during the DEM substeps.
+/// the grain, m g Δy − ΔKE_grain (no contacts). Measured: 0.86 % and 1.3 %; tolerance 2 %.
+/// What is left: the cover and refill of nodes as the grain moves, and the coupling's
+/// pairing of each step's force with the motion the fluid saw in that step while the grain
+/// moves on during the DEM substeps.
 #[test]
 fn settling_grain_budget_closes() {
     let dir = tempfile::tempdir().unwrap();
@@ -342,8 +346,8 @@ steps = 1
         g.pos[0][1] - g.radius[0] > 1e-3,
         "no contact with the bottom wall"
     );
-    assert!((work_on_grain / e.grains - 1.0).abs() < 0.03);
-    assert!(fluid_residual.abs() < 0.03);
+    assert!((work_on_grain / e.grains - 1.0).abs() < 0.02);
+    assert!(fluid_residual.abs() < 0.02);
 }
 
 /// A fluid-only run (fused steps) after a pressure step through fixed disks, where the
@@ -380,4 +384,31 @@ fn flow_energy_does_not_depend_on_the_evaluation_interval() {
     );
     assert!((b.flow / a.flow - 1.0).abs() < 5e-3);
     assert!((b.dissipation / a.dissipation - 1.0).abs() < 1e-3);
+}
+
+/// The small hole erosion test at a high cohesion (C/d = 12.7 N/m: nothing erodes, the
+/// grains stay nearly still), 2 s after the pressure step: the cumulative balance error is
+/// below the paper's 2.5 ‰ for high cohesions (measured −1.55 ‰, Ma 0.036 as in the paper;
+/// early on it is larger: the water hammer stores 0.4 % of E_F as compression energy).
+#[test]
+fn high_cohesion_hole_run_balances_within_the_papers_figure() {
+    let text = erosim::scenario::DEFAULT_SCENARIO
+        .replace(
+            "cohesion_n_over_d_n_m = 0.506, cohesion_s_over_d_n_m = 0.506",
+            "cohesion_n_over_d_n_m = 12.7, cohesion_s_over_d_n_m = 12.7",
+        )
+        .replace("duration_s = 5.0", "duration_s = 2.0");
+    assert!(text.contains("12.7"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(&text, dir.path());
+    let steps = sim.resolved.derived.steps;
+    sim.advance(steps).unwrap();
+    let (_, _, e) = budget(&sim);
+    eprintln!(
+        "high cohesion: balance error {:e}, E_G/E_F {:e}",
+        e.balance_error(),
+        e.grains / e.flow
+    );
+    assert!(e.balance_error().abs() < 2.5e-3, "{e:?}");
+    assert_eq!(sim.erosion.as_ref().unwrap().eroded_grains, 0);
 }

@@ -51,6 +51,10 @@ pub struct Coupling {
     pub n_fixed: usize,
     pub nx: usize,
     pub ny: usize,
+    /// Energy (kinetic + compression, J/m) of the fluid nodes uncovered by removed grains
+    /// so far: a removed grain leaves fluid moving at its velocity, energy the fluid gets
+    /// from no power term (the energy budget counts it as a source).
+    pub removal_energy_j_m: f64,
     /// Per grain (in the order of `Grains`), where it was last stamped; empty before the
     /// first remap.
     stamps: Vec<Stamp>,
@@ -113,6 +117,7 @@ impl Coupling {
             motion: (Vec::new(), Vec::new()),
             prev_motion: (Vec::new(), Vec::new()),
             full_radius_grains: 0,
+            removal_energy_j_m: 0.0,
             velocity_filter: 1.0,
         }
     }
@@ -445,6 +450,22 @@ impl Coupling {
             })
         };
         fluid.update_obstacle_nodes(&changes, n_fixed + mapping.len(), surface)?;
+        let mut energy = 0.0;
+        for &(j, o) in &changes {
+            if o == FLUID {
+                let (x, y) = (j as usize % self.nx, j as usize / self.nx);
+                let g = fluid.populations(x, y);
+                let rho: f64 = g.iter().sum();
+                let mut m = [0.0; 2];
+                for (i, gi) in g.iter().enumerate() {
+                    m[0] += gi * crate::lbm::lattice::C[i][0] as f64;
+                    m[1] += gi * crate::lbm::lattice::C[i][1] as f64;
+                }
+                energy += 0.5 * (m[0] * m[0] + m[1] * m[1]) / rho
+                    + crate::lbm::macroscopic::compression_energy(rho);
+            }
+        }
+        self.removal_energy_j_m += self.units.energy_to_si(energy);
         // Renumber.
         let relabel: Vec<u32> = (0..n_fixed as u32)
             .chain(

@@ -81,6 +81,8 @@ pub struct VolumeTerms {
     pub dissipation: f64,
     /// P_V^FB, W/m.
     pub boundary_dissipation: f64,
+    /// The strain-rate estimate of P_V, ∫ 2μS:S, W/m.
+    pub strain_dissipation: f64,
     /// Power of the body force on the fluid, W/m.
     pub body_force: f64,
     /// E_k, J/m.
@@ -125,12 +127,15 @@ pub struct EnergyTotals {
     pub kinetic_flux: f64,
     /// Change of the compression energy.
     pub compression_change: f64,
+    /// Energy of the fluid left by removed grains (`Coupling::removal_energy_j_m`).
+    pub removal: f64,
 }
 
 impl EnergyTotals {
-    /// (E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext); 0 before anything was supplied.
+    /// (E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R), E_R the energy left in
+    /// the fluid by removed grains; 0 before anything was supplied.
     pub fn balance_error(&self) -> f64 {
-        let supplied = self.flow + self.external;
+        let supplied = self.flow + self.external + self.removal;
         if supplied.abs() > 0.0 {
             (supplied - self.grains - self.dissipation - self.kinetic_change) / supplied
         } else {
@@ -193,6 +198,7 @@ impl EnergyBudget {
             kinetic_change: v.kinetic - self.initial.kinetic,
             kinetic_flux: self.kinetic_flux.extended(time, s.kinetic_flux).energy,
             compression_change: v.compression - self.initial.compression,
+            removal: 0.0,
         }
     }
 }
@@ -278,6 +284,7 @@ pub fn volume_terms<T: Real>(fluid: &Solver<T>, units: &Units) -> VolumeTerms {
     VolumeTerms {
         dissipation: units.power_to_si(s.dissipation),
         boundary_dissipation: units.power_to_si(s.boundary_dissipation),
+        strain_dissipation: units.power_to_si(s.strain_dissipation),
         body_force: units.power_to_si(s.body_force_power),
         kinetic: units.energy_to_si(s.kinetic),
         compression: units.energy_to_si(s.compression),

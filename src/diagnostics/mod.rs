@@ -31,7 +31,7 @@ pub const COLUMNS: &[Column] = &[
     Column { name: "pressure_out_pa", unit: "Pa", meaning: "mean gauge pressure over the last node column" },
     Column { name: "fluid_mass_kg_m", unit: "kg/m", meaning: "total fluid mass Σ ρ h², per metre of depth" },
     Column { name: "max_mach", unit: "-", meaning: "largest |u|/c_s over the fluid nodes" },
-    Column { name: "viscous_dissipation_w_m", unit: "W/m", meaning: "P_V = ∫ 2μ S:S dA over the fluid, S from the non-equilibrium populations" },
+    Column { name: "viscous_dissipation_w_m", unit: "W/m", meaning: "P_V: the energy the collisions dissipate per unit time over the fluid (= ∫ 2μ S:S dA in the bulk; see lbm::macroscopic::collision_dissipation)" },
     Column { name: "flow_power_w_m", unit: "W/m", meaning: "P_F = −∮ p v·n over the open left and right sides (gauge p; Eq 7): power supplied through inlet and outlet" },
     Column { name: "force_x_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, x" },
     Column { name: "force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on all obstacles, y" },
@@ -43,6 +43,7 @@ pub const COLUMNS: &[Column] = &[
 pub const ENERGY_COLUMNS: &[Column] = &[
     Column { name: "pressure_drop_flow_rate_w_m", unit: "W/m", meaning: "ΔP·Q: (mean pressure of the first column − of the last) × the mean of their flow rates; equals P_F for uniform pressures" },
     Column { name: "boundary_dissipation_w_m", unit: "W/m", meaning: "P_V^FB: P_V over the fluid boundary nodes only (fluid nodes with a link into a grain, an obstacle or a wall)" },
+    Column { name: "strain_dissipation_w_m", unit: "W/m", meaning: "∫ 2μ S:S dA with S from the non-equilibrium populations: the strain-rate estimate of P_V (low next to staircase boundaries)" },
     Column { name: "external_power_w_m", unit: "W/m", meaning: "P_ext: power of the body force and of the moving walls on the fluid (0 in the hole erosion test)" },
     Column { name: "kinetic_energy_flux_w_m", unit: "W/m", meaning: "−∮ ½ρ|v|² v·n over the open sides: kinetic energy carried in (not part of P_F)" },
     Column { name: "fluid_kinetic_energy_j_m", unit: "J/m", meaning: "E_k = ∫ ½ρ|v|² dA over the fluid" },
@@ -55,7 +56,8 @@ pub const ENERGY_COLUMNS: &[Column] = &[
     Column { name: "kinetic_energy_change_j_m", unit: "J/m", meaning: "ΔE_k = E_k(t) − E_k(0)" },
     Column { name: "kinetic_flux_energy_j_m", unit: "J/m", meaning: "∫ of kinetic_energy_flux_w_m dt" },
     Column { name: "compression_energy_change_j_m", unit: "J/m", meaning: "change of ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, where the pressure work p∇·u of the weakly compressible fluid goes" },
-    Column { name: "energy_balance_error", unit: "-", meaning: "(E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext); 0 until energy is supplied" },
+    Column { name: "removal_energy_j_m", unit: "J/m", meaning: "E_R: kinetic + compression energy of the fluid left where removed (eroded) grains were" },
+    Column { name: "energy_balance_error", unit: "-", meaning: "(E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R); 0 until energy is supplied" },
 ];
 
 /// Columns added when the scenario has grains (after the fixed columns, before the disks).
@@ -184,6 +186,7 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         total[1],
         (p_in - p_out) * 0.5 * (q_in + q_out),
         volume.boundary_dissipation,
+        volume.strain_dissipation,
         surface.walls + volume.body_force,
         surface.kinetic_flux,
         volume.kinetic,
@@ -196,6 +199,7 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         e.kinetic_change,
         e.kinetic_flux,
         e.compression_change,
+        e.removal,
         e.balance_error(),
     ];
     if let Some(dem) = &sim.grains {

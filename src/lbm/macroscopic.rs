@@ -6,12 +6,15 @@
 //! * strain rate from the non-equilibrium second moment (Krüger et al. 2017, Eq. 8.13 with
 //!   the forcing correction of §6.5): S = −(Π^neq + ½(uF + Fu)) / (2 ρ c_s² τ⁺),
 //!   Π^neq = Σ (f_i − f_i^eq) c_i c_i;
-//! * viscous dissipation density Φ = 2 μ S:S with μ = ρ ν, ν = c_s²(τ⁺ − ½).
+//! * viscous dissipation density Φ: the energy the relaxation takes from the node's
+//!   non-equilibrium per step, see [`collision_dissipation`];
+//! * and the strain-rate estimate of the same, Φ_S = 2 μ S:S with μ = ρ ν, ν = c_s²(τ⁺ − ½).
 
 use rayon::prelude::*;
 
 use super::boundary::Side;
-use super::collide::equilibrium_shifted;
+use super::collide::{equilibrium_shifted, Collision};
+use super::lattice::OPP;
 use super::lattice::{C, W};
 use super::real::Real;
 use super::solver::Solver;
@@ -44,12 +47,53 @@ pub struct NodeMoments {
     pub u: [f64; 2],
     /// Strain-rate tensor (S_xx, S_xy, S_yy).
     pub strain: [f64; 3],
-    /// Viscous dissipation density 2 ρ ν S:S.
+    /// Viscous dissipation density: what the collision dissipates ([`collision_dissipation`]).
     pub dissipation: f64,
+    /// Its strain-rate estimate 2 ρ ν S:S.
+    pub strain_dissipation: f64,
 }
 
-/// Moments of the full populations `f` under body force `force`, with relaxation time τ⁺.
-pub fn node_moments(f: &[f64; 9], force: [f64; 2], tau: f64) -> NodeMoments {
+/// Viscous dissipation of one node per step (lattice units): what the relaxation
+/// f_i → f_i − ω⁺ f_i^neq+ − ω⁻ f_i^neq− (TRT; BGK has ω⁺ = ω⁻) takes from the quadratic
+/// energy c_s²/2 Σ_i f_i²/w_i of the non-equilibrium,
+///
+///   Φ = c_s²/2 Σ_i [ω⁺(2 − ω⁺) (f_i^neq+)² + ω⁻(2 − ω⁻) (f_i^neq−)²] / w_i  ≥ 0.
+///
+/// Why this and not only 2μS:S: streaming and bounce-back only move populations, so they
+/// keep Σ f²/w, and c_s²/2 Σ f²/w = const + ½ρ|u|² + c_s²(ρ − 1)²/2 + O(u⁴) is the kinetic
+/// plus compression energy; the collisions are where it is lost. For the hydrodynamic
+/// non-equilibrium, Φ = 2μS:S exactly (D2Q9 fourth-moment isotropy); next to staircase
+/// boundaries the non-hydrodynamic part of f^neq dissipates too, which the strain rate
+/// misses (docs/validation.md, "Energy budget": 9 % of P_V at 8 cells per grain diameter).
+/// The cross terms of the relaxation with the equilibrium are left out: the odd one is the
+/// Guo forcing's (the non-equilibrium carries momentum −F/2), the even one, −ρ uu:S to
+/// leading order, is the advection of kinetic energy (it integrates to the kinetic energy
+/// flux through the boundaries), not dissipation. `geq` is f^eq − w (shifted).
+#[inline]
+pub fn collision_dissipation(
+    g: &[f64; 9],
+    geq: &[f64; 9],
+    omega_plus: f64,
+    omega_minus: f64,
+) -> f64 {
+    let neq: [f64; 9] = std::array::from_fn(|i| g[i] - (geq[i] + W[i]));
+    let (kp, km) = (
+        omega_plus * (2.0 - omega_plus),
+        omega_minus * (2.0 - omega_minus),
+    );
+    let mut s = 0.0;
+    for i in 0..9 {
+        let o = OPP[i];
+        let (p, m) = (0.5 * (neq[i] + neq[o]), 0.5 * (neq[i] - neq[o]));
+        s += (kp * p * p + km * m * m) / W[i];
+    }
+    s / 6.0
+}
+
+/// Moments of the full populations `f` under body force `force` with `collision`.
+pub fn node_moments(f: &[f64; 9], force: [f64; 2], collision: Collision) -> NodeMoments {
+    let tau = collision.tau();
+    let (wp, wm) = collision.omegas();
     let rho: f64 = f.iter().sum();
     let mut j = [0.0; 2];
     for i in 0..9 {
@@ -77,7 +121,8 @@ pub fn node_moments(f: &[f64; 9], force: [f64; 2], tau: f64) -> NodeMoments {
         rho,
         u,
         strain,
-        dissipation: 2.0 * rho * nu * ss,
+        dissipation: collision_dissipation(f, &geq, wp, wm),
+        strain_dissipation: 2.0 * rho * nu * ss,
     }
 }
 
@@ -91,6 +136,7 @@ pub struct Fields {
     pub ux: Vec<f64>,
     pub uy: Vec<f64>,
     pub strain: Vec<[f64; 3]>,
+    /// Viscous dissipation density (lattice units, [`collision_dissipation`]).
     pub dissipation: Vec<f64>,
     pub fluid: Vec<bool>,
 }
@@ -113,11 +159,7 @@ impl Fields {
 impl<T: Real> Solver<T> {
     /// Moments of interior node (x, y).
     pub fn moments(&self, x: usize, y: usize) -> NodeMoments {
-        node_moments(
-            &self.populations(x, y),
-            self.body_force(),
-            self.collision().tau(),
-        )
+        node_moments(&self.populations(x, y), self.body_force(), self.collision())
     }
 
     /// All macroscopic fields (parallel over rows, deterministic).
@@ -138,6 +180,7 @@ impl<T: Real> Solver<T> {
                                     u: [0.0; 2],
                                     strain: [0.0; 3],
                                     dissipation: 0.0,
+                                    strain_dissipation: 0.0,
                                 },
                             )
                         }
@@ -200,6 +243,7 @@ impl<T: Real> Solver<T> {
         let boundary = self.fluid_boundary_mask();
         let force = self.body_force();
         let tau = self.collision().tau();
+        let (wp, wm) = self.collision().omegas();
         let nu = (tau - 0.5) / 3.0;
         let open = |s: Side| self.sides().get(s).is_open();
         let (left, right) = (open(Side::Left), open(Side::Right));
@@ -230,9 +274,9 @@ impl<T: Real> Solver<T> {
                 let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
                 // Per-node terms first (no reduction in this loop, so it vectorises), then
                 // summed in a fixed order.
-                let mut terms = [const { Vec::new() }; 5];
+                let mut terms = [const { Vec::new() }; 6];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
-                let [t_diss, t_fb, t_kin, t_body, t_comp] = &mut terms;
+                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp] = &mut terms;
                 for x in 0..nx {
                     let g = [
                         f0[x].to_f64() + W[0],
@@ -263,18 +307,25 @@ impl<T: Real> Solver<T> {
                         pyy - r * (1.0 / 3.0 + u[1] * u[1]) + u[1] * force[1],
                     ];
                     // 2 ρ ν S:S with S = −Π/(2 ρ c_s² τ).
-                    let density = (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2])
+                    let strain = (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2])
                         * (4.5 * nu / (tau * tau))
                         * inv;
-                    t_diss[x] = wt[x] * density;
-                    t_fb[x] = wfb[x] * density;
-                    t_kin[x] = wt[x] * 0.5 * r * (u[0] * u[0] + u[1] * u[1]);
-                    t_body[x] = wt[x] * (force[0] * u[0] + force[1] * u[1]);
-                    t_comp[x] = wt[x] * compression_energy(r);
+                    let geq = equilibrium_shifted(r, u);
+                    let density = collision_dissipation(&g, &geq, wp, wm);
+                    // Selects, not products: a solid node's populations are not meaningful.
+                    let w = if fluid { wt[x] } else { 0.0 };
+                    let pick = |v: f64| if fluid { w * v } else { 0.0 };
+                    t_diss[x] = pick(density);
+                    t_fb[x] = if fluid { wfb[x] * density } else { 0.0 };
+                    t_strain[x] = pick(strain);
+                    t_kin[x] = pick(0.5 * r * (u[0] * u[0] + u[1] * u[1]));
+                    t_body[x] = pick(force[0] * u[0] + force[1] * u[1]);
+                    t_comp[x] = pick(compression_energy(r));
                 }
                 EnergySums {
                     dissipation: lane_sum(t_diss),
                     boundary_dissipation: lane_sum(t_fb),
+                    strain_dissipation: lane_sum(t_strain),
                     kinetic: lane_sum(t_kin),
                     body_force_power: lane_sum(t_body),
                     compression: lane_sum(t_comp),
@@ -284,6 +335,7 @@ impl<T: Real> Solver<T> {
         rows.iter().fold(EnergySums::default(), |a, r| EnergySums {
             dissipation: a.dissipation + r.dissipation,
             boundary_dissipation: a.boundary_dissipation + r.boundary_dissipation,
+            strain_dissipation: a.strain_dissipation + r.strain_dissipation,
             kinetic: a.kinetic + r.kinetic,
             body_force_power: a.body_force_power + r.body_force_power,
             compression: a.compression + r.compression,
@@ -365,10 +417,12 @@ pub fn compression_energy(rho: f64) -> f64 {
 /// per-node densities, each node an area h²).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergySums {
-    /// Σ 2 ρ ν S:S: viscous dissipation P_V.
+    /// Σ Φ ([`collision_dissipation`]): viscous dissipation P_V.
     pub dissipation: f64,
     /// The same over the fluid boundary nodes only: P_V^FB.
     pub boundary_dissipation: f64,
+    /// Σ 2 ρ ν S:S: the strain-rate estimate of P_V.
+    pub strain_dissipation: f64,
     /// Σ ½ ρ |u|²: kinetic energy E_k.
     pub kinetic: f64,
     /// Σ F·u: power of the body force.

@@ -180,7 +180,7 @@ fn poiseuille_dissipation_equals_body_force_power() {
     run_to_steady(&mut s, 0, 1e-11, 5_000_000);
     let f = s.fields();
     let power: f64 = f.ux.iter().map(|u| force * u).sum();
-    let dissipation: f64 = f.dissipation.iter().sum();
+    let dissipation: f64 = f.strain_dissipation.iter().sum();
     let err = (dissipation - power).abs() / power;
     eprintln!("body-force Poiseuille: P_V vs F·Q relative error {err:e}");
     assert!(
@@ -252,7 +252,7 @@ fn poiseuille_pressure_driven_bgk_converges_second_order() {
     }
 }
 
-/// Energy balance with pressure boundaries: Σ 2μ S:S over the fluid (open-boundary nodes
+/// Energy balance with pressure boundaries: Σ 2μ S:S (the strain-rate estimate) over the fluid (open-boundary nodes
 /// count half, they sit on the boundary) equals ΔP·Q within 1e-3. Expected mismatch: the
 /// quadrature term ~1.5/ny² (3.7e-4 at ny = 64) plus compressibility δρ/ρ ≈ 1e-4.
 #[test]
@@ -276,7 +276,7 @@ fn pressure_driven_dissipation_equals_flow_power() {
     for y in 0..ny {
         for x in 0..nx {
             let w = if x == 0 || x == nx - 1 { 0.5 } else { 1.0 };
-            pv += w * f.dissipation[f.at(x, y)];
+            pv += w * f.strain_dissipation[f.at(x, y)];
         }
     }
     let q = |x: usize| {
@@ -322,7 +322,7 @@ fn couette_profile_and_dissipation_are_exact() {
         );
     }
     let f = s.fields();
-    let pv: f64 = (0..ny).map(|y| f.dissipation[f.at(0, y)]).sum();
+    let pv: f64 = (0..ny).map(|y| f.strain_dissipation[f.at(0, y)]).sum();
     let exact = nu * u_wall * u_wall / ny as f64;
     eprintln!(
         "couette: P_V relative error {:e}",

@@ -63,7 +63,7 @@ pub fn write_speed_png(
     write_field_png(path, fields, &picture, units, title, grains)
 }
 
-/// Draws the viscous dissipation density 2μ S:S (W/m³) on a logarithmic colour scale
+/// Draws the viscous dissipation density (W/m³, `Fields::dissipation`) on a logarithmic colour scale
 /// over four decades below its maximum (the paper's Fig 11), with the grains if given.
 pub fn write_dissipation_png(
     path: &Path,
@@ -79,7 +79,7 @@ pub fn write_dissipation_png(
         .collect();
     let picture = FieldPicture {
         values: &density,
-        label: "2μS:S (W/m³)",
+        label: "dissipation (W/m³)",
         log_decades: Some(4.0),
     };
     write_field_png(path, fields, &picture, units, title, grains)

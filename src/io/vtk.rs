@@ -1,6 +1,6 @@
 //! VTK XML image data (`.vti`) of the fluid fields, for ParaView: one point per lattice
 //! node, SI units. Arrays: `velocity_m_s` (3 components, z = 0), `pressure_pa` (gauge;
-//! NaN inside solids), `dissipation_w_m3` (2 μ S:S), `solid` (1 inside obstacles, 0 in fluid).
+//! NaN inside solids), `dissipation_w_m3` (viscous dissipation density, as P_V), `solid` (1 inside obstacles, 0 in fluid).
 
 use std::path::Path;
 

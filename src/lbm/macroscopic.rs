@@ -138,6 +138,8 @@ pub struct Fields {
     pub strain: Vec<[f64; 3]>,
     /// Viscous dissipation density (lattice units, [`collision_dissipation`]).
     pub dissipation: Vec<f64>,
+    /// Its strain-rate estimate 2ρνS:S.
+    pub strain_dissipation: Vec<f64>,
     pub fluid: Vec<bool>,
 }
 
@@ -201,6 +203,7 @@ impl<T: Real> Solver<T> {
                 out.uy.push(m.u[1]);
                 out.strain.push(m.strain);
                 out.dissipation.push(m.dissipation);
+                out.strain_dissipation.push(m.strain_dissipation);
             }
         }
         out

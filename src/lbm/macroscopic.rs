@@ -14,7 +14,6 @@ use rayon::prelude::*;
 
 use super::boundary::Side;
 use super::collide::{equilibrium_shifted, Collision};
-use super::lattice::OPP;
 use super::lattice::{C, W};
 use super::real::Real;
 use super::solver::Solver;
@@ -68,26 +67,38 @@ pub struct NodeMoments {
 /// The cross terms of the relaxation with the equilibrium are left out: the odd one is the
 /// Guo forcing's (the non-equilibrium carries momentum −F/2), the even one, −ρ uu:S to
 /// leading order, is the advection of kinetic energy (it integrates to the kinetic energy
-/// flux through the boundaries), not dissipation. `geq` is f^eq − w (shifted).
+/// flux through the boundaries), not dissipation.
+/// (`rho`, `u` the node's density and velocity, u with Guo's half-force shift.) Unrolled
+/// over the four pairs of opposite directions, so the pass over the fluid vectorises.
 #[inline]
 pub fn collision_dissipation(
     g: &[f64; 9],
-    geq: &[f64; 9],
+    rho: f64,
+    u: [f64; 2],
     omega_plus: f64,
     omega_minus: f64,
 ) -> f64 {
-    let neq: [f64; 9] = std::array::from_fn(|i| g[i] - (geq[i] + W[i]));
     let (kp, km) = (
         omega_plus * (2.0 - omega_plus),
         omega_minus * (2.0 - omega_minus),
     );
-    let mut s = 0.0;
-    for i in 0..9 {
-        let o = OPP[i];
-        let (p, m) = (0.5 * (neq[i] + neq[o]), 0.5 * (neq[i] - neq[o]));
-        s += (kp * p * p + km * m * m) / W[i];
-    }
-    s / 6.0
+    let usq = 1.5 * (u[0] * u[0] + u[1] * u[1]);
+    // Pair (i, ī) with c_ī = −c_i and weight w: f^neq+ = ½(g_i + g_ī) − w ρ (1 + 4.5 (c·u)²
+    // − 1.5 u²), f^neq− = ±(½(g_i − g_ī) − 3 w ρ c·u); both members count.
+    // 1/w as exact constants (9/4, 9, 36): no divisions in the loop.
+    let pair = |gi: f64, go: f64, w: f64, inv_w: f64, cu: f64| {
+        let p = 0.5 * (gi + go) - w * rho * (1.0 + 4.5 * cu * cu - usq);
+        let m = 0.5 * (gi - go) - 3.0 * w * rho * cu;
+        2.0 * (kp * p * p + km * m * m) * inv_w
+    };
+    let (wa, wd) = (W[1], W[5]);
+    let n0 = g[0] - W[0] * rho * (1.0 - usq);
+    let s = kp * n0 * n0 * 2.25
+        + pair(g[1], g[3], wa, 9.0, u[0])
+        + pair(g[2], g[4], wa, 9.0, u[1])
+        + pair(g[5], g[7], wd, 36.0, u[0] + u[1])
+        + pair(g[6], g[8], wd, 36.0, u[1] - u[0]);
+    s * (1.0 / 6.0)
 }
 
 /// Moments of the full populations `f` under body force `force` with `collision`.
@@ -121,7 +132,7 @@ pub fn node_moments(f: &[f64; 9], force: [f64; 2], collision: Collision) -> Node
         rho,
         u,
         strain,
-        dissipation: collision_dissipation(f, &geq, wp, wm),
+        dissipation: collision_dissipation(f, rho, u, wp, wm),
         strain_dissipation: 2.0 * rho * nu * ss,
     }
 }
@@ -279,7 +290,9 @@ impl<T: Real> Solver<T> {
                 // summed in a fixed order.
                 let mut terms = [const { Vec::new() }; 6];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
-                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp] = &mut terms;
+                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp] =
+                    terms.each_mut().map(|v| &mut v[..nx]);
+                let (wt, wfb) = (&wt[..nx], &wfb[..nx]);
                 for x in 0..nx {
                     let g = [
                         f0[x].to_f64() + W[0],
@@ -313,8 +326,7 @@ impl<T: Real> Solver<T> {
                     let strain = (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2])
                         * (4.5 * nu / (tau * tau))
                         * inv;
-                    let geq = equilibrium_shifted(r, u);
-                    let density = collision_dissipation(&g, &geq, wp, wm);
+                    let density = collision_dissipation(&g, r, u, wp, wm);
                     // Selects, not products: a solid node's populations are not meaningful.
                     let w = if fluid { wt[x] } else { 0.0 };
                     let pick = |v: f64| if fluid { w * v } else { 0.0 };

@@ -30,6 +30,10 @@ struct Stamp {
     radius: f64,
     x: (usize, usize),
     y: (usize, usize),
+    /// Smallest distance of a node of the box to the circle, capped at ½ (set when the
+    /// grain is stamped): while the centre stays closer than this to where it was stamped,
+    /// no node crosses the circle and the stamp stands.
+    margin: f64,
 }
 
 /// Velocity at point `p` of a rigid body with centre `c`, velocity `v` and angular
@@ -136,6 +140,7 @@ impl Coupling {
                 (c[1] - r).floor().max(0.0) as usize,
                 ((c[1] + r).ceil().max(0.0) as usize).min(self.ny - 1),
             ),
+            margin: 0.0,
         }
     }
 
@@ -199,9 +204,36 @@ impl Coupling {
                 touched.push((j as u32, before));
             }
         };
+        // A grain is restamped when its covered nodes may have changed: it moved by its
+        // stamp's margin or more (nodes cross the circle only then), or its radius changed.
         let moved: Vec<usize> = (0..grains.len())
-            .filter(|&k| full || self.stamps[k] != stamps[k])
+            .filter(|&k| {
+                full || {
+                    let (old, new) = (&self.stamps[k], &stamps[k]);
+                    let d = (new.center[0] - old.center[0]).hypot(new.center[1] - old.center[1]);
+                    old.radius != new.radius || d >= old.margin
+                }
+            })
             .collect();
+        // Nodes a restamped grain frees may lie inside a neighbour's circle (where their
+        // disks overlap): the grains in contact with it (the DEM's pairs) are restamped too,
+        // so the map is the one a whole rebuild gives.
+        let moved: Vec<usize> = if full || moved.is_empty() {
+            moved
+        } else {
+            let n = grains.len();
+            let mut own = vec![false; n];
+            moved.iter().for_each(|&k| own[k] = true);
+            let mut flag = own.clone();
+            for p in pairs.iter().filter(|p| !p.wall) {
+                let (a, b) = (p.a as usize, p.b as usize);
+                if a < n && b < n && (own[a] || own[b]) {
+                    flag[a] = true;
+                    flag[b] = true;
+                }
+            }
+            (0..n).filter(|&k| flag[k]).collect()
+        };
         if !full {
             for &(j, o) in &self.bridges {
                 if map[j] == o {
@@ -222,19 +254,29 @@ impl Coupling {
                 }
             }
         }
+        let mut stamped: Vec<Stamp> = if full {
+            stamps.clone()
+        } else {
+            self.stamps.clone()
+        };
         for &k in &moved {
-            let s = stamps[k];
+            let mut s = stamps[k];
             let (c, r) = (s.center, s.radius);
+            let mut margin: f64 = 0.5;
             for y in s.y.0..=s.y.1 {
                 for x in s.x.0..=s.x.1 {
                     let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                    let d2 = dx * dx + dy * dy;
+                    margin = margin.min((d2.sqrt() - r).abs());
                     let j = y * self.nx + x;
-                    if dx * dx + dy * dy < r * r && map[j] == FLUID {
+                    if d2 < r * r && map[j] == FLUID {
                         touch(j, map[j]);
                         map[j] = owner(k);
                     }
                 }
             }
+            s.margin = margin;
+            stamped[k] = s;
         }
         let mut bridges = Vec::new();
         // Pairs may be stale for a step after a grain was removed (indices past the end, or
@@ -278,7 +320,7 @@ impl Coupling {
             }
         }
         let bridges_before = std::mem::replace(&mut self.bridges, bridges);
-        self.stamps = stamps;
+        self.stamps = stamped;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
         let (mut v_si, mut w_si) = self.grain_motion(grains);
         // Optional low-pass filter of the motion the fluid sees (see `velocity_filter`).
@@ -494,7 +536,12 @@ impl Coupling {
         let have_prev = self.prev_motion.0.len() == mapping.len();
         for (k, m) in mapping.iter().enumerate() {
             if let Some(i) = *m {
-                stamps[i] = self.stamps[k];
+                // Restamped at the next remap (margin 0): nodes the removed grains freed may
+                // lie inside their circles.
+                stamps[i] = Stamp {
+                    margin: 0.0,
+                    ..self.stamps[k]
+                };
                 pos[i] = self.last.1[k];
                 theta[i] = self.last.2[k];
                 v[i] = self.motion.0[k];

@@ -1037,18 +1037,62 @@ impl<T: Real> Solver<T> {
     }
 
     fn apply_boundaries(&mut self) {
-        let mut forces = std::mem::take(&mut self.forces);
-        let mut torques = std::mem::take(&mut self.torques);
-        forces.iter_mut().for_each(|f| *f = [0.0; 2]);
-        torques.iter_mut().for_each(|t| *t = 0.0);
+        let (n_forces, n_torques) = (self.forces.len(), self.torques.len());
         let f = SharedPtr(self.f.as_mut_ptr());
-        let exchange = Exchange {
-            forces: &mut forces,
-            torques: &mut torques,
-            centers: &self.centers,
+        let ny = self.grid.ny;
+        // Bounce-back links in blocks of rows, in parallel: links of distinct fluid nodes
+        // write distinct storage cells (see `apply_rows`). Each block sums its momentum
+        // exchange apart and the blocks are added in row order, so the forces do not depend
+        // on the thread count.
+        let links = self.links();
+        let rows = &self.rows;
+        let centers = &self.centers;
+        let layout = self.layout;
+        let blocks: Vec<usize> = (0..ny).step_by(LINK_BLOCK_ROWS).collect();
+        let sums: Vec<(Vec<[f64; 2]>, Vec<f64>)> = blocks
+            .into_par_iter()
+            .map(|y0| {
+                let y1 = (y0 + LINK_BLOCK_ROWS).min(ny);
+                let range = rows.bounce[y0] as usize..rows.bounce[y1] as usize;
+                let mut forces = vec![[0.0; 2]; n_forces];
+                let mut torques = vec![0.0; n_torques];
+                if !range.is_empty() {
+                    let part = BoundaryLinks {
+                        bounce: &links.bounce[range],
+                        periodic: &[],
+                        open: &[],
+                        ..links
+                    };
+                    let exchange = Exchange {
+                        forces: &mut forces,
+                        torques: &mut torques,
+                        centers,
+                    };
+                    // SAFETY: exclusive access through `&mut self`; the blocks' links write
+                    // disjoint cells and read only cells no other link writes.
+                    unsafe { part.apply(f, layout, Some(exchange)) };
+                }
+                (forces, torques)
+            })
+            .collect();
+        let mut forces = vec![[0.0; 2]; n_forces];
+        let mut torques = vec![0.0; n_torques];
+        for (bf, bt) in &sums {
+            for (a, b) in forces.iter_mut().zip(bf) {
+                a[0] += b[0];
+                a[1] += b[1];
+            }
+            for (a, b) in torques.iter_mut().zip(bt) {
+                *a += b;
+            }
+        }
+        // Then the periodic and open sides, as in `BoundaryLinks::apply`.
+        let rest = BoundaryLinks {
+            bounce: &[],
+            ..links
         };
-        // SAFETY: exclusive access through `&mut self`.
-        unsafe { self.links().apply(f, self.layout, Some(exchange)) };
+        // SAFETY: as above, after the bounce-back links.
+        unsafe { rest.apply(f, layout, None) };
         self.forces = forces;
         self.torques = torques;
     }
@@ -1374,6 +1418,10 @@ pub fn reference_collision(f: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> [
 /// extra nodes with the vector kernel (`erosim bench coupled`: 2025 grains of 8 h, 43 %
 /// solid, fluid stage 2.3× faster with 16 than without merging; 4–1000 all within 10 %).
 pub const DENSE_SPAN_GAP_MAX: u32 = 16;
+
+/// Rows per block of the parallel bounce-back pass (fixed, so the summation order of the
+/// momentum exchange, and hence the results, do not depend on the thread count).
+const LINK_BLOCK_ROWS: usize = 16;
 
 /// Appends the span (start, len) to the spans of the current row (those from `first`),
 /// merging it with the previous one when the solid gap between them is short.

@@ -277,7 +277,8 @@ pub fn run_local(
         n => n,
     }
     .min(c.runs.len().max(1));
-    let bar = progress.then(|| {
+    // A bar on a terminal; plain lines otherwise (a hidden bar would swallow them).
+    let bar = (progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let pb = indicatif::ProgressBar::new(c.runs.len() as u64);
         pb.set_style(
             indicatif::ProgressStyle::with_template(

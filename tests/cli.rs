@@ -206,7 +206,7 @@ fn no_arguments_runs_the_builtin_default() {
     );
     // Issue 6: the cumulative energy balance of this low-cohesion eroding run (Ma up to
     // 0.075) closes within the paper's figure for its lowest cohesion, 12 ‰ (measured
-    // −10.9 ‰: the kinetic energy carried through the sides, 4.7 ‰, and O(Ma²) terms;
+    // −10.4 ‰, moving by ~0.5 ‰ with round-off in this chaotic run: the kinetic energy carried through the sides, 4.7 ‰, and O(Ma²) terms;
     // docs/validation.md; the high-cohesion run of tests/energy.rs closes within 2.5 ‰).
     let e = &summary["energy"];
     let balance = e["balance_error"].as_f64().unwrap();

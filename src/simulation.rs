@@ -153,11 +153,13 @@ impl<T: Real> Simulation<T> {
     }
 
     /// The cumulative energies now (diagnostics::energy), from the budget and the present
-    /// powers; `volume` the present volume terms.
-    pub fn energy_totals(&self, volume: energy::VolumeTerms) -> energy::EnergyTotals {
-        let mut t = self
-            .energy
-            .totals(self.time_s(), self.surface_powers(), volume);
+    /// powers (`surface` from [`Self::surface_powers`], `volume` the volume terms).
+    pub fn energy_totals(
+        &self,
+        surface: energy::SurfacePowers,
+        volume: energy::VolumeTerms,
+    ) -> energy::EnergyTotals {
+        let mut t = self.energy.totals(self.time_s(), surface, volume);
         t.removal = self.coupling.as_ref().map_or(0.0, |c| c.removal_energy_j_m);
         t
     }

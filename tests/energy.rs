@@ -15,7 +15,8 @@ fn simulation(text: &str, dir: &std::path::Path) -> Simulation<f64> {
 /// The powers and cumulative energies now.
 fn budget(sim: &Simulation<f64>) -> (SurfacePowers, VolumeTerms, EnergyTotals) {
     let v = energy::volume_terms(&sim.fluid, &sim.resolved.units);
-    (sim.surface_powers(), v, sim.energy_totals(v))
+    let s = sim.surface_powers();
+    (s, v, sim.energy_totals(s, v))
 }
 
 /// Advances until P_V changes by less than `tol` (relative) over `chunk` steps.

@@ -495,16 +495,9 @@ impl Coupling {
         let mut energy = 0.0;
         for &(j, o) in &changes {
             if o == FLUID {
-                let (x, y) = (j as usize % self.nx, j as usize / self.nx);
-                let g = fluid.populations(x, y);
-                let rho: f64 = g.iter().sum();
-                let mut m = [0.0; 2];
-                for (i, gi) in g.iter().enumerate() {
-                    m[0] += gi * crate::lbm::lattice::C[i][0] as f64;
-                    m[1] += gi * crate::lbm::lattice::C[i][1] as f64;
-                }
-                energy += 0.5 * (m[0] * m[0] + m[1] * m[1]) / rho
-                    + crate::lbm::macroscopic::compression_energy(rho);
+                let m = fluid.moments(j as usize % self.nx, j as usize / self.nx);
+                energy += 0.5 * m.rho * (m.u[0] * m.u[0] + m.u[1] * m.u[1])
+                    + crate::lbm::macroscopic::compression_energy(m.rho);
             }
         }
         self.removal_energy_j_m += self.units.energy_to_si(energy);

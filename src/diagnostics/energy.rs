@@ -214,37 +214,45 @@ pub struct GrainHydro {
     pub power: f64,
 }
 
-/// The hydrodynamic force, torque and power of every grain, at the motion the fluid saw
-/// in the last step (the grains' mean velocity over it, `Coupling::grain_motion_seen`):
-/// the force of the links with the self-damping part at that motion (the DEM applies it at
-/// the current velocity, see `Coupling::transfer_forces`), and the power the fluid gave on
-/// the links. Without coupling: the external force at the current velocity.
-pub fn grain_hydrodynamics(dem: &Dem, coupling: Option<&Coupling>) -> Vec<GrainHydro> {
+/// The motion the fluid saw in the last step for each grain: the grains' mean velocity
+/// over it (`Coupling::grain_motion_seen`), or their current velocity without coupling.
+fn motion_seen<'a>(dem: &'a Dem, coupling: Option<&'a Coupling>) -> (&'a [[f64; 2]], &'a [f64]) {
     let g = &dem.grains;
-    let (v, w) = match coupling {
+    match coupling {
         Some(c) if c.grain_motion_seen().0.len() == g.len() => c.grain_motion_seen(),
         _ => (&g.vel[..], &g.omega[..]),
-    };
-    (0..g.len())
-        .map(|k| {
-            let (force, torque) = g.external_at(k, v[k], w[k]);
-            GrainHydro {
-                force,
-                torque,
-                power: force[0] * v[k][0] + force[1] * v[k][1] + torque * w[k],
-            }
-        })
+    }
+}
+
+/// The hydrodynamic force, torque and power of grain `k` at the motion (v, w) the fluid
+/// saw: the force of the links with the self-damping part at that motion (the DEM applies
+/// it at the current velocity, see `Coupling::transfer_forces`).
+fn grain_hydro(dem: &Dem, k: usize, v: [f64; 2], w: f64) -> GrainHydro {
+    let (force, torque) = dem.grains.external_at(k, v, w);
+    GrainHydro {
+        force,
+        torque,
+        power: force[0] * v[0] + force[1] * v[1] + torque * w,
+    }
+}
+
+/// The hydrodynamic force, torque and power of every grain (see [`grain_hydro`]), the
+/// power being what the fluid gave on the links.
+pub fn grain_hydrodynamics(dem: &Dem, coupling: Option<&Coupling>) -> Vec<GrainHydro> {
+    let (v, w) = motion_seen(dem, coupling);
+    (0..dem.grains.len())
+        .map(|k| grain_hydro(dem, k, v[k], w[k]))
         .collect()
 }
 
 /// Total hydrodynamic force (N/m) on the grains and the power I_G = Σ (F·V + T ω) (W/m)
-/// (see [`grain_hydrodynamics`]).
+/// (see [`grain_hydro`]); evaluated every step, so without building the per-grain list.
 pub fn fluid_to_solid_power(dem: &Dem, coupling: Option<&Coupling>) -> ([f64; 2], f64) {
-    grain_hydrodynamics(dem, coupling)
-        .iter()
-        .fold(([0.0; 2], 0.0), |(f, p), h| {
-            ([f[0] + h.force[0], f[1] + h.force[1]], p + h.power)
-        })
+    let (v, w) = motion_seen(dem, coupling);
+    (0..dem.grains.len()).fold(([0.0; 2], 0.0), |(f, p), k| {
+        let h = grain_hydro(dem, k, v[k], w[k]);
+        ([f[0] + h.force[0], f[1] + h.force[1]], p + h.power)
+    })
 }
 
 /// The surface powers of the present state: P_F and the kinetic flux through the open

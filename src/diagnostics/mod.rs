@@ -170,7 +170,7 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
         .fold([0.0; 2], |a, f| [a[0] + f[0], a[1] + f[1]]);
     let surface = sim.surface_powers();
     let volume = energy::volume_terms(&sim.fluid, units);
-    let e = sim.energy_totals(volume);
+    let e = sim.energy_totals(surface, volume);
     let mut row = vec![
         sim.time_s(),
         sim.steps() as f64,

@@ -38,6 +38,22 @@ pub struct Simulation<T: Real> {
     /// Mean diameter of the free grains at the start, m (0 without grains): the d_mean of
     /// the near-grain dissipation curve.
     pub initial_mean_diameter_m: f64,
+    /// Wall time spent in the coupling and grain stages of [`Simulation::step`] (not part
+    /// of a checkpoint; the fluid's own stages are in `fluid.times()`).
+    pub times: StageTimes,
+}
+
+/// Wall time spent in the stages of the steps so far, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct StageTimes {
+    /// Remap: restamping moved grains, cover/refill, link rebuild, moving terms.
+    pub remap_s: f64,
+    /// Hydrodynamic forces → grains.
+    pub forces_s: f64,
+    /// DEM substeps.
+    pub dem_s: f64,
+    /// Energy budget terms and grain removal.
+    pub diagnostics_s: f64,
 }
 
 impl<T: Real> Simulation<T> {
@@ -97,6 +113,7 @@ impl<T: Real> Simulation<T> {
             erosion,
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
+            times: StageTimes::default(),
         };
         if let Some(dem) = &sim.grains {
             let g = &dem.grains;
@@ -261,24 +278,34 @@ impl<T: Real> Simulation<T> {
                         );
                     }
                 }
+                let t = std::time::Instant::now();
                 let impulse = coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs())?;
+                self.times.remap_s += t.elapsed().as_secs_f64();
                 self.fluid.step();
+                let t = std::time::Instant::now();
                 coupling.transfer_forces(&self.fluid, dem, &impulse);
+                self.times.forces_s += t.elapsed().as_secs_f64();
                 if !held {
+                    let t = std::time::Instant::now();
                     dem.run(n);
+                    self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
             (Some(dem), None) => {
                 self.fluid.step();
                 if !held {
+                    let t = std::time::Instant::now();
                     dem.run(n);
+                    self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
             (None, _) => self.fluid.step(),
         }
+        let t = std::time::Instant::now();
         // Before the removal: I_G pairs each grain's force with its motion.
         self.observe_energy(true);
         self.remove_eroded();
+        self.times.diagnostics_s += t.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -325,11 +352,13 @@ impl<T: Real> Simulation<T> {
             self.set_ramp();
             self.fluid.run(chunk);
             left -= chunk;
+            let t0 = std::time::Instant::now();
             if every > 1 && self.steps() % every == every - 1 {
                 let (t, p) = (self.time_s(), self.surface_powers());
                 self.energy.add_surface(t, p);
             }
             self.observe_energy(false);
+            self.times.diagnostics_s += t0.elapsed().as_secs_f64();
         }
         Ok(())
     }

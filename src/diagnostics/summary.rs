@@ -19,6 +19,27 @@ pub struct Summary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub erosion: Option<ErosionSummary>,
     pub energy: EnergySummary,
+    /// Where the wall time went, s (this process's share of a resumed run).
+    pub time_breakdown_s: TimeBreakdown,
+}
+
+/// Wall time per stage of the steps, s: what `erosim` measured around each stage.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct TimeBreakdown {
+    /// Fluid stream-and-collide kernel (fused double steps counted whole).
+    pub stream_collide_s: f64,
+    /// Fluid boundary passes: bounce-back links with the momentum exchange, open sides.
+    pub boundaries_s: f64,
+    /// Coupling remap: moved grains restamped, cover/refill, links rebuilt, moving terms.
+    pub remap_s: f64,
+    /// Hydrodynamic forces handed to the grains.
+    pub forces_s: f64,
+    /// DEM substeps.
+    pub dem_s: f64,
+    /// Energy-budget terms and grain removal.
+    pub diagnostics_s: f64,
+    /// The rest: time series, fields, pictures, checkpoints, progress.
+    pub outputs_s: f64,
 }
 
 /// The energy figures (diagnostics::energy), per metre of depth.
@@ -152,6 +173,7 @@ pub fn summarize(
         reynolds,
         erosion,
         energy,
+        time_breakdown_s: TimeBreakdown::default(),
     }
 }
 
@@ -224,6 +246,20 @@ impl Summary {
                 "; P_V within d/3 of a grain {:.1} %, within d {:.1} %",
                 100.0 * a,
                 100.0 * b
+            ));
+        }
+        let b = &self.time_breakdown_s;
+        if self.wall_s > 0.0 && b.stream_collide_s > 0.0 {
+            let pc = |x: f64| 100.0 * x / self.wall_s;
+            s.push_str(&format!(
+                "\n  wall time: fluid kernel {:.0} %, boundary links {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %, energy terms {:.0} %, outputs {:.0} %",
+                pc(b.stream_collide_s),
+                pc(b.boundaries_s),
+                pc(b.remap_s),
+                pc(b.forces_s),
+                pc(b.dem_s),
+                pc(b.diagnostics_s),
+                pc(b.outputs_s)
             ));
         }
         if let Some(e) = &self.erosion {

@@ -192,6 +192,16 @@ pub struct Solver<T: Real> {
     /// Ramp of the open-boundary targets.
     ramp: OpenRamp,
     steps: u64,
+    /// Wall time spent in the stages of the steps so far (not part of the state).
+    times: SolverTimes,
+}
+
+/// Wall time a solver spent in its single steps, s: the stream-and-collide kernel and the
+/// boundary passes (fused double steps interleave the two and count as kernel time).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct SolverTimes {
+    pub stream_collide_s: f64,
+    pub boundaries_s: f64,
 }
 
 impl<T: Real> Solver<T> {
@@ -253,6 +263,7 @@ impl<T: Real> Solver<T> {
             centers: Vec::new(),
             ramp: OpenRamp::FULL,
             steps: 0,
+            times: SolverTimes::default(),
         };
         advise_huge_pages(&mut s.f);
         advise_huge_pages(&mut s.f_next);
@@ -899,12 +910,21 @@ impl<T: Real> Solver<T> {
     /// One lattice time step: stream and collide every fluid node, then the boundary passes
     /// (bounce-back with momentum exchange, periodic, Zou–He).
     pub fn step(&mut self) {
+        let t = std::time::Instant::now();
         match self.kernel {
             Kernel::AaPattern => self.stream_collide_aa(),
             Kernel::Reference => self.stream_collide_reference(),
         }
+        let t_kernel = t.elapsed().as_secs_f64();
         self.apply_boundaries();
+        self.times.stream_collide_s += t_kernel;
+        self.times.boundaries_s += t.elapsed().as_secs_f64() - t_kernel;
         self.steps += 1;
+    }
+
+    /// Wall time spent so far in the kernel and the boundary passes.
+    pub fn times(&self) -> SolverTimes {
+        self.times
     }
 
     /// Runs `n` steps. With the AA kernel (and no solid gaps in the spans), pairs of steps
@@ -918,7 +938,9 @@ impl<T: Real> Solver<T> {
                 && self.layout == Layout::AaNextEven
                 && self.span_gap_max == 0
             {
+                let t = std::time::Instant::now();
                 self.double_step_aa();
+                self.times.stream_collide_s += t.elapsed().as_secs_f64();
                 left -= 2;
             } else {
                 self.step();

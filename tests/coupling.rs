@@ -63,10 +63,11 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
         let impulse = coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs())
             .unwrap();
-        let beta = units.force_to_si(fluid.obstacle_link_damping()[0][0]) * units.dt / units.h;
         let v_seen = coupling.grain_motion_seen().0[0][0];
         let p_grain = dem.grains.mass[0] * dem.grains.vel[0][0];
         fluid.step();
+        // β of this step's links (summed by the step).
+        let beta = units.force_to_si(fluid.obstacle_link_damping()[0][0]) * units.dt / units.h;
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
         // The momentum the fluid gave in this step, SI (force × Δt + remap impulse).
         let given = units.force_to_si(fluid.obstacle_force(0)[0] + impulse[0][0]) * units.dt;

@@ -2,7 +2,7 @@
 //! moving bounce-back with momentum-exchange force and torque, and covering/uncovering of
 //! nodes by translating obstacles. Lattice units.
 
-use erosim::lbm::{Collision, Kernel, Solver, SolverConfig, FLUID};
+use erosim::lbm::{Collision, Kernel, RigidMotion, Solver, SolverConfig, FLUID};
 
 /// Cylindrical Couette flow: an inner disk (radius R1) rotating at ω inside a fixed
 /// cylinder (radius R2), both staircase obstacles. Steady torque per unit length on the
@@ -39,15 +39,14 @@ fn rotating_disk_torque_matches_taylor_couette() {
     cfg.kernel = Kernel::AaPattern;
     let mut s = Solver::<f64>::new(cfg).unwrap();
     s.initialize(|_, _| (1.0, [0.0, 0.0]));
-    let spin = move |owner: u32, p: [f64; 2]| {
-        if owner == 0 {
-            [-omega * (p[1] - c[1]), omega * (p[0] - c[0])]
-        } else {
-            [0.0, 0.0]
-        }
+    // The inner disk spins about c; the outer cylinder is at rest (torques about c too).
+    let spin = RigidMotion {
+        center: c,
+        velocity: [0.0; 2],
+        omega,
     };
-    s.update_obstacles(solid, 2, spin).unwrap();
-    s.set_obstacle_centers(vec![c, c]);
+    s.update_obstacles(solid, vec![spin, RigidMotion::at_rest(c)])
+        .unwrap();
     let mut last = 0.0;
     for _ in 0..200 {
         s.run(500);
@@ -153,7 +152,14 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
     for step in 0..total {
         c[0] += v;
         let impulse = b
-            .update_obstacles(disk(n, c, r), 1, |_, _| [v, 0.0])
+            .update_obstacles(
+                disk(n, c, r),
+                vec![RigidMotion {
+                    center: c,
+                    velocity: [v, 0.0],
+                    omega: 0.0,
+                }],
+            )
             .unwrap();
         b.step();
         if step >= total / 2 {

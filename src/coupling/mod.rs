@@ -19,7 +19,7 @@
 //! overlap; at 1 the overlap is a fraction of a node).
 
 use crate::dem::{Dem, Grains, Pair};
-use crate::lbm::{Real, Solver, SolverError, FLUID};
+use crate::lbm::{Real, RigidMotion, Solver, SolverError, FLUID};
 use crate::units::Units;
 
 /// Where a grain was stamped in the solid map: its lattice centre and hydrodynamic radius,
@@ -34,12 +34,6 @@ struct Stamp {
     /// grain is stamped): while the centre stays closer than this to where it was stamped,
     /// no node crosses the circle and the stamp stands.
     margin: f64,
-}
-
-/// Velocity at point `p` of a rigid body with centre `c`, velocity `v` and angular
-/// velocity `w` (lattice units): V + ω × (p − c).
-fn rigid_velocity(c: [f64; 2], v: [f64; 2], w: f64, p: [f64; 2]) -> [f64; 2] {
-    [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
 }
 
 /// The coupling's data: the fixed obstacles' map, and where each grain was last stamped.
@@ -361,24 +355,22 @@ impl Coupling {
             self.map = map;
             return Ok(vec![[0.0; 2]; n_fixed + grains.len()]);
         }
-        let surface = |owner: u32, p: [f64; 2]| {
-            let k = (owner as usize).checked_sub(n_fixed);
-            k.map_or([0.0; 2], |k| {
-                rigid_velocity(centers[k], vel[k], omega[k], p)
-            })
-        };
-        let mut all_centers = vec![[0.0; 2]; n_fixed];
-        all_centers.extend_from_slice(&centers);
-        fluid.set_obstacle_centers(all_centers);
+        // Fixed obstacles at rest (torques about the origin, unused), then the grains.
+        let mut motion = vec![RigidMotion::default(); n_fixed];
+        motion.extend((0..grains.len()).map(|k| RigidMotion {
+            center: centers[k],
+            velocity: vel[k],
+            omega: omega[k],
+        }));
         let impulse = if full {
-            fluid.update_obstacles(map.clone(), n_fixed + grains.len(), surface)
+            fluid.update_obstacles(map.clone(), motion)
         } else {
             let changes: Vec<(u32, u32)> = touched
                 .iter()
                 .filter(|&&(j, before)| map[j as usize] != before)
                 .map(|&(j, _)| (j, map[j as usize]))
                 .collect();
-            fluid.update_obstacle_nodes(&changes, n_fixed + grains.len(), surface)
+            fluid.update_obstacle_nodes(&changes, motion)
         };
         for &(j, _) in &touched {
             self.seen[j as usize] = false;
@@ -483,15 +475,17 @@ impl Coupling {
         let h = self.units.h;
         let dt = self.units.dt;
         let (stamps, motion) = (&self.stamps, &self.motion);
-        let surface = |owner: u32, p: [f64; 2]| {
-            let k = (owner as usize).checked_sub(n_fixed);
-            k.map_or([0.0; 2], |k| {
-                let v = motion.0[k];
-                let v = [v[0] * dt / h, v[1] * dt / h];
-                rigid_velocity(stamps[k].center, v, motion.1[k] * dt, p)
-            })
-        };
-        fluid.update_obstacle_nodes(&changes, n_fixed + mapping.len(), surface)?;
+        // The removed grains' nodes move at their last velocity.
+        let mut surface = vec![RigidMotion::default(); n_fixed];
+        surface.extend((0..mapping.len()).map(|k| {
+            let v = motion.0[k];
+            RigidMotion {
+                center: stamps[k].center,
+                velocity: [v[0] * dt / h, v[1] * dt / h],
+                omega: motion.1[k] * dt,
+            }
+        }));
+        fluid.update_obstacle_nodes(&changes, surface)?;
         let mut energy = 0.0;
         for &(j, o) in &changes {
             if o == FLUID {

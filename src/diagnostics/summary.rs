@@ -26,9 +26,10 @@ pub struct Summary {
 /// Wall time per stage of the steps, s: what `erosim` measured around each stage.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct TimeBreakdown {
-    /// Fluid stream-and-collide kernel (fused double steps counted whole).
+    /// Fluid stream-and-collide kernel with the bounce-back links, which run row by row
+    /// right after it (fused double steps counted whole).
     pub stream_collide_s: f64,
-    /// Fluid boundary passes: bounce-back links with the momentum exchange, open sides.
+    /// The momentum exchange summed over the rows, periodic and open sides.
     pub boundaries_s: f64,
     /// Coupling remap: moved grains restamped, cover/refill, links rebuilt, moving terms.
     pub remap_s: f64,
@@ -252,7 +253,7 @@ impl Summary {
         if self.wall_s > 0.0 && b.stream_collide_s > 0.0 {
             let pc = |x: f64| 100.0 * x / self.wall_s;
             s.push_str(&format!(
-                "\n  wall time: fluid kernel {:.0} %, boundary links {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %, energy terms {:.0} %, outputs {:.0} %",
+                "\n  wall time: fluid kernel and bounce-back {:.0} %, open sides and force sums {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %, energy terms {:.0} %, outputs {:.0} %",
                 pc(b.stream_collide_s),
                 pc(b.boundaries_s),
                 pc(b.remap_s),

@@ -115,14 +115,40 @@ impl Sides {
 }
 
 /// A halfway bounce-back link: incoming direction `dir` at fluid node `cell` comes from a
-/// solid node owned by `owner`.
-#[derive(Clone, Copy, Debug)]
+/// solid node owned by `owner`. The wall's velocity, for Ladd's moving term, is that of its
+/// owner's [`RigidMotion`] (obstacles) or of its side (walls), looked up at each step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BounceLink {
     pub cell: u32,
-    pub dir: u8,
     pub owner: u32,
-    /// Ladd's moving-boundary term 2 w_i ρ₀ (c_i·u_w)/c_s², lattice units.
-    pub moving_term: f64,
+    pub dir: u8,
+}
+
+/// Rigid motion of an obstacle, lattice units: its centre (node (x, y) at (x, y)), the
+/// velocity of the centre and the angular velocity. The torques of the momentum exchange
+/// are taken about the centre.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RigidMotion {
+    pub center: [f64; 2],
+    pub velocity: [f64; 2],
+    pub omega: f64,
+}
+
+impl RigidMotion {
+    /// At rest, centred at `center`.
+    pub fn at_rest(center: [f64; 2]) -> Self {
+        RigidMotion {
+            center,
+            ..Default::default()
+        }
+    }
+
+    /// Velocity of the body at point `p`: V + ω × (p − c).
+    #[inline]
+    pub fn velocity_at(&self, p: [f64; 2]) -> [f64; 2] {
+        let (c, v, w) = (self.center, self.velocity, self.omega);
+        [v[0] - w * (p[1] - c[1]), v[1] + w * (p[0] - c[0])]
+    }
 }
 
 /// A periodic link: incoming direction `dir` at `cell` is the outgoing population of the

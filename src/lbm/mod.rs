@@ -9,7 +9,7 @@ pub mod macroscopic;
 pub mod real;
 pub mod solver;
 
-pub use boundary::{Side, SideCondition, Sides};
+pub use boundary::{RigidMotion, Side, SideCondition, Sides};
 pub use collide::Collision;
 pub use real::Real;
 pub use solver::{Kernel, Solver, SolverConfig, SolverError, DENSE_SPAN_GAP_MAX, FLUID};

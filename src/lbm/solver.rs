@@ -16,7 +16,8 @@
 use rayon::prelude::*;
 
 use super::boundary::{
-    zou_he, BounceLink, OpenTarget, PeriodicLink, Side, SideCondition, Sides, ZouHeNode,
+    zou_he, BounceLink, OpenTarget, PeriodicLink, RigidMotion, Side, SideCondition, Sides,
+    ZouHeNode,
 };
 use super::collide::{collide, equilibrium_shifted, Collision, Model, Variant};
 use super::grid::Grid;
@@ -124,7 +125,7 @@ pub enum SolverError {
 /// Classification of a node as seen from a fluid neighbour.
 enum Source {
     Fluid,
-    Solid { owner: u32, velocity: [f64; 2] },
+    Solid(u32),
     Periodic(usize),
     Open,
 }
@@ -145,11 +146,10 @@ pub struct SolverState {
     pub steps: u64,
     pub solid: Vec<u32>,
     pub n_obstacles: usize,
-    pub centers: Vec<[f64; 2]>,
+    /// The obstacles' rigid motion (their surface velocities on the links).
+    pub motion: Vec<RigidMotion>,
     pub refill_debt: f64,
     pub link_damping: Vec<[f64; 4]>,
-    /// Ladd's moving term of every bounce-back link, in link order.
-    pub moving_terms: Vec<f64>,
     pub ramp: OpenRamp,
 }
 
@@ -168,7 +168,8 @@ pub struct Solver<T: Real> {
     sides: Sides,
     solid: Vec<u32>,
     n_obstacles: usize,
-    bounce: Vec<BounceLink>,
+    /// Bounce-back links of each interior row, in node order.
+    bounce: Vec<Vec<BounceLink>>,
     periodic: Vec<PeriodicLink>,
     open: Vec<ZouHeNode>,
     /// Runs of nodes the kernel updates: (flat index of the first node, length), row by
@@ -185,10 +186,13 @@ pub struct Solver<T: Real> {
     /// Excess mass Σ(ρ − 1) (lattice units) taken out of the fluid by covered nodes and not
     /// yet given back by refilled ones (see `update_obstacle_nodes`).
     refill_debt: f64,
-    /// Self-damping per obstacle from the last obstacle update.
+    /// Self-damping per obstacle, summed over its links in the last step.
     link_damping: Vec<[f64; 4]>,
-    /// Centres of the obstacles (lattice coordinates), for the torques.
-    centers: Vec<[f64; 2]>,
+    /// Rigid motion of each obstacle (empty: all at rest, no torques), for Ladd's moving
+    /// term on its links and the lever arms of the torques.
+    motion: Vec<RigidMotion>,
+    /// Velocity of each side's wall (zero for other sides), for the moving term.
+    wall_velocity: [[f64; 2]; 4],
     /// Ramp of the open-boundary targets.
     ramp: OpenRamp,
     steps: u64,
@@ -196,8 +200,9 @@ pub struct Solver<T: Real> {
     times: SolverTimes,
 }
 
-/// Wall time a solver spent in its single steps, s: the stream-and-collide kernel and the
-/// boundary passes (fused double steps interleave the two and count as kernel time).
+/// Wall time a solver spent in its steps, s: the stream-and-collide kernel with the
+/// bounce-back links (fused row by row; fused double steps count whole), then the rest of
+/// the boundary passes (force sums, periodic and open sides).
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct SolverTimes {
     pub stream_collide_s: f64,
@@ -229,6 +234,10 @@ impl<T: Real> Solver<T> {
             .map(|&o| o as usize + 1)
             .max()
             .unwrap_or(0);
+        let wall_velocity = std::array::from_fn(|k| match &sides.0[k] {
+            SideCondition::Wall { velocity } => *velocity,
+            _ => [0.0; 2],
+        });
         let mut s = Solver {
             grid,
             f: vec![T::default(); 9 * grid.len],
@@ -260,7 +269,8 @@ impl<T: Real> Solver<T> {
             torques: vec![0.0; n_obstacles],
             refill_debt: 0.0,
             link_damping: Vec::new(),
-            centers: Vec::new(),
+            motion: Vec::new(),
+            wall_velocity,
             ramp: OpenRamp::FULL,
             steps: 0,
             times: SolverTimes::default(),
@@ -306,8 +316,8 @@ impl<T: Real> Solver<T> {
         self.solid[y * self.grid.nx + x] == FLUID
     }
     /// The bounce-back links (obstacles and walls), row by row.
-    pub fn bounce_links(&self) -> &[BounceLink] {
-        &self.bounce
+    pub fn bounce_links(&self) -> impl Iterator<Item = &BounceLink> {
+        self.bounce.iter().flatten()
     }
     /// The open-boundary nodes.
     pub fn open_nodes(&self) -> &[ZouHeNode] {
@@ -344,7 +354,7 @@ impl<T: Real> Solver<T> {
     pub fn memory_bytes(&self) -> usize {
         (self.f.len() + self.f_next.len()) * std::mem::size_of::<T>()
             + self.solid.len() * 4
-            + self.bounce.len() * std::mem::size_of::<BounceLink>()
+            + self.bounce.iter().map(Vec::len).sum::<usize>() * std::mem::size_of::<BounceLink>()
             + self.periodic.len() * std::mem::size_of::<PeriodicLink>()
     }
 
@@ -354,15 +364,14 @@ impl<T: Real> Solver<T> {
         self.forces[id]
     }
     /// Torque (lattice units) of the last step on obstacle `id` about the centre given by
-    /// [`Self::set_obstacle_centers`] (0 when no centres are set).
+    /// [`RigidMotion`] of the last obstacle update (0 when none was given).
     pub fn obstacle_torque(&self, id: usize) -> f64 {
         self.torques.get(id).copied().unwrap_or(0.0)
     }
 
-    /// Centres (lattice coordinates: node (x, y) is at (x, y)) of the obstacles, used for the
-    /// torques of the momentum exchange.
-    pub fn set_obstacle_centers(&mut self, centers: Vec<[f64; 2]>) {
-        self.centers = centers;
+    /// The obstacles' rigid motion, as set by the last obstacle update.
+    pub fn obstacle_motion(&self) -> &[RigidMotion] {
+        &self.motion
     }
 
     /// Scales the pressure/velocity targets of the open sides (a ramp from a reference
@@ -376,8 +385,8 @@ impl<T: Real> Solver<T> {
     /// and ∂T/∂ω = −β_r = −Σ 6 w_i (a × c_i)², a the lever arm from the centre to the
     /// link's midpoint (lattice units, ρ = 1).
     ///
-    /// Computed by [`Self::update_obstacles`] / [`Self::update_obstacle_nodes`] (with the
-    /// centres set by [`Self::set_obstacle_centers`] before the call); empty before.
+    /// Summed over the links in each step with the momentum exchange (empty before the
+    /// first).
     pub fn obstacle_link_damping(&self) -> &[[f64; 4]] {
         &self.link_damping
     }
@@ -394,10 +403,7 @@ impl<T: Real> Solver<T> {
             return if o == FLUID {
                 Source::Fluid
             } else {
-                Source::Solid {
-                    owner: o,
-                    velocity: [0.0; 2],
-                }
+                Source::Solid(o)
             };
         }
         let out_x = if x < 0 {
@@ -417,11 +423,8 @@ impl<T: Real> Solver<T> {
         // Precedence at corners: wall, then open, then periodic.
         let conds: Vec<Side> = [out_x, out_y].into_iter().flatten().collect();
         for &s in &conds {
-            if let SideCondition::Wall { velocity } = self.sides.get(s) {
-                return Source::Solid {
-                    owner: (self.n_obstacles + s.index()) as u32,
-                    velocity: *velocity,
-                };
+            if let SideCondition::Wall { .. } = self.sides.get(s) {
+                return Source::Solid((self.n_obstacles + s.index()) as u32);
             }
         }
         if conds.iter().any(|&s| self.sides.get(s).is_open()) {
@@ -436,27 +439,21 @@ impl<T: Real> Solver<T> {
         }
     }
 
-    /// Rebuilds links, open nodes and fluid spans from the solid map and the sides.
-    /// Spans and links of interior row `y`, appended to the given lists.
-    fn build_row(
-        &self,
-        y: usize,
-        spans: &mut Vec<(u32, u32)>,
-        bounce: &mut Vec<BounceLink>,
-        periodic: &mut Vec<PeriodicLink>,
-    ) {
+    /// The spans, bounce-back links and periodic links of interior row `y`.
+    fn build_row(&self, y: usize) -> RowLists {
         let g = self.grid;
+        let nx = g.nx as isize;
         let y = y as isize;
-        let first_span = spans.len();
+        let mut row = RowLists::default();
         let mut run_start: Option<isize> = None;
-        for x in 0..=g.nx as isize {
-            let fluid = x < g.nx as isize && self.solid[y as usize * g.nx + x as usize] == FLUID;
+        for x in 0..=nx {
+            let fluid = x < nx && self.solid[y as usize * g.nx + x as usize] == FLUID;
             match (fluid, run_start) {
                 (true, None) => run_start = Some(x),
                 (false, Some(x0)) => {
                     push_span(
-                        spans,
-                        first_span,
+                        &mut row.spans,
+                        0,
                         g.idx(x0, y) as u32,
                         (x - x0) as u32,
                         self.span_gap_max,
@@ -468,78 +465,87 @@ impl<T: Real> Solver<T> {
             if !fluid {
                 continue;
             }
-            let cell = g.idx(x, y);
+            let cell = g.idx(x, y) as u32;
             for i in 1..9 {
                 let (sx, sy) = (x - C[i][0] as isize, y - C[i][1] as isize);
-                match self.classify(sx, sy) {
-                    Source::Fluid | Source::Open => {}
-                    Source::Solid { owner, velocity } => {
-                        let cu = C[i][0] as f64 * velocity[0] + C[i][1] as f64 * velocity[1];
-                        bounce.push(BounceLink {
-                            cell: cell as u32,
-                            dir: i as u8,
-                            owner,
-                            moving_term: 6.0 * W[i] * cu,
-                        });
+                // Interior neighbours straight from the map; the sides' rules otherwise.
+                let source = if g.is_interior(sx, sy) {
+                    match self.solid[sy as usize * g.nx + sx as usize] {
+                        FLUID => Source::Fluid,
+                        o => Source::Solid(o),
                     }
-                    Source::Periodic(src) => periodic.push(PeriodicLink {
-                        cell: cell as u32,
+                } else {
+                    self.classify(sx, sy)
+                };
+                match source {
+                    Source::Fluid | Source::Open => {}
+                    Source::Solid(owner) => row.bounce.push(BounceLink {
+                        cell,
+                        owner,
+                        dir: i as u8,
+                    }),
+                    Source::Periodic(src) => row.periodic.push(PeriodicLink {
+                        cell,
                         dir: i as u8,
                         source: src as u32,
                     }),
                 }
             }
         }
+        row
     }
 
-    /// Rebuilds the spans and links of the rows marked in `affected`, copying the others
-    /// (the lists are ordered by row), and the row index.
+    /// Rebuilds the spans and links of the rows marked in `affected` (in parallel), keeping
+    /// the others, and the row index.
     fn rebuild_rows(&mut self, affected: &[bool]) {
         let ny = self.grid.ny;
-        let (mut spans, mut bounce, mut periodic) = (
-            Vec::with_capacity(self.spans.len()),
-            Vec::with_capacity(self.bounce.len()),
-            Vec::with_capacity(self.periodic.len()),
-        );
-        let (mut rs, mut rb, mut rp) = (vec![0u32; ny + 1], vec![0u32; ny + 1], vec![0u32; ny + 1]);
+        let built: Vec<(usize, RowLists)> = (0..ny)
+            .into_par_iter()
+            .filter(|&y| affected[y])
+            .map(|y| (y, self.build_row(y)))
+            .collect();
+        let mut spans = Vec::with_capacity(self.spans.len() + 64);
+        let mut periodic = Vec::with_capacity(self.periodic.len());
+        let (mut rs, mut rp) = (vec![0u32; ny + 1], vec![0u32; ny + 1]);
+        let mut next = built.into_iter().peekable();
         for y in 0..ny {
             rs[y] = spans.len() as u32;
-            rb[y] = bounce.len() as u32;
             rp[y] = periodic.len() as u32;
-            if affected[y] {
-                self.build_row(y, &mut spans, &mut bounce, &mut periodic);
+            if next.peek().is_some_and(|(yb, _)| *yb == y) {
+                let (_, row) = next.next().expect("peeked");
+                spans.extend_from_slice(&row.spans);
+                periodic.extend_from_slice(&row.periodic);
+                self.bounce[y] = row.bounce;
             } else {
                 let r = &self.rows;
                 spans.extend_from_slice(&self.spans[r.spans[y] as usize..r.spans[y + 1] as usize]);
-                bounce.extend_from_slice(
-                    &self.bounce[r.bounce[y] as usize..r.bounce[y + 1] as usize],
-                );
                 periodic.extend_from_slice(
                     &self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize],
                 );
             }
         }
         rs[ny] = spans.len() as u32;
-        rb[ny] = bounce.len() as u32;
         rp[ny] = periodic.len() as u32;
         self.spans = spans;
-        self.bounce = bounce;
         self.periodic = periodic;
         self.rows.spans = rs;
-        self.rows.bounce = rb;
         self.rows.periodic = rp;
     }
 
+    /// Rebuilds links, open nodes and fluid spans from the solid map and the sides.
     fn build_links(&mut self) -> Result<(), SolverError> {
         let g = self.grid;
         self.open.clear();
-        let (mut spans, mut bounce, mut periodic) = (Vec::new(), Vec::new(), Vec::new());
-        for y in 0..g.ny {
-            self.build_row(y, &mut spans, &mut bounce, &mut periodic);
-        }
-        self.spans = spans;
-        self.bounce = bounce;
-        self.periodic = periodic;
+        let rows: Vec<RowLists> = (0..g.ny)
+            .into_par_iter()
+            .map(|y| self.build_row(y))
+            .collect();
+        self.spans = rows.iter().flat_map(|r| r.spans.iter().copied()).collect();
+        self.periodic = rows
+            .iter()
+            .flat_map(|r| r.periodic.iter().copied())
+            .collect();
+        self.bounce = rows.into_iter().map(|r| r.bounce).collect();
         for side in Side::ALL {
             let cond = self.sides.get(side).clone();
             if !cond.is_open() {
@@ -586,26 +592,25 @@ impl<T: Real> Solver<T> {
         };
         self.rows = RowIndex {
             spans: index(self.spans.iter().map(|s| s.0).collect()),
-            bounce: index(self.bounce.iter().map(|l| l.cell).collect()),
             periodic: index(self.periodic.iter().map(|l| l.cell).collect()),
             open: index(self.open.iter().map(|n| n.cell).collect()),
         };
         Ok(())
     }
 
-    /// Moves the obstacles: `solid` is the new interior solid map (owners 0..`n_owners`),
-    /// `velocity(owner, position)` the velocity of an obstacle's surface at a point (lattice
-    /// units, node (x, y) at (x, y)). Nodes the obstacles cover leave the fluid and the
-    /// momentum they carried goes to their new owner; nodes they uncover are refilled with
-    /// the equilibrium at the owner's surface velocity and the mean density of the fluid
-    /// neighbours, that momentum being taken from the old owner. The bounce-back links carry
-    /// the surface velocity at their midpoint (Ladd 1994). Returns the momentum (lattice
-    /// units) each owner gained from covering and refilling, to be added to its force.
+    /// Moves the obstacles: `solid` is the new interior solid map (owners
+    /// 0..`motion.len()`), `motion` the rigid motion of each obstacle (lattice units, node
+    /// (x, y) at (x, y)). Nodes the obstacles cover leave the fluid and the momentum they
+    /// carried goes to their new owner; nodes they uncover are refilled with the equilibrium
+    /// at the owner's surface velocity and the mean density of the fluid neighbours, that
+    /// momentum being taken from the old owner. In the steps that follow, the bounce-back
+    /// links carry the surface velocity at their midpoint (Ladd 1994) and the torques are
+    /// taken about the centres. Returns the momentum (lattice units) each owner gained from
+    /// covering and refilling, to be added to its force.
     pub fn update_obstacles(
         &mut self,
         solid: Vec<u32>,
-        n_owners: usize,
-        velocity: impl Fn(u32, [f64; 2]) -> [f64; 2],
+        motion: Vec<RigidMotion>,
     ) -> Result<Vec<[f64; 2]>, SolverError> {
         let g = self.grid;
         if solid.len() != g.interior_len() {
@@ -618,7 +623,7 @@ impl<T: Real> Solver<T> {
             .filter(|(_, (new, old))| new != old)
             .map(|(k, (&new, _))| (k as u32, new))
             .collect();
-        self.update_obstacle_nodes(&changes, n_owners, velocity)
+        self.update_obstacle_nodes(&changes, motion)
     }
 
     /// As [`Self::update_obstacles`], given only the nodes whose owner changes: `changes`
@@ -627,10 +632,10 @@ impl<T: Real> Solver<T> {
     pub fn update_obstacle_nodes(
         &mut self,
         changes: &[(u32, u32)],
-        n_owners: usize,
-        velocity: impl Fn(u32, [f64; 2]) -> [f64; 2],
+        motion: Vec<RigidMotion>,
     ) -> Result<Vec<[f64; 2]>, SolverError> {
         let g = self.grid;
+        let n_owners = motion.len();
         // Checks first, so that an error leaves the solver as it was.
         for &(k, new) in changes {
             let k = k as usize;
@@ -718,7 +723,9 @@ impl<T: Real> Solver<T> {
             }
             let rho = if count > 0 { sum / count as f64 } else { 1.0 } + share;
             self.refill_debt -= rho - 1.0;
-            let u = velocity(was, [x as f64, y as f64]);
+            let u = motion
+                .get(was as usize)
+                .map_or([0.0; 2], |m| m.velocity_at([x as f64, y as f64]));
             let u_raw = [
                 u[0] - 0.5 * self.body_force[0] / rho,
                 u[1] - 0.5 * self.body_force[1] / rho,
@@ -750,30 +757,7 @@ impl<T: Real> Solver<T> {
         } else if !changes.is_empty() {
             self.rebuild_rows(&affected);
         }
-        // Moving terms, and the self-damping of each owner (see `obstacle_link_damping`),
-        // with the centres set before this call.
-        let mut damping = vec![[0.0; 4]; n_owners];
-        for link in self.bounce.iter_mut() {
-            let o = link.owner as usize;
-            if o < n_owners {
-                let i = link.dir as usize;
-                let (x, y) = g.coords(link.cell as usize);
-                let c = [C[i][0] as f64, C[i][1] as f64];
-                let wall = [x as f64 - 0.5 * c[0], y as f64 - 0.5 * c[1]];
-                let uw = velocity(link.owner, wall);
-                link.moving_term = 6.0 * W[i] * (c[0] * uw[0] + c[1] * uw[1]);
-                let d = &mut damping[o];
-                d[0] += 6.0 * W[i] * c[0] * c[0];
-                d[1] += 6.0 * W[i] * c[0] * c[1];
-                d[2] += 6.0 * W[i] * c[1] * c[1];
-                if let Some(center) = self.centers.get(o) {
-                    let a = [wall[0] - center[0], wall[1] - center[1]];
-                    let cross = a[0] * c[1] - a[1] * c[0];
-                    d[3] += 6.0 * W[i] * cross * cross;
-                }
-            }
-        }
-        self.link_damping = damping;
+        self.motion = motion;
         Ok(impulse)
     }
 
@@ -785,10 +769,9 @@ impl<T: Real> Solver<T> {
             steps: self.steps,
             solid: self.solid.clone(),
             n_obstacles: self.n_obstacles,
-            centers: self.centers.clone(),
+            motion: self.motion.clone(),
             refill_debt: self.refill_debt,
             link_damping: self.link_damping.clone(),
-            moving_terms: self.bounce.iter().map(|l| l.moving_term).collect(),
             ramp: self.ramp,
         }
     }
@@ -802,17 +785,14 @@ impl<T: Real> Solver<T> {
         }
         self.solid = st.solid;
         self.n_obstacles = st.n_obstacles;
-        self.centers = st.centers;
-        self.build_links()?;
-        if st.moving_terms.len() != self.bounce.len() {
+        if st.motion.len() > st.n_obstacles {
             return Err(SolverError::OwnerOutOfRange(
-                st.moving_terms.len() as u32,
-                self.bounce.len(),
+                st.motion.len() as u32,
+                st.n_obstacles,
             ));
         }
-        for (l, m) in self.bounce.iter_mut().zip(st.moving_terms) {
-            l.moving_term = m;
-        }
+        self.motion = st.motion;
+        self.build_links()?;
         self.forces = vec![[0.0; 2]; self.n_obstacles + 4];
         self.torques = vec![0.0; self.n_obstacles];
         for (dst, src) in self.f.iter_mut().zip(st.f) {
@@ -850,13 +830,22 @@ impl<T: Real> Solver<T> {
                 *o = mapping[*o as usize];
             }
         }
-        for link in self.bounce.iter_mut() {
+        for link in self.bounce.iter_mut().flatten() {
             let o = link.owner as usize;
             link.owner = if o < old {
                 mapping[o]
             } else {
                 (o - old + n_owners) as u32
             };
+        }
+        let mut motion = vec![RigidMotion::default(); n_owners];
+        for (o, m) in self.motion.iter().enumerate() {
+            if let Some(&new) = mapping.get(o).filter(|&&n| n != FLUID) {
+                motion[new as usize] = *m;
+            }
+        }
+        if !self.motion.is_empty() {
+            self.motion = motion;
         }
         self.n_obstacles = n_owners;
         self.forces = vec![[0.0; 2]; n_owners + 4];
@@ -908,17 +897,31 @@ impl<T: Real> Solver<T> {
     }
 
     /// One lattice time step: stream and collide every fluid node, then the boundary passes
-    /// (bounce-back with momentum exchange, periodic, Zou–He).
+    /// (bounce-back with momentum exchange, periodic, Zou–He). With the AA kernel the
+    /// bounce-back links of each row run right after the kernel of the next row, while the
+    /// populations they read are still in cache (see [`Self::sweep`]).
     pub fn step(&mut self) {
         let t = std::time::Instant::now();
-        match self.kernel {
-            Kernel::AaPattern => self.stream_collide_aa(),
-            Kernel::Reference => self.stream_collide_reference(),
-        }
-        let t_kernel = t.elapsed().as_secs_f64();
-        self.apply_boundaries();
-        self.times.stream_collide_s += t_kernel;
-        self.times.boundaries_s += t.elapsed().as_secs_f64() - t_kernel;
+        let sums = match self.kernel {
+            Kernel::AaPattern => {
+                let even = self.layout == Layout::AaNextEven;
+                self.layout = if even {
+                    Layout::AaNextOdd
+                } else {
+                    Layout::AaNextEven
+                };
+                let kernel = self.aa_kernel();
+                self.sweep(Some((&kernel, even)))
+            }
+            Kernel::Reference => {
+                self.stream_collide_reference();
+                self.sweep(None)
+            }
+        };
+        let t_sweep = t.elapsed().as_secs_f64();
+        self.finish_boundaries(sums);
+        self.times.stream_collide_s += t_sweep;
+        self.times.boundaries_s += t.elapsed().as_secs_f64() - t_sweep;
         self.steps += 1;
     }
 
@@ -956,26 +959,16 @@ impl<T: Real> Solver<T> {
         }
     }
 
-    fn stream_collide_aa(&mut self) {
-        let even = self.layout == Layout::AaNextEven;
-        let kernel = self.aa_kernel();
-        // SAFETY: spans are disjoint node sets (see `AaKernel::spans`).
-        self.spans
-            .par_chunks(16)
-            .for_each(|chunk| unsafe { kernel.spans(chunk, even) });
-        self.layout = if even {
-            Layout::AaNextOdd
-        } else {
-            Layout::AaNextEven
-        };
-    }
-
     fn links(&self) -> BoundaryLinks<'_> {
         BoundaryLinks {
             grid: self.grid,
             bounce: &self.bounce,
             periodic: &self.periodic,
             open: &self.open,
+            rows: &self.rows,
+            motion: &self.motion,
+            wall_velocity: self.wall_velocity,
+            n_obstacles: self.n_obstacles,
             body_force: self.body_force,
             ramp: self.ramp,
         }
@@ -989,6 +982,111 @@ impl<T: Real> Solver<T> {
             model: self.model,
             variant: self.variant,
         }
+    }
+
+    /// Bands of whole link blocks ([`LINK_BLOCK_ROWS`] rows), about four per thread so that
+    /// idle threads can take over: (first row, last row) of each.
+    fn bands(&self) -> Vec<(usize, usize)> {
+        let ny = self.grid.ny;
+        let blocks = ny.div_ceil(LINK_BLOCK_ROWS);
+        let n = (4 * rayon::current_num_threads()).clamp(1, blocks);
+        (0..n)
+            .map(|b| {
+                let (b0, b1) = (b * blocks / n, (b + 1) * blocks / n);
+                (b0 * LINK_BLOCK_ROWS, (b1 * LINK_BLOCK_ROWS).min(ny) - 1)
+            })
+            .collect()
+    }
+
+    /// The kernel (when given: the AA kernel and the parity of the step, with `self.layout`
+    /// already the one after the step) and the bounce-back links with their momentum
+    /// exchange, as a row wavefront over bands of rows in parallel: in each band, the
+    /// links of row y run after the kernels of rows y − 1, y and y + 1. That order is
+    /// needed, not only fast: a link writes a storage cell of its solid node (see
+    /// [`AaKernel::spans`]), which the kernel of that node's row may overwrite when its
+    /// span runs through a solid gap. The first and last rows of every band get their
+    /// kernel first, so no band waits for another. Returns the momentum exchange summed
+    /// per block of rows, in row order (independent of the thread count).
+    fn sweep(&mut self, kernel: Option<(&AaKernel<T>, bool)>) -> Vec<BlockSums> {
+        let bands = self.bands();
+        let f = SharedPtr(self.f.as_mut_ptr());
+        let layout = self.layout;
+        let links = self.links();
+        let (rows, spans) = (&self.rows, &self.spans);
+        let row_spans = |y: usize| &spans[rows.spans[y] as usize..rows.spans[y + 1] as usize];
+        if let Some((k, even)) = kernel {
+            // SAFETY: distinct rows are disjoint spans (see `AaKernel::spans`).
+            bands.par_iter().for_each(|&(first, last)| unsafe {
+                k.spans(row_spans(first), even);
+                if last != first {
+                    k.spans(row_spans(last), even);
+                }
+            });
+        }
+        let n_owners = self.n_obstacles + 4;
+        let per_band: Vec<Vec<BlockSums>> = bands
+            .par_iter()
+            .map_init(
+                || vec![u32::MAX; n_owners],
+                |slots, &(first, last)| {
+                    let mut out = Vec::new();
+                    for y0 in (first..=last).step_by(LINK_BLOCK_ROWS) {
+                        let mut sums = BlockSums::default();
+                        for y in y0..(y0 + LINK_BLOCK_ROWS).min(last + 1) {
+                            // SAFETY: the kernels write their own rows' cells; the links of
+                            // row y write cells of solid or ghost nodes next to row y,
+                            // after the kernels of rows y − 1, y + 1 (phase 1, or earlier
+                            // in this band) and read cells only row y's kernel wrote.
+                            unsafe {
+                                if let Some((k, even)) = kernel {
+                                    if y + 1 < last {
+                                        k.spans(row_spans(y + 1), even);
+                                    }
+                                }
+                                links.bounce_row(f, layout, y, Some((&mut sums, &mut *slots)));
+                            }
+                        }
+                        for &o in &sums.owners {
+                            slots[o as usize] = u32::MAX;
+                        }
+                        out.push(sums);
+                    }
+                    out
+                },
+            )
+            .collect();
+        per_band.into_iter().flatten().collect()
+    }
+
+    /// After [`Self::sweep`]: the momentum exchange summed over the blocks (in row order),
+    /// then the periodic and open sides.
+    fn finish_boundaries(&mut self, sums: Vec<BlockSums>) {
+        let n = self.n_obstacles;
+        let mut forces = vec![[0.0; 2]; n + 4];
+        let mut torques = vec![0.0; n];
+        let mut damping = vec![[0.0; 4]; n];
+        for block in &sums {
+            for (&o, v) in block.owners.iter().zip(&block.sums) {
+                let o = o as usize;
+                forces[o][0] += v[0];
+                forces[o][1] += v[1];
+                if o < n {
+                    torques[o] += v[2];
+                    let d = &mut damping[o];
+                    d[0] += v[3];
+                    d[1] += v[4];
+                    d[2] += v[5];
+                    d[3] += v[6];
+                }
+            }
+        }
+        self.forces = forces;
+        self.torques = torques;
+        self.link_damping = damping;
+        let f = SharedPtr(self.f.as_mut_ptr());
+        let links = self.links();
+        // SAFETY: exclusive access through `&mut self`, after the bounce-back links.
+        unsafe { links.periodic_and_open(f, self.layout, links.periodic, links.open) };
     }
 
     /// Two steps (even then odd) in one sweep over memory ("temporal blocking"): the rows
@@ -1028,13 +1126,14 @@ impl<T: Real> Solver<T> {
                     if y + 1 < last {
                         kernel.spans_prefetching(row_spans(y + 1), stride);
                     }
-                    links.apply_rows(kernel.base, Layout::AaNextOdd, rows, y);
+                    links.apply_rows(kernel.base, Layout::AaNextOdd, y);
                     kernel.spans(row_spans(y), false);
                 }
             }
         });
-        self.layout = Layout::AaNextEven;
-        self.apply_boundaries();
+        // The odd step's boundary passes.
+        let sums = self.sweep(None);
+        self.finish_boundaries(sums);
         self.steps += 2;
     }
 
@@ -1056,67 +1155,6 @@ impl<T: Real> Solver<T> {
             }
         }
         std::mem::swap(&mut self.f, &mut self.f_next);
-    }
-
-    fn apply_boundaries(&mut self) {
-        let (n_forces, n_torques) = (self.forces.len(), self.torques.len());
-        let f = SharedPtr(self.f.as_mut_ptr());
-        let ny = self.grid.ny;
-        // Bounce-back links in blocks of rows, in parallel: links of distinct fluid nodes
-        // write distinct storage cells (see `apply_rows`). Each block sums its momentum
-        // exchange apart and the blocks are added in row order, so the forces do not depend
-        // on the thread count.
-        let links = self.links();
-        let rows = &self.rows;
-        let centers = &self.centers;
-        let layout = self.layout;
-        let blocks: Vec<usize> = (0..ny).step_by(LINK_BLOCK_ROWS).collect();
-        let sums: Vec<(Vec<[f64; 2]>, Vec<f64>)> = blocks
-            .into_par_iter()
-            .map(|y0| {
-                let y1 = (y0 + LINK_BLOCK_ROWS).min(ny);
-                let range = rows.bounce[y0] as usize..rows.bounce[y1] as usize;
-                let mut forces = vec![[0.0; 2]; n_forces];
-                let mut torques = vec![0.0; n_torques];
-                if !range.is_empty() {
-                    let part = BoundaryLinks {
-                        bounce: &links.bounce[range],
-                        periodic: &[],
-                        open: &[],
-                        ..links
-                    };
-                    let exchange = Exchange {
-                        forces: &mut forces,
-                        torques: &mut torques,
-                        centers,
-                    };
-                    // SAFETY: exclusive access through `&mut self`; the blocks' links write
-                    // disjoint cells and read only cells no other link writes.
-                    unsafe { part.apply(f, layout, Some(exchange)) };
-                }
-                (forces, torques)
-            })
-            .collect();
-        let mut forces = vec![[0.0; 2]; n_forces];
-        let mut torques = vec![0.0; n_torques];
-        for (bf, bt) in &sums {
-            for (a, b) in forces.iter_mut().zip(bf) {
-                a[0] += b[0];
-                a[1] += b[1];
-            }
-            for (a, b) in torques.iter_mut().zip(bt) {
-                *a += b;
-            }
-        }
-        // Then the periodic and open sides, as in `BoundaryLinks::apply`.
-        let rest = BoundaryLinks {
-            bounce: &[],
-            ..links
-        };
-        // SAFETY: as above, after the bounce-back links.
-        unsafe { rest.apply(f, layout, None) };
-        self.forces = forces;
-        self.torques = torques;
     }
 }
 
@@ -1223,25 +1261,38 @@ fn prefetch<T>(p: *const T) {
 #[derive(Clone, Debug, Default)]
 struct RowIndex {
     spans: Vec<u32>,
-    bounce: Vec<u32>,
     periodic: Vec<u32>,
     open: Vec<u32>,
 }
 
-/// Where the momentum exchange of the bounce-back links is accumulated: force per owner,
-/// and torque about `centers` for the obstacles that have one.
-struct Exchange<'a> {
-    forces: &'a mut [[f64; 2]],
-    torques: &'a mut [f64],
-    centers: &'a [[f64; 2]],
+/// What [`Solver::build_row`] finds in one row.
+#[derive(Default)]
+struct RowLists {
+    spans: Vec<(u32, u32)>,
+    bounce: Vec<BounceLink>,
+    periodic: Vec<PeriodicLink>,
 }
 
-/// The boundary passes over (part of) the link lists.
+/// The momentum exchange of the bounce-back links of one block of rows, per owner met
+/// (in the order met): force x, y; then, for obstacles, the torque about the centre and
+/// the self-damping [β_xx, β_xy, β_yy, β_r] (see [`Solver::obstacle_link_damping`]).
+#[derive(Default)]
+struct BlockSums {
+    owners: Vec<u32>,
+    sums: Vec<[f64; 7]>,
+}
+
+/// The boundary passes: what they need of the solver.
 struct BoundaryLinks<'a> {
     grid: Grid,
-    bounce: &'a [BounceLink],
+    /// Bounce-back links per row.
+    bounce: &'a [Vec<BounceLink>],
     periodic: &'a [PeriodicLink],
     open: &'a [ZouHeNode],
+    rows: &'a RowIndex,
+    motion: &'a [RigidMotion],
+    wall_velocity: [[f64; 2]; 4],
+    n_obstacles: usize,
     body_force: [f64; 2],
     ramp: OpenRamp,
 }
@@ -1278,74 +1329,112 @@ impl BoundaryLinks<'_> {
     /// The passes for the links of row `y` only, without force accounting.
     ///
     /// # Safety
-    /// As [`Self::apply`]; rows may be processed concurrently (their links write disjoint
-    /// storage cells) once the kernels whose outputs they read are done.
-    unsafe fn apply_rows<T: Real>(
-        &self,
-        f: SharedPtr<T>,
-        layout: Layout,
-        rows: &RowIndex,
-        y: usize,
-    ) {
+    /// As [`Self::bounce_row`]; rows may be processed concurrently (their links write
+    /// disjoint storage cells) once the kernels whose outputs they read are done.
+    unsafe fn apply_rows<T: Real>(&self, f: SharedPtr<T>, layout: Layout, y: usize) {
         let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
-        let part = BoundaryLinks {
-            grid: self.grid,
-            bounce: &self.bounce[r(&rows.bounce)],
-            periodic: &self.periodic[r(&rows.periodic)],
-            open: &self.open[r(&rows.open)],
-            body_force: self.body_force,
-            ramp: self.ramp,
-        };
-        part.apply(f, layout, None);
+        self.bounce_row(f, layout, y, None);
+        self.periodic_and_open(
+            f,
+            layout,
+            &self.periodic[r(&self.rows.periodic)],
+            &self.open[r(&self.rows.open)],
+        );
     }
 
-    /// Bounce-back (with momentum exchange into `forces`, if given), periodic, then Zou–He.
+    /// Halfway bounce-back on the links of row `y` with Ladd's moving term
+    /// 2 w_i ρ₀ (c_i·u_w)/c_s², u_w the wall's velocity at the link's midpoint
+    /// x − c_i/2 (the owner's rigid motion, or its side's wall velocity); with `exchange`
+    /// = (block sums, owner → slot map, all unset), the momentum each link gives its owner
+    /// is added to the block's sums.
     ///
     /// # Safety
     /// `f` must point to the population array of the grid, with no other access to the
     /// storage cells these links read or write while this runs.
-    unsafe fn apply<T: Real>(
+    #[inline]
+    unsafe fn bounce_row<T: Real>(
         &self,
         f: SharedPtr<T>,
         layout: Layout,
-        mut exchange: Option<Exchange<'_>>,
+        y: usize,
+        mut exchange: Option<(&mut BlockSums, &mut [u32])>,
     ) {
         let g = &self.grid;
         let f = f.0;
-        for link in self.bounce {
-            let (cell, i) = (link.cell as usize, link.dir as usize);
+        let row_start = g.idx(0, y as isize);
+        let yf = y as f64;
+        for link in &self.bounce[y] {
+            let (cell, i, o) = (link.cell as usize, link.dir as usize, link.owner as usize);
+            let c = [C[i][0] as f64, C[i][1] as f64];
+            let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
+            let motion = if o < self.n_obstacles {
+                self.motion.get(o)
+            } else {
+                None
+            };
+            let uw = match motion {
+                Some(m) => m.velocity_at(wall),
+                None if o >= self.n_obstacles => self.wall_velocity[o - self.n_obstacles],
+                None => [0.0; 2],
+            };
+            let moving_term = 6.0 * W[i] * (c[0] * uw[0] + c[1] * uw[1]);
             let out = f.add(layout.outgoing(g, cell, OPP[i])).read().to_f64();
-            let incoming = out + link.moving_term;
+            let incoming = out + moving_term;
             f.add(layout.incoming(g, cell, i))
                 .write(T::from_f64(incoming));
-            if let Some(ex) = exchange.as_mut() {
+            if let Some((sums, slots)) = exchange.as_mut() {
                 // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
                 // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
                 // no net force on a closed surface, but would push grains whose surfaces are
                 // partly hidden by neighbours in contact; only the gauge pressure acts.
                 let m = out + incoming;
-                let force = [-m * C[i][0] as f64, -m * C[i][1] as f64];
-                let o = link.owner as usize;
-                let fo = &mut ex.forces[o];
-                fo[0] += force[0];
-                fo[1] += force[1];
-                if let (Some(c), Some(t)) = (ex.centers.get(o), ex.torques.get_mut(o)) {
-                    // Lever arm from the centre to the link's midpoint x − c_i/2.
-                    let (x, y) = g.coords(cell);
-                    let arm = [
-                        x as f64 - 0.5 * C[i][0] as f64 - c[0],
-                        y as f64 - 0.5 * C[i][1] as f64 - c[1],
-                    ];
-                    *t += arm[0] * force[1] - arm[1] * force[0];
+                let force = [-m * c[0], -m * c[1]];
+                let mut slot = slots[o];
+                if slot == u32::MAX {
+                    slot = sums.owners.len() as u32;
+                    slots[o] = slot;
+                    sums.owners.push(o as u32);
+                    sums.sums.push([0.0; 7]);
+                }
+                let v = &mut sums.sums[slot as usize];
+                v[0] += force[0];
+                v[1] += force[1];
+                if o < self.n_obstacles {
+                    let k = 6.0 * W[i];
+                    v[3] += k * c[0] * c[0];
+                    v[4] += k * c[0] * c[1];
+                    v[5] += k * c[1] * c[1];
+                    if let Some(m) = motion {
+                        // Lever arm from the centre to the link's midpoint.
+                        let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
+                        v[2] += arm[0] * force[1] - arm[1] * force[0];
+                        let cross = arm[0] * c[1] - arm[1] * c[0];
+                        v[6] += k * cross * cross;
+                    }
                 }
             }
         }
-        for link in self.periodic {
+    }
+
+    /// The periodic links, then the Zou–He nodes, of the given lists.
+    ///
+    /// # Safety
+    /// As [`Self::bounce_row`], after the bounce-back links.
+    unsafe fn periodic_and_open<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        periodic: &[PeriodicLink],
+        open: &[ZouHeNode],
+    ) {
+        let g = &self.grid;
+        let f = f.0;
+        for link in periodic {
             let (cell, i) = (link.cell as usize, link.dir as usize);
             let v = f.add(layout.outgoing(g, link.source as usize, i)).read();
             f.add(layout.incoming(g, cell, i)).write(v);
         }
-        for node in self.open {
+        for node in open {
             let cell = node.cell as usize;
             let mut pop: [f64; 9] =
                 std::array::from_fn(|i| f.add(layout.incoming(g, cell, i)).read().to_f64() + W[i]);
@@ -1542,30 +1631,25 @@ mod tests {
         s.initialize(|_, _| (1.0, [0.0, 0.0]));
         for k in 0..40 {
             let c = (10.0 + 0.7 * k as f64, 4.0 + 0.1 * k as f64);
-            s.update_obstacles(disk(c.0, c.1), 1, |_, _| [0.7, 0.1])
-                .unwrap();
+            let motion = RigidMotion {
+                center: [c.0, c.1],
+                velocity: [0.7, 0.1],
+                omega: 0.0,
+            };
+            s.update_obstacles(disk(c.0, c.1), vec![motion]).unwrap();
             s.step();
-            let key = |l: &BounceLink| (l.cell, l.dir, l.owner);
             let (spans, bounce, periodic) = (
                 s.spans.clone(),
-                s.bounce.iter().map(key).collect::<Vec<_>>(),
+                s.bounce.clone(),
                 s.periodic
                     .iter()
                     .map(|l| (l.cell, l.dir, l.source))
                     .collect::<Vec<_>>(),
             );
-            let rows = (
-                s.rows.spans.clone(),
-                s.rows.bounce.clone(),
-                s.rows.periodic.clone(),
-            );
+            let rows = (s.rows.spans.clone(), s.rows.periodic.clone());
             s.build_links().unwrap();
             assert_eq!(spans, s.spans, "spans at move {k}");
-            assert_eq!(
-                bounce,
-                s.bounce.iter().map(key).collect::<Vec<_>>(),
-                "bounce links at move {k}"
-            );
+            assert_eq!(bounce, s.bounce, "bounce links at move {k}");
             assert_eq!(
                 periodic,
                 s.periodic
@@ -1576,11 +1660,7 @@ mod tests {
             );
             assert_eq!(
                 rows,
-                (
-                    s.rows.spans.clone(),
-                    s.rows.bounce.clone(),
-                    s.rows.periodic.clone()
-                ),
+                (s.rows.spans.clone(), s.rows.periodic.clone()),
                 "row index at move {k}"
             );
         }

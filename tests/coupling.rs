@@ -188,3 +188,69 @@ fn local_remap_equals_whole_rebuild() {
         }
     }
 }
+
+/// The local remap with overlapping hydrodynamic disks (r_h = r, grains bonded in
+/// overlapping clusters, so nodes lie in two disks and bridges join touching grains):
+/// restamping a moved grain then also restamps the neighbours its disk overlaps, and the
+/// map must equal the one a fresh coupling builds from scratch (whole remap), at every one
+/// of 150 remaps with a third of the grains jittering by up to 0.05 h per step and the rest
+/// still.
+#[test]
+fn local_remap_with_overlapping_disks_equals_fresh_remap() {
+    use rand::{Rng, SeedableRng};
+    let (nx, ny) = (80usize, 60usize);
+    let units = Units {
+        h: 1e-4,
+        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
+        rho0: 1000.0,
+    };
+    let h = units.h;
+    let fresh_solver = || {
+        let mut f = Solver::<f64>::new(SolverConfig::periodic(nx, ny, Collision::Bgk { tau: 0.8 }))
+            .unwrap();
+        f.initialize(|_, _| (1.0, [0.0, 0.0]));
+        f
+    };
+    let mut g = Grains::new();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    // Rows of grains 7.4 h apart with radii 3.5–4 h: neighbours overlap by up to 0.6 h.
+    for j in 0..5 {
+        for i in 0..8 {
+            let r = rng.random_range(3.5..4.0) * h;
+            g.push(
+                [(12.0 + 7.4 * i as f64) * h, (12.0 + 9.0 * j as f64) * h],
+                r,
+                2600.0,
+                false,
+            );
+        }
+    }
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
+    dem.bond_all(0.1 * h);
+    let mut fluid = fresh_solver();
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; nx * ny], 0, nx, ny);
+    let mut restamps = 0;
+    for step in 0..150 {
+        coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .unwrap();
+        let mut fresh = fresh_solver();
+        Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; nx * ny], 0, nx, ny)
+            .map_grains(&mut fresh, &dem.grains, dem.pairs())
+            .unwrap();
+        if step > 0 && fluid.solid_map() != fresh.solid_map() {
+            panic!("local and fresh maps differ at remap {step}");
+        }
+        restamps += usize::from(fluid.solid_map() != fresh_solver().solid_map());
+        fluid.step();
+        let pos = &mut dem.grains.pos;
+        for (k, p) in pos.iter_mut().enumerate() {
+            if k % 3 == 0 {
+                let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+                let s = rng.random_range(0.0..0.05) * h;
+                *p = [p[0] + s * a.cos(), p[1] + s * a.sin()];
+            }
+        }
+    }
+    assert_eq!(restamps, 150, "the grains are on the map");
+}

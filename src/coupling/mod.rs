@@ -209,9 +209,12 @@ impl Coupling {
                 }
             })
             .collect();
-        // Nodes a restamped grain frees may lie inside a neighbour's circle (where their
-        // disks overlap): the grains in contact with it (the DEM's pairs) are restamped too,
-        // so the map is the one a whole rebuild gives.
+        // Nodes a restamped grain frees may lie inside a neighbour's circle, and nodes it
+        // now covers may belong to a neighbour of higher rank, where their hydrodynamic
+        // disks overlap (before or after the move): such neighbours (among the DEM's pairs;
+        // disks within r_h ≤ r overlap only in contact) are restamped too, so the map is the
+        // one a whole rebuild gives. With r_h < r the disks of grains in contact do not
+        // overlap and no neighbour is restamped.
         let moved: Vec<usize> = if full || moved.is_empty() {
             moved
         } else {
@@ -219,9 +222,18 @@ impl Coupling {
             let mut own = vec![false; n];
             moved.iter().for_each(|&k| own[k] = true);
             let mut flag = own.clone();
+            let overlap = |a: &Stamp, b: &Stamp| {
+                let d = (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]);
+                d < a.radius + b.radius
+            };
             for p in pairs.iter().filter(|p| !p.wall) {
                 let (a, b) = (p.a as usize, p.b as usize);
-                if a < n && b < n && (own[a] || own[b]) {
+                if a < n
+                    && b < n
+                    && (own[a] || own[b])
+                    && (overlap(&stamps[a], &stamps[b])
+                        || overlap(&self.stamps[a], &self.stamps[b]))
+                {
                     flag[a] = true;
                     flag[b] = true;
                 }

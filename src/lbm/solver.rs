@@ -1363,32 +1363,24 @@ impl BoundaryLinks<'_> {
         let f = f.0;
         let row_start = g.idx(0, y as isize);
         let yf = y as f64;
-        for link in &self.bounce[y] {
-            let (cell, i, o) = (link.cell as usize, link.dir as usize, link.owner as usize);
-            let c = [C[i][0] as f64, C[i][1] as f64];
-            let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
-            let motion = if o < self.n_obstacles {
-                self.motion.get(o)
-            } else {
-                None
-            };
-            let uw = match motion {
-                Some(m) => m.velocity_at(wall),
-                None if o >= self.n_obstacles => self.wall_velocity[o - self.n_obstacles],
-                None => [0.0; 2],
-            };
-            let moving_term = 6.0 * W[i] * (c[0] * uw[0] + c[1] * uw[1]);
-            let out = f.add(layout.outgoing(g, cell, OPP[i])).read().to_f64();
-            let incoming = out + moving_term;
-            f.add(layout.incoming(g, cell, i))
-                .write(T::from_f64(incoming));
-            if let Some((sums, slots)) = exchange.as_mut() {
-                // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
-                // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
-                // no net force on a closed surface, but would push grains whose surfaces are
-                // partly hidden by neighbours in contact; only the gauge pressure acts.
-                let m = out + incoming;
-                let force = [-m * c[0], -m * c[1]];
+        // Per direction i: c_i, 6 w_i, and where f*_ī and the new f_i live relative to the
+        // node's flat index (the layout is fixed for the whole pass).
+        let base = g.idx(0, 0);
+        let at = |k: usize| k as isize - base as isize;
+        let dirs: [([f64; 2], f64, isize, isize); 9] = std::array::from_fn(|i| {
+            (
+                [C[i][0] as f64, C[i][1] as f64],
+                6.0 * W[i],
+                at(layout.outgoing(g, base, OPP[i])),
+                at(layout.incoming(g, base, i)),
+            )
+        });
+        // The momentum exchange of a run of links with the same owner is summed here, then
+        // added to the block's sums when the owner changes.
+        let mut run: (usize, [f64; 7]) = (usize::MAX, [0.0; 7]);
+        let flush = |run: &(usize, [f64; 7]), ex: &mut Option<(&mut BlockSums, &mut [u32])>| {
+            if let (Some((sums, slots)), true) = (ex.as_mut(), run.0 != usize::MAX) {
+                let o = run.0;
                 let mut slot = slots[o];
                 if slot == u32::MAX {
                     slot = sums.owners.len() as u32;
@@ -1397,14 +1389,56 @@ impl BoundaryLinks<'_> {
                     sums.sums.push([0.0; 7]);
                 }
                 let v = &mut sums.sums[slot as usize];
+                for (a, b) in v.iter_mut().zip(&run.1) {
+                    *a += b;
+                }
+            }
+        };
+        let mut owner = (usize::MAX, None::<&RigidMotion>, [0.0; 2]);
+        for link in &self.bounce[y] {
+            let (cell, o) = (link.cell as usize, link.owner as usize);
+            let (c, k, out_at, in_at) = dirs[link.dir as usize];
+            if o != owner.0 {
+                let motion = if o < self.n_obstacles {
+                    self.motion.get(o)
+                } else {
+                    None
+                };
+                let wall_v = if o >= self.n_obstacles {
+                    self.wall_velocity[o - self.n_obstacles]
+                } else {
+                    [0.0; 2]
+                };
+                owner = (o, motion, wall_v);
+            }
+            let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
+            let uw = match owner.1 {
+                Some(m) => m.velocity_at(wall),
+                None => owner.2,
+            };
+            let moving_term = k * (c[0] * uw[0] + c[1] * uw[1]);
+            let out = f.offset(cell as isize + out_at).read().to_f64();
+            let incoming = out + moving_term;
+            f.offset(cell as isize + in_at).write(T::from_f64(incoming));
+            if exchange.is_some() {
+                if o != run.0 {
+                    flush(&run, &mut exchange);
+                    run = (o, [0.0; 7]);
+                }
+                // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
+                // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
+                // no net force on a closed surface, but would push grains whose surfaces are
+                // partly hidden by neighbours in contact; only the gauge pressure acts.
+                let m = out + incoming;
+                let force = [-m * c[0], -m * c[1]];
+                let v = &mut run.1;
                 v[0] += force[0];
                 v[1] += force[1];
                 if o < self.n_obstacles {
-                    let k = 6.0 * W[i];
                     v[3] += k * c[0] * c[0];
                     v[4] += k * c[0] * c[1];
                     v[5] += k * c[1] * c[1];
-                    if let Some(m) = motion {
+                    if let Some(m) = owner.1 {
                         // Lever arm from the centre to the link's midpoint.
                         let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
                         v[2] += arm[0] * force[1] - arm[1] * force[0];
@@ -1414,6 +1448,7 @@ impl BoundaryLinks<'_> {
                 }
             }
         }
+        flush(&run, &mut exchange);
     }
 
     /// The periodic links, then the Zou–He nodes, of the given lists.

@@ -107,6 +107,11 @@ pub struct ContactState {
     /// Elastic rolling moment on b (on a: the opposite), N·m/m.
     #[serde(default)]
     pub moment: f64,
+    /// Dashpot coefficients 2ζ√(m* k_n), 2ζ√(m* k_s) of this contact, N·s/m per metre
+    /// (0 until the first update with dashpots computes them: they are constant while the
+    /// contact lasts).
+    #[serde(default)]
+    pub dashpots: [f64; 2],
     /// Energy dissipated by sliding so far, J/m.
     pub friction_energy: f64,
     /// Energy dissipated by the dashpots so far, J/m.
@@ -225,14 +230,13 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
             return out;
         }
     }
-    let (cn_d, ct_d) = if law.damping_ratio > 0.0 {
-        (
+    if law.damping_ratio > 0.0 && s.dashpots[0] == 0.0 {
+        s.dashpots = [
             2.0 * law.damping_ratio * (m_eff * s.kn).sqrt(),
             2.0 * law.damping_ratio * (m_eff * s.ks).sqrt(),
-        )
-    } else {
-        (0.0, 0.0)
-    };
+        ];
+    }
+    let [cn_d, ct_d] = s.dashpots;
     let fn_tot = fn_el - cn_d * k.vn;
     let mut ft_tot = fs - ct_d * k.vt;
     let mut damping_power = cn_d * k.vn * k.vn;

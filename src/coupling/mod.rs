@@ -204,8 +204,8 @@ impl Coupling {
             .filter(|&k| {
                 full || {
                     let (old, new) = (&self.stamps[k], &stamps[k]);
-                    let d = (new.center[0] - old.center[0]).hypot(new.center[1] - old.center[1]);
-                    old.radius != new.radius || d >= old.margin
+                    let d = [new.center[0] - old.center[0], new.center[1] - old.center[1]];
+                    old.radius != new.radius || d[0] * d[0] + d[1] * d[1] >= old.margin.powi(2)
                 }
             })
             .collect();
@@ -223,8 +223,8 @@ impl Coupling {
             moved.iter().for_each(|&k| own[k] = true);
             let mut flag = own.clone();
             let overlap = |a: &Stamp, b: &Stamp| {
-                let d = (a.center[0] - b.center[0]).hypot(a.center[1] - b.center[1]);
-                d < a.radius + b.radius
+                let d = [a.center[0] - b.center[0], a.center[1] - b.center[1]];
+                d[0] * d[0] + d[1] * d[1] < (a.radius + b.radius).powi(2)
             };
             for p in pairs.iter().filter(|p| !p.wall) {
                 let (a, b) = (p.a as usize, p.b as usize);
@@ -294,8 +294,8 @@ impl Coupling {
         {
             let (a, b) = (stamps[p.a as usize], stamps[p.b as usize]);
             let d = [b.center[0] - a.center[0], b.center[1] - a.center[1]];
-            let dist = d[0].hypot(d[1]);
-            if dist > a.radius + b.radius || dist == 0.0 {
+            let dist2 = d[0] * d[0] + d[1] * d[1];
+            if dist2 > (a.radius + b.radius).powi(2) || dist2 == 0.0 {
                 continue;
             }
             let t = a.radius / (a.radius + b.radius);

@@ -441,20 +441,29 @@ impl<T: Real> Solver<T> {
 
     /// The spans, bounce-back links and periodic links of interior row `y`.
     fn build_row(&self, y: usize) -> RowLists {
+        let (bounce, periodic) = self.row_links(y, 0, self.grid.nx - 1);
+        RowLists {
+            spans: self.row_spans(y),
+            bounce,
+            periodic,
+        }
+    }
+
+    /// The kernel's spans of interior row `y`.
+    fn row_spans(&self, y: usize) -> Vec<(u32, u32)> {
         let g = self.grid;
-        let nx = g.nx as isize;
-        let y = y as isize;
-        let mut row = RowLists::default();
-        let mut run_start: Option<isize> = None;
-        for x in 0..=nx {
-            let fluid = x < nx && self.solid[y as usize * g.nx + x as usize] == FLUID;
+        let row = &self.solid[y * g.nx..(y + 1) * g.nx];
+        let mut spans = Vec::new();
+        let mut run_start: Option<usize> = None;
+        for x in 0..=g.nx {
+            let fluid = x < g.nx && row[x] == FLUID;
             match (fluid, run_start) {
                 (true, None) => run_start = Some(x),
                 (false, Some(x0)) => {
                     push_span(
-                        &mut row.spans,
+                        &mut spans,
                         0,
-                        g.idx(x0, y) as u32,
+                        g.idx(x0 as isize, y as isize) as u32,
                         (x - x0) as u32,
                         self.span_gap_max,
                     );
@@ -462,7 +471,17 @@ impl<T: Real> Solver<T> {
                 }
                 _ => {}
             }
-            if !fluid {
+        }
+        spans
+    }
+
+    /// The bounce-back and periodic links of the fluid nodes x0..=x1 of interior row `y`.
+    fn row_links(&self, y: usize, x0: usize, x1: usize) -> (Vec<BounceLink>, Vec<PeriodicLink>) {
+        let g = self.grid;
+        let y = y as isize;
+        let (mut bounce, mut periodic) = (Vec::new(), Vec::new());
+        for x in x0 as isize..=x1 as isize {
+            if self.solid[y as usize * g.nx + x as usize] != FLUID {
                 continue;
             }
             let cell = g.idx(x, y) as u32;
@@ -479,12 +498,12 @@ impl<T: Real> Solver<T> {
                 };
                 match source {
                     Source::Fluid | Source::Open => {}
-                    Source::Solid(owner) => row.bounce.push(BounceLink {
+                    Source::Solid(owner) => bounce.push(BounceLink {
                         cell,
                         owner,
                         dir: i as u8,
                     }),
-                    Source::Periodic(src) => row.periodic.push(PeriodicLink {
+                    Source::Periodic(src) => periodic.push(PeriodicLink {
                         cell,
                         dir: i as u8,
                         source: src as u32,
@@ -492,18 +511,50 @@ impl<T: Real> Solver<T> {
                 }
             }
         }
-        row
+        (bounce, periodic)
     }
 
-    /// Rebuilds the spans and links of the rows marked in `affected` (in parallel), keeping
-    /// the others, and the row index.
-    fn rebuild_rows(&mut self, affected: &[bool]) {
-        let ny = self.grid.ny;
-        let built: Vec<(usize, RowLists)> = (0..ny)
-            .into_par_iter()
-            .filter(|&y| affected[y])
-            .map(|y| (y, self.build_row(y)))
+    /// Rebuilds the spans of the rows marked in `affected` and their links over the marked
+    /// span of x (whole rows at the lattice's edges, where periodic and wall links live),
+    /// keeping the other rows, and the row index. Many rows are rebuilt in parallel.
+    fn rebuild_rows(&mut self, affected: &[Option<(usize, usize)>]) {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let rebuild = |y: usize, (x0, x1): (usize, usize)| -> RowLists {
+            if y == 0 || y + 1 == ny || x0 == 0 || x1 + 1 >= nx {
+                return self.build_row(y);
+            }
+            // Links are in x order: splice the rebuilt stretch into the old row.
+            let old = &self.bounce[y];
+            let x_of = |l: &BounceLink| self.grid.coords(l.cell as usize).0 as usize;
+            let lo = old.partition_point(|l| x_of(l) < x0);
+            let hi = old.partition_point(|l| x_of(l) <= x1);
+            let (mid, periodic) = self.row_links(y, x0, x1);
+            debug_assert!(periodic.is_empty(), "no periodic links inside the lattice");
+            let mut bounce = Vec::with_capacity(old.len() - (hi - lo) + mid.len());
+            bounce.extend_from_slice(&old[..lo]);
+            bounce.extend_from_slice(&mid);
+            bounce.extend_from_slice(&old[hi..]);
+            let r = &self.rows;
+            RowLists {
+                spans: self.row_spans(y),
+                bounce,
+                periodic: self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize]
+                    .to_vec(),
+            }
+        };
+        let marked: Vec<(usize, (usize, usize))> = affected
+            .iter()
+            .enumerate()
+            .filter_map(|(y, a)| a.map(|a| (y, a)))
             .collect();
+        let built: Vec<(usize, RowLists)> = if marked.len() >= 16 {
+            marked
+                .par_iter()
+                .map(|&(y, a)| (y, rebuild(y, a)))
+                .collect()
+        } else {
+            marked.iter().map(|&(y, a)| (y, rebuild(y, a))).collect()
+        };
         let mut spans = Vec::with_capacity(self.spans.len() + 64);
         let mut periodic = Vec::with_capacity(self.periodic.len());
         let (mut rs, mut rp) = (vec![0u32; ny + 1], vec![0u32; ny + 1]);
@@ -739,11 +790,19 @@ impl<T: Real> Solver<T> {
         }
         // Rows whose spans or links can change: those of changed nodes and their neighbours
         // (wrapped, for periodic images).
-        let mut affected = vec![false; g.ny];
+        // Per row, the span of x whose links can change (a changed node's 3×3
+        // neighbourhood; the whole row where it wraps around a periodic edge).
+        let mut affected: Vec<Option<(usize, usize)>> = vec![None; g.ny];
         for &(k, _) in changes {
-            let y = k as usize / g.nx;
+            let (x, y) = (k as usize % g.nx, k as usize / g.nx);
+            let (x0, x1) = if x == 0 || x + 1 == g.nx {
+                (0, g.nx - 1)
+            } else {
+                (x - 1, x + 1)
+            };
             for dy in [-1isize, 0, 1] {
-                affected[(y as isize + dy).rem_euclid(g.ny as isize) as usize] = true;
+                let r = &mut affected[(y as isize + dy).rem_euclid(g.ny as isize) as usize];
+                *r = Some(r.map_or((x0, x1), |(a, b)| (a.min(x0), b.max(x1))));
             }
         }
         // Wall links are numbered after the obstacles: a new obstacle count renumbers them

@@ -1341,6 +1341,36 @@ struct BlockSums {
     sums: Vec<[f64; 7]>,
 }
 
+/// Constants of one lattice direction for the bounce-back pass.
+struct Dir {
+    c: [f64; 2],
+    /// 6 w_i.
+    k: f64,
+    /// 6 w_i c_i c_iᵀ: xx, xy, yy.
+    kcc: [f64; 3],
+    /// Storage of f*_ī and of the new f_i relative to the node's flat index.
+    out_at: isize,
+    in_at: isize,
+}
+
+/// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's.
+#[inline(never)]
+fn add_run(sums: &mut BlockSums, slots: &mut [u32], owner: usize, run: &[f64; 7]) {
+    if owner == usize::MAX {
+        return;
+    }
+    let mut slot = slots[owner];
+    if slot == u32::MAX {
+        slot = sums.owners.len() as u32;
+        slots[owner] = slot;
+        sums.owners.push(owner as u32);
+        sums.sums.push([0.0; 7]);
+    }
+    for (a, b) in sums.sums[slot as usize].iter_mut().zip(run) {
+        *a += b;
+    }
+}
+
 /// The boundary passes: what they need of the solver.
 struct BoundaryLinks<'a> {
     grid: Grid,
@@ -1422,41 +1452,31 @@ impl BoundaryLinks<'_> {
         let f = f.0;
         let row_start = g.idx(0, y as isize);
         let yf = y as f64;
-        // Per direction i: c_i, 6 w_i, and where f*_ī and the new f_i live relative to the
-        // node's flat index (the layout is fixed for the whole pass).
+        // Per direction i: c_i, 6 w_i, 6 w_i c_i c_iᵀ (xx, xy, yy), and where f*_ī and the
+        // new f_i live relative to the node's flat index (the layout is fixed for the pass).
         let base = g.idx(0, 0);
         let at = |k: usize| k as isize - base as isize;
-        let dirs: [([f64; 2], f64, isize, isize); 9] = std::array::from_fn(|i| {
-            (
-                [C[i][0] as f64, C[i][1] as f64],
-                6.0 * W[i],
-                at(layout.outgoing(g, base, OPP[i])),
-                at(layout.incoming(g, base, i)),
-            )
-        });
-        // The momentum exchange of a run of links with the same owner is summed here, then
-        // added to the block's sums when the owner changes.
-        let mut run: (usize, [f64; 7]) = (usize::MAX, [0.0; 7]);
-        let flush = |run: &(usize, [f64; 7]), ex: &mut Option<(&mut BlockSums, &mut [u32])>| {
-            if let (Some((sums, slots)), true) = (ex.as_mut(), run.0 != usize::MAX) {
-                let o = run.0;
-                let mut slot = slots[o];
-                if slot == u32::MAX {
-                    slot = sums.owners.len() as u32;
-                    slots[o] = slot;
-                    sums.owners.push(o as u32);
-                    sums.sums.push([0.0; 7]);
-                }
-                let v = &mut sums.sums[slot as usize];
-                for (a, b) in v.iter_mut().zip(&run.1) {
-                    *a += b;
-                }
+        let dirs: [Dir; 9] = std::array::from_fn(|i| {
+            let c = [C[i][0] as f64, C[i][1] as f64];
+            let k = 6.0 * W[i];
+            Dir {
+                c,
+                k,
+                kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
+                out_at: at(layout.outgoing(g, base, OPP[i])),
+                in_at: at(layout.incoming(g, base, i)),
             }
-        };
+        });
+        let with_exchange = exchange.is_some();
+        // The momentum exchange of a run of links with the same owner is summed in these
+        // locals, then added to the block's sums when the owner changes.
+        let mut run_owner = usize::MAX;
+        let mut run = [0.0f64; 7];
         let mut owner = (usize::MAX, None::<&RigidMotion>, [0.0; 2]);
         for link in &self.bounce[y] {
             let (cell, o) = (link.cell as usize, link.owner as usize);
-            let (c, k, out_at, in_at) = dirs[link.dir as usize];
+            let d = &dirs[link.dir as usize];
+            let c = d.c;
             if o != owner.0 {
                 let motion = if o < self.n_obstacles {
                     self.motion.get(o)
@@ -1475,14 +1495,18 @@ impl BoundaryLinks<'_> {
                 Some(m) => m.velocity_at(wall),
                 None => owner.2,
             };
-            let moving_term = k * (c[0] * uw[0] + c[1] * uw[1]);
-            let out = f.offset(cell as isize + out_at).read().to_f64();
+            let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
+            let out = f.offset(cell as isize + d.out_at).read().to_f64();
             let incoming = out + moving_term;
-            f.offset(cell as isize + in_at).write(T::from_f64(incoming));
-            if exchange.is_some() {
-                if o != run.0 {
-                    flush(&run, &mut exchange);
-                    run = (o, [0.0; 7]);
+            f.offset(cell as isize + d.in_at)
+                .write(T::from_f64(incoming));
+            if with_exchange {
+                if o != run_owner {
+                    if let Some((sums, slots)) = exchange.as_mut() {
+                        add_run(sums, slots, run_owner, &run);
+                    }
+                    run_owner = o;
+                    run = [0.0; 7];
                 }
                 // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
                 // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
@@ -1490,24 +1514,25 @@ impl BoundaryLinks<'_> {
                 // partly hidden by neighbours in contact; only the gauge pressure acts.
                 let m = out + incoming;
                 let force = [-m * c[0], -m * c[1]];
-                let v = &mut run.1;
-                v[0] += force[0];
-                v[1] += force[1];
+                run[0] += force[0];
+                run[1] += force[1];
                 if o < self.n_obstacles {
-                    v[3] += k * c[0] * c[0];
-                    v[4] += k * c[0] * c[1];
-                    v[5] += k * c[1] * c[1];
+                    run[3] += d.kcc[0];
+                    run[4] += d.kcc[1];
+                    run[5] += d.kcc[2];
                     if let Some(m) = owner.1 {
                         // Lever arm from the centre to the link's midpoint.
                         let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
-                        v[2] += arm[0] * force[1] - arm[1] * force[0];
+                        run[2] += arm[0] * force[1] - arm[1] * force[0];
                         let cross = arm[0] * c[1] - arm[1] * c[0];
-                        v[6] += k * cross * cross;
+                        run[6] += d.k * cross * cross;
                     }
                 }
             }
         }
-        flush(&run, &mut exchange);
+        if let Some((sums, slots)) = exchange.as_mut() {
+            add_run(sums, slots, run_owner, &run);
+        }
     }
 
     /// The periodic links, then the Zou–He nodes, of the given lists.

@@ -215,6 +215,9 @@ impl Coupling {
         // disks within r_h ≤ r overlap only in contact) are restamped too, so the map is the
         // one a whole rebuild gives. With r_h < r the disks of grains in contact do not
         // overlap and no neighbour is restamped.
+        // `entangled`: restamped grains whose disk overlaps a neighbour's; the others own
+        // every node of their disks alone and are restamped in one pass (below).
+        let mut entangled = vec![false; grains.len()];
         let moved: Vec<usize> = if full || moved.is_empty() {
             moved
         } else {
@@ -236,6 +239,8 @@ impl Coupling {
                 {
                     flag[a] = true;
                     flag[b] = true;
+                    entangled[a] = true;
+                    entangled[b] = true;
                 }
             }
             (0..n).filter(|&k| flag[k]).collect()
@@ -247,7 +252,7 @@ impl Coupling {
                     map[j] = self.fixed_solid[j];
                 }
             }
-            for &k in &moved {
+            for &k in moved.iter().filter(|&&k| entangled[k]) {
                 let s = self.stamps[k];
                 for y in s.y.0..=s.y.1 {
                     for x in s.x.0..=s.x.1 {
@@ -269,15 +274,54 @@ impl Coupling {
             let mut s = stamps[k];
             let (c, r) = (s.center, s.radius);
             let mut margin: f64 = 0.5;
-            for y in s.y.0..=s.y.1 {
-                for x in s.x.0..=s.x.1 {
-                    let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
-                    let d2 = dx * dx + dy * dy;
+            // Only nodes of the annulus |d − r| < ½ (padded against round-off) can lower
+            // the margin below its cap.
+            let (lo2, hi2) = ((r - 0.5 - 1e-9).max(0.0).powi(2), (r + 0.5 + 1e-9).powi(2));
+            let mut near = |d2: f64| {
+                if d2 > lo2 && d2 < hi2 {
                     margin = margin.min((d2.sqrt() - r).abs());
-                    let j = y * self.nx + x;
-                    if d2 < r * r && map[j] == FLUID {
-                        touch(j, map[j]);
-                        map[j] = owner(k);
+                }
+            };
+            if full || entangled[k] {
+                for y in s.y.0..=s.y.1 {
+                    for x in s.x.0..=s.x.1 {
+                        let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                        let d2 = dx * dx + dy * dy;
+                        near(d2);
+                        let j = y * self.nx + x;
+                        if d2 < r * r && map[j] == FLUID {
+                            touch(j, map[j]);
+                            map[j] = owner(k);
+                        }
+                    }
+                }
+            } else {
+                // One pass over the old and new boxes: free the nodes the disk left, take
+                // the fluid nodes it now covers (no other disk reaches them).
+                let old = self.stamps[k];
+                let (xs, ys) = (
+                    old.x.0.min(s.x.0)..=old.x.1.max(s.x.1),
+                    old.y.0.min(s.y.0)..=old.y.1.max(s.y.1),
+                );
+                for y in ys {
+                    let in_y = (s.y.0..=s.y.1).contains(&y);
+                    for x in xs.clone() {
+                        let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
+                        let d2 = dx * dx + dy * dy;
+                        if in_y && (s.x.0..=s.x.1).contains(&x) {
+                            near(d2);
+                        }
+                        let j = y * self.nx + x;
+                        let cur = map[j];
+                        if d2 < r * r {
+                            if cur == FLUID {
+                                touch(j, cur);
+                                map[j] = owner(k);
+                            }
+                        } else if cur == owner(k) {
+                            touch(j, cur);
+                            map[j] = self.fixed_solid[j];
+                        }
                     }
                 }
             }

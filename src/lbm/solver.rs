@@ -452,25 +452,35 @@ impl<T: Real> Solver<T> {
     /// The kernel's spans of interior row `y`.
     fn row_spans(&self, y: usize) -> Vec<(u32, u32)> {
         let g = self.grid;
-        let row = &self.solid[y * g.nx..(y + 1) * g.nx];
-        let mut spans = Vec::new();
-        let mut run_start: Option<usize> = None;
-        for x in 0..=g.nx {
-            let fluid = x < g.nx && row[x] == FLUID;
-            match (fluid, run_start) {
-                (true, None) => run_start = Some(x),
-                (false, Some(x0)) => {
-                    push_span(
-                        &mut spans,
-                        0,
-                        g.idx(x0 as isize, y as isize) as u32,
-                        (x - x0) as u32,
-                        self.span_gap_max,
-                    );
-                    run_start = None;
-                }
-                _ => {}
+        let nx = g.nx;
+        let row = &self.solid[y * nx..(y + 1) * nx];
+        // The end of the run of nodes from `x` on whose fluidity is `fluid`, skipping
+        // 16 nodes at a time where the whole block is alike (a vectorised test).
+        let run_end = |mut x: usize, fluid: bool| {
+            while x + 16 <= nx
+                && row[x..x + 16]
+                    .iter()
+                    .fold(true, |all, &o| all & ((o == FLUID) == fluid))
+            {
+                x += 16;
             }
+            while x < nx && (row[x] == FLUID) == fluid {
+                x += 1;
+            }
+            x
+        };
+        let mut spans = Vec::new();
+        let mut x = run_end(0, false);
+        while x < nx {
+            let end = run_end(x, true);
+            push_span(
+                &mut spans,
+                0,
+                g.idx(x as isize, y as isize) as u32,
+                (end - x) as u32,
+                self.span_gap_max,
+            );
+            x = run_end(end, false);
         }
         spans
     }

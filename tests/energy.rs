@@ -3,17 +3,23 @@
 //! time integrals, through the whole pipeline (scenario → simulation → budget).
 
 use erosim::diagnostics::energy::{self, EnergyTotals, SurfacePowers, VolumeTerms};
+use erosim::lbm::Real;
 use erosim::scenario::{resolve, Scenario};
 use erosim::simulation::Simulation;
 
 fn simulation(text: &str, dir: &std::path::Path) -> Simulation<f64> {
+    simulation_in::<f64>(text, dir)
+}
+
+/// A simulation storing the populations as `T`.
+fn simulation_in<T: Real>(text: &str, dir: &std::path::Path) -> Simulation<T> {
     let sc = Scenario::from_toml_str(text, "test").unwrap();
     let r = resolve(&sc, dir, Some(1)).unwrap();
-    Simulation::<f64>::new(r).unwrap()
+    Simulation::<T>::new(r).unwrap()
 }
 
 /// The powers and cumulative energies now.
-fn budget(sim: &Simulation<f64>) -> (SurfacePowers, VolumeTerms, EnergyTotals) {
+fn budget<T: Real>(sim: &Simulation<T>) -> (SurfacePowers, VolumeTerms, EnergyTotals) {
     let v = energy::volume_terms(&sim.fluid, &sim.resolved.units);
     let s = sim.surface_powers();
     (s, v, sim.energy_totals(s, v))
@@ -391,6 +397,12 @@ fn flow_energy_does_not_depend_on_the_evaluation_interval() {
 /// grains stay nearly still), 2 s after the pressure step: the cumulative balance error is
 /// below the paper's 2.5 ‰ for high cohesions (measured −1.55 ‰, Ma 0.036 as in the paper;
 /// early on it is larger: the water hammer stores 0.4 % of E_F as compression energy).
+///
+/// The same run with the populations stored in f32 (`numerics.precision = "f32"`, f − w
+/// kept to 24 bits): E_F, E_V and the balance error must agree with f64 within 1e-4
+/// (relative for the energies, absolute for the balance). A stored value is rounded by
+/// 6e-8 of itself each step; over the run's 1.3·10⁴ steps such errors add up like a random
+/// walk to ~1e-5, which is what is measured (E_F 1.2e-5, balance 1.8e-5 apart).
 #[test]
 fn high_cohesion_hole_run_balances_within_the_papers_figure() {
     let text = erosim::scenario::DEFAULT_SCENARIO
@@ -412,4 +424,18 @@ fn high_cohesion_hole_run_balances_within_the_papers_figure() {
     );
     assert!(e.balance_error().abs() < 2.5e-3, "{e:?}");
     assert_eq!(sim.erosion.as_ref().unwrap().eroded_grains, 0);
+    let dir32 = tempfile::tempdir().unwrap();
+    let mut sim32 = simulation_in::<f32>(&text, dir32.path());
+    sim32.advance(steps).unwrap();
+    let (_, _, e32) = budget(&sim32);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    eprintln!(
+        "f32 storage: balance error {:e} (f64 {:e}), E_F {:e} and E_V {:e} apart",
+        e32.balance_error(),
+        e.balance_error(),
+        rel(e32.flow, e.flow),
+        rel(e32.dissipation, e.dissipation)
+    );
+    assert!((e32.balance_error() - e.balance_error()).abs() < 1e-4);
+    assert!(rel(e32.flow, e.flow) < 1e-4 && rel(e32.dissipation, e.dissipation) < 1e-4);
 }

@@ -297,8 +297,13 @@ impl Coupling {
                 }
             } else {
                 // One pass over the old and new boxes: free the nodes the disk left, take
-                // the fluid nodes it now covers (no other disk reaches them).
+                // the fluid nodes it now covers (no other disk reaches them). The map holds
+                // the old stamp exactly (the grain's nodes are those inside its old circle
+                // that are not fixed), so only nodes that change side are read — unless
+                // the stamp was reset (margin 0, after a removal freed nodes inside it).
                 let old = self.stamps[k];
+                let exact = old.margin > 0.0;
+                let (oc, or2) = (old.center, old.radius * old.radius);
                 let (xs, ys) = (
                     old.x.0.min(s.x.0)..=old.x.1.max(s.x.1),
                     old.y.0.min(s.y.0)..=old.y.1.max(s.y.1),
@@ -310,6 +315,12 @@ impl Coupling {
                         let d2 = dx * dx + dy * dy;
                         if in_y && (s.x.0..=s.x.1).contains(&x) {
                             near(d2);
+                        }
+                        if exact {
+                            let (ox, oy) = (x as f64 - oc[0], y as f64 - oc[1]);
+                            if (d2 < r * r) == (ox * ox + oy * oy < or2) {
+                                continue;
+                            }
                         }
                         let j = y * self.nx + x;
                         let cur = map[j];

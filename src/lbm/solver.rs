@@ -485,6 +485,42 @@ impl<T: Real> Solver<T> {
         spans
     }
 
+    /// The spans of row `y` after nodes x0..=x1 changed: the old ones when the change lies
+    /// inside one span, away from its ends, and left no run of solid nodes longer than the
+    /// gaps a span may hold within reach of it (a longer run would split the span; nodes
+    /// turning fluid inside a span change nothing); else the row is scanned again.
+    fn row_spans_after_change(&self, y: usize, x0: usize, x1: usize) -> Vec<(u32, u32)> {
+        let g = self.grid;
+        let r = &self.rows;
+        let old = &self.spans[r.spans[y] as usize..r.spans[y + 1] as usize];
+        let base = g.idx(0, y as isize);
+        let gap = self.span_gap_max as usize;
+        let inside = old.iter().find(|&&(start, len)| {
+            let (s0, s1) = (
+                start as usize - base,
+                start as usize - base + len as usize - 1,
+            );
+            s0 < x0 && x1 < s1
+        });
+        if let Some(&(start, len)) = inside {
+            let (s0, s1) = (
+                start as usize - base,
+                start as usize - base + len as usize - 1,
+            );
+            let row = &self.solid[y * g.nx..(y + 1) * g.nx];
+            let (w0, w1) = (x0.saturating_sub(gap + 1).max(s0), (x1 + gap + 1).min(s1));
+            let mut run = 0;
+            let split = row[w0..=w1].iter().any(|&o| {
+                run = if o == FLUID { 0 } else { run + 1 };
+                run > gap
+            });
+            if !split {
+                return old.to_vec();
+            }
+        }
+        self.row_spans(y)
+    }
+
     /// The bounce-back and periodic links of the fluid nodes x0..=x1 of interior row `y`.
     fn row_links(&self, y: usize, x0: usize, x1: usize) -> (Vec<BounceLink>, Vec<PeriodicLink>) {
         let g = self.grid;
@@ -546,7 +582,7 @@ impl<T: Real> Solver<T> {
             bounce.extend_from_slice(&old[hi..]);
             let r = &self.rows;
             RowLists {
-                spans: self.row_spans(y),
+                spans: self.row_spans_after_change(y, x0, x1),
                 bounce,
                 periodic: self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize]
                     .to_vec(),
@@ -1725,10 +1761,19 @@ mod tests {
     use super::*;
 
     /// The incremental row rebuild of `update_obstacles` gives exactly the spans and links a
-    /// full rebuild gives, for a disk moving across a periodic edge and along a wall.
+    /// full rebuild gives, for a disk moving across a periodic edge and along a wall: with
+    /// spans of fluid nodes only, and with spans through solid gaps of up to 16 nodes, for
+    /// a disk whose chords stay within that (spans kept) and one whose chords exceed it
+    /// (spans split and joined as it moves).
     #[test]
     fn incremental_rebuild_equals_full_rebuild() {
-        let (nx, ny) = (30usize, 20usize);
+        for (nx, radius, gap) in [(30usize, 4.0, 0u32), (30, 4.0, 16), (60, 9.5, 16)] {
+            check_incremental_rebuild(nx, radius, gap);
+        }
+    }
+
+    fn check_incremental_rebuild(nx: usize, radius: f64, gap: u32) {
+        let ny = 26usize;
         let mut sides = Sides::periodic();
         *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
         *sides.get_mut(Side::Top) = SideCondition::Wall {
@@ -1740,7 +1785,7 @@ mod tests {
                 for x in 0..nx {
                     let dx =
                         (x as f64 - cx + nx as f64 / 2.0).rem_euclid(nx as f64) - nx as f64 / 2.0;
-                    if dx * dx + (y as f64 - cy).powi(2) < 16.0 {
+                    if dx * dx + (y as f64 - cy).powi(2) < radius * radius {
                         m[y * nx + x] = 0;
                     }
                 }
@@ -1753,13 +1798,14 @@ mod tests {
             collision: Collision::Bgk { tau: 0.8 },
             body_force: [0.0; 2],
             sides,
-            solid: disk(10.0, 5.0),
+            solid: disk(10.0, radius + 1.0),
             kernel: Kernel::AaPattern,
         };
         let mut s = Solver::<f64>::new(cfg).unwrap();
+        s.set_span_gap_max(gap).unwrap();
         s.initialize(|_, _| (1.0, [0.0, 0.0]));
         for k in 0..40 {
-            let c = (10.0 + 0.7 * k as f64, 4.0 + 0.1 * k as f64);
+            let c = (10.0 + 0.7 * k as f64, radius + 0.1 * k as f64);
             let motion = RigidMotion {
                 center: [c.0, c.1],
                 velocity: [0.7, 0.1],

@@ -19,11 +19,7 @@ use erosim::units::Units;
 #[test]
 fn coupled_fluid_and_free_disk_conserve_momentum() {
     let n = 40usize;
-    let units = Units {
-        h: 1e-4,
-        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
-        rho0: 1000.0,
-    };
+    let units = water_units();
     let u0 = 0.02 * units.h / units.dt; // lattice velocity 0.02
     let cfg = SolverConfig::periodic(
         n,
@@ -114,11 +110,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
 fn local_remap_equals_whole_rebuild() {
     use rand::{Rng, SeedableRng};
     let (nx, ny) = (120usize, 90usize);
-    let units = Units {
-        h: 1e-4,
-        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
-        rho0: 1000.0,
-    };
+    let units = water_units();
     let h = units.h;
     let ratio = 0.7;
     // A fixed square obstacle (owner 0) in one corner.
@@ -132,19 +124,8 @@ fn local_remap_equals_whole_rebuild() {
     cfg.solid = fixed.clone();
     let mut fluid = Solver::<f64>::new(cfg).unwrap();
     fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
-    let mut g = Grains::new();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    for j in 0..6 {
-        for i in 0..10 {
-            let r = rng.random_range(3.5..4.5) * h;
-            g.push(
-                [(15.0 + 10.0 * i as f64) * h, (18.0 + 10.0 * j as f64) * h],
-                r,
-                2600.0,
-                false,
-            );
-        }
-    }
+    let mut g = grain_rows(&mut rng, (10, 6), [15.0, 18.0], [10.0, 10.0], 3.5..4.5, h);
     let mut coupling = Coupling::new(units, [0.0, 0.0], ratio, fixed.clone(), 1, nx, ny);
     let whole = |g: &Grains| {
         let mut m = fixed.clone();
@@ -199,11 +180,7 @@ fn local_remap_equals_whole_rebuild() {
 fn local_remap_with_overlapping_disks_equals_fresh_remap() {
     use rand::{Rng, SeedableRng};
     let (nx, ny) = (80usize, 60usize);
-    let units = Units {
-        h: 1e-4,
-        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
-        rho0: 1000.0,
-    };
+    let units = water_units();
     let h = units.h;
     let fresh_solver = || {
         let mut f = Solver::<f64>::new(SolverConfig::periodic(nx, ny, Collision::Bgk { tau: 0.8 }))
@@ -211,20 +188,9 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
         f.initialize(|_, _| (1.0, [0.0, 0.0]));
         f
     };
-    let mut g = Grains::new();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     // Rows of grains 7.4 h apart with radii 3.5–4 h: neighbours overlap by up to 0.6 h.
-    for j in 0..5 {
-        for i in 0..8 {
-            let r = rng.random_range(3.5..4.0) * h;
-            g.push(
-                [(12.0 + 7.4 * i as f64) * h, (12.0 + 9.0 * j as f64) * h],
-                r,
-                2600.0,
-                false,
-            );
-        }
-    }
+    let g = grain_rows(&mut rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
     dem.bond_all(0.1 * h);
     let mut fluid = fresh_solver();
@@ -253,4 +219,37 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
         }
     }
     assert_eq!(restamps, 150, "the grains are on the map");
+}
+
+/// `n.0 × n.1` free grains on a grid from `first` with `spacing` (lattice spacings of size
+/// `h`), radii drawn from `radii` (in h).
+fn grain_rows(
+    rng: &mut impl rand::Rng,
+    n: (usize, usize),
+    first: [f64; 2],
+    spacing: [f64; 2],
+    radii: std::ops::Range<f64>,
+    h: f64,
+) -> Grains {
+    let mut g = Grains::new();
+    for j in 0..n.1 {
+        for i in 0..n.0 {
+            let r = rng.random_range(radii.clone()) * h;
+            let p = [
+                (first[0] + spacing[0] * i as f64) * h,
+                (first[1] + spacing[1] * j as f64) * h,
+            ];
+            g.push(p, r, 2600.0, false);
+        }
+    }
+    g
+}
+
+/// Water on a lattice of h = 0.1 mm at τ = 0.8.
+fn water_units() -> Units {
+    Units {
+        h: 1e-4,
+        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
+        rho0: 1000.0,
+    }
 }

@@ -569,22 +569,8 @@ fn run_typed<T: Real>(
         sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
         sim.resolved.erosion.as_ref().map(|e| e.hole_surface_m2),
     );
-    let (f, t) = (sim.fluid.times(), sim.times);
-    let b = &mut summary.time_breakdown_s;
-    b.stream_collide_s = f.stream_collide_s;
-    b.boundaries_s = f.boundaries_s;
-    b.remap_s = t.remap_s;
-    b.forces_s = t.forces_s;
-    b.dem_s = t.dem_s;
-    b.diagnostics_s = t.diagnostics_s;
-    b.outputs_s = (wall_s
-        - f.stream_collide_s
-        - f.boundaries_s
-        - t.remap_s
-        - t.forces_s
-        - t.dem_s
-        - t.diagnostics_s)
-        .max(0.0);
+    summary.time_breakdown_s =
+        diagnostics::summary::TimeBreakdown::new(sim.fluid.times(), sim.times, wall_s);
     if out.near_grain.take().is_some() {
         if let Some(mean) = write_near_grain_mean(&dir, sim.initial_mean_diameter_m)? {
             let at = |level: f64| {

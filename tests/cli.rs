@@ -204,6 +204,26 @@ fn no_arguments_runs_the_builtin_default() {
         eroded > 0.1,
         "the default scenario erodes: M_e/M_0 = {eroded}"
     );
+    // The wall time split by stage: every stage of a coupled run is measured, and the
+    // parts add up to the run's wall time (the outputs are the remainder).
+    let b = &summary["time_breakdown_s"];
+    let stages = [
+        "stream_collide_s",
+        "boundaries_s",
+        "remap_s",
+        "forces_s",
+        "dem_s",
+        "diagnostics_s",
+        "outputs_s",
+    ];
+    let parts: Vec<f64> = stages.iter().map(|k| b[k].as_f64().unwrap()).collect();
+    let wall = summary["wall_s"].as_f64().unwrap();
+    assert!(parts.iter().take(6).all(|&p| p > 0.0), "{b}");
+    let sum: f64 = parts.iter().sum();
+    assert!(
+        (sum / wall - 1.0).abs() < 1e-6,
+        "stages {sum} s vs wall {wall} s"
+    );
     // Issue 6: the cumulative energy balance of this low-cohesion eroding run (Ma up to
     // 0.075) closes within the paper's figure for its lowest cohesion, 12 ‰ (measured
     // −10.4 ‰, moving by ~0.5 ‰ with round-off in this chaotic run: the kinetic energy carried through the sides, 4.7 ‰, and O(Ma²) terms;

@@ -23,24 +23,35 @@ pub struct Summary {
     pub time_breakdown_s: TimeBreakdown,
 }
 
-/// Wall time per stage of the steps, s: what `erosim` measured around each stage.
+/// Wall time per stage of the steps, s: what `erosim` measured around each stage (the
+/// fields are flattened into one object in `summary.json`).
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct TimeBreakdown {
-    /// Fluid stream-and-collide kernel with the bounce-back links, which run row by row
-    /// right after it (fused double steps counted whole).
-    pub stream_collide_s: f64,
-    /// The momentum exchange summed over the rows, periodic and open sides.
-    pub boundaries_s: f64,
-    /// Coupling remap: moved grains restamped, cover/refill, links rebuilt, moving terms.
-    pub remap_s: f64,
-    /// Hydrodynamic forces handed to the grains.
-    pub forces_s: f64,
-    /// DEM substeps.
-    pub dem_s: f64,
-    /// Energy-budget terms and grain removal.
-    pub diagnostics_s: f64,
+    /// The fluid's own stages: kernel with the bounce-back, then the open sides and sums.
+    #[serde(flatten)]
+    pub fluid: crate::lbm::solver::SolverTimes,
+    /// Remap, forces, DEM, energy terms.
+    #[serde(flatten)]
+    pub stages: crate::simulation::StageTimes,
     /// The rest: time series, fields, pictures, checkpoints, progress.
     pub outputs_s: f64,
+}
+
+impl TimeBreakdown {
+    /// The stages measured in a run of `wall_s` seconds; the rest counts as outputs.
+    pub fn new(
+        fluid: crate::lbm::solver::SolverTimes,
+        stages: crate::simulation::StageTimes,
+        wall_s: f64,
+    ) -> Self {
+        let f = fluid.stream_collide_s + fluid.boundaries_s;
+        let g = stages.remap_s + stages.forces_s + stages.dem_s + stages.diagnostics_s;
+        TimeBreakdown {
+            fluid,
+            stages,
+            outputs_s: (wall_s - f - g).max(0.0),
+        }
+    }
 }
 
 /// The energy figures (diagnostics::energy), per metre of depth.
@@ -249,17 +260,21 @@ impl Summary {
                 100.0 * b
             ));
         }
-        let b = &self.time_breakdown_s;
-        if self.wall_s > 0.0 && b.stream_collide_s > 0.0 {
+        let (b, f, g) = (
+            &self.time_breakdown_s,
+            &self.time_breakdown_s.fluid,
+            &self.time_breakdown_s.stages,
+        );
+        if self.wall_s > 0.0 && f.stream_collide_s > 0.0 {
             let pc = |x: f64| 100.0 * x / self.wall_s;
             s.push_str(&format!(
                 "\n  wall time: fluid kernel and bounce-back {:.0} %, open sides and force sums {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %, energy terms {:.0} %, outputs {:.0} %",
-                pc(b.stream_collide_s),
-                pc(b.boundaries_s),
-                pc(b.remap_s),
-                pc(b.forces_s),
-                pc(b.dem_s),
-                pc(b.diagnostics_s),
+                pc(f.stream_collide_s),
+                pc(f.boundaries_s),
+                pc(g.remap_s),
+                pc(g.forces_s),
+                pc(g.dem_s),
+                pc(g.diagnostics_s),
                 pc(b.outputs_s)
             ));
         }

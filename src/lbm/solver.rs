@@ -475,7 +475,6 @@ impl<T: Real> Solver<T> {
             let end = run_end(x, true);
             push_span(
                 &mut spans,
-                0,
                 g.idx(x as isize, y as isize) as u32,
                 (end - x) as u32,
                 self.span_gap_max,
@@ -1699,11 +1698,10 @@ pub const DENSE_SPAN_GAP_MAX: u32 = 16;
 /// momentum exchange, and hence the results, do not depend on the thread count).
 const LINK_BLOCK_ROWS: usize = 16;
 
-/// Appends the span (start, len) to the spans of the current row (those from `first`),
-/// merging it with the previous one when the solid gap between them is short.
-fn push_span(spans: &mut Vec<(u32, u32)>, first: usize, start: u32, len: u32, gap_max: u32) {
-    if spans.len() > first {
-        let last = spans.last_mut().expect("non-empty");
+/// Appends the span (start, len) to one row's spans, merging it with the previous one when
+/// the solid gap between them is at most `gap_max`.
+fn push_span(spans: &mut Vec<(u32, u32)>, start: u32, len: u32, gap_max: u32) {
+    if let Some(last) = spans.last_mut() {
         if start - (last.0 + last.1) <= gap_max {
             last.1 = start + len - last.0;
             return;

@@ -231,12 +231,12 @@ pub fn run_coupled_bench(
             ny,
         );
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
-        coupling.map_grains(&mut fluid, &dem.grains, dem.pairs())?;
+        coupling.map_grains(&mut fluid, &dem.grains, dem.pairs().ends())?;
         let solid_fraction = 1.0 - fluid.fluid_nodes() as f64 / (nx * ny) as f64;
         let total = Instant::now();
         for _ in 0..steps {
             let t = Instant::now();
-            let impulse = coupling.map_grains(&mut fluid, &dem.grains, dem.pairs())?;
+            let impulse = coupling.map_grains(&mut fluid, &dem.grains, dem.pairs().ends())?;
             remap_s += t.elapsed().as_secs_f64();
             let t = Instant::now();
             fluid.step();

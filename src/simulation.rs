@@ -279,7 +279,8 @@ impl<T: Real> Simulation<T> {
                     }
                 }
                 let t = std::time::Instant::now();
-                let impulse = coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs())?;
+                let impulse =
+                    coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs().ends())?;
                 self.times.remap_s += t.elapsed().as_secs_f64();
                 self.fluid.step();
                 let t = std::time::Instant::now();

@@ -98,7 +98,7 @@ fn settling_disk_reaches_faxen_terminal_velocity() {
     let steps = 40_000;
     for _ in 0..steps {
         let impulse = coupling
-            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
@@ -186,14 +186,14 @@ fn fluid_mass_stays_bounded_with_many_moving_grains() {
     let mean_density = |f: &Solver<f64>| f.total_mass() / f.fluid_nodes() as f64;
     let excess = |f: &Solver<f64>| f.total_mass() - f.fluid_nodes() as f64 + f.refill_debt();
     coupling
-        .map_grains(&mut fluid, &dem.grains, dem.pairs())
+        .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
         .unwrap();
     let (rho0, excess0) = (mean_density(&fluid), excess(&fluid));
     let (mut worst, mut worst_excess): (f64, f64) = (0.0, 0.0);
     let start = dem.grains.pos.clone();
     for step in 0..4000 {
         let impulse = coupling
-            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);
@@ -273,7 +273,7 @@ fn ring_leaks(ratio: f64, bridges: bool, dx: f64, dy: f64, turn: f64) -> bool {
     dem.step(); // finds the pairs (the grains are fixed)
     let mut fluid = closed_box(n, n);
     let mut coupling = Coupling::new(u, [0.0, 0.0], ratio, vec![FLUID; n * n], 0, n, n);
-    let pairs = if bridges { dem.pairs() } else { &[] };
+    let pairs = if bridges { dem.pairs().ends() } else { &[] };
     coupling.map_grains(&mut fluid, &dem.grains, pairs).unwrap();
     let start = ((c[0] / h).round() as usize, (c[1] / h).round() as usize);
     let seen = reachable(fluid.solid_map(), n, n, start);
@@ -343,7 +343,7 @@ fn resistance_rises_as_two_grains_approach() {
             break;
         }
         let impulse = coupling
-            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         fluid.step();
         coupling.transfer_forces(&fluid, &mut dem, &impulse);

@@ -57,7 +57,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     // are not periodic).
     for step in 0..1000 {
         let impulse = coupling
-            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         let v_seen = coupling.grain_motion_seen().0[0][0];
         let p_grain = dem.grains.mass[0] * dem.grains.vel[0][0];
@@ -198,11 +198,11 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
     let mut restamps = 0;
     for step in 0..150 {
         coupling
-            .map_grains(&mut fluid, &dem.grains, dem.pairs())
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         let mut fresh = fresh_solver();
         Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; nx * ny], 0, nx, ny)
-            .map_grains(&mut fresh, &dem.grains, dem.pairs())
+            .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
             .unwrap();
         if step > 0 && fluid.solid_map() != fresh.solid_map() {
             panic!("local and fresh maps differ at remap {step}");

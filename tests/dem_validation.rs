@@ -226,7 +226,7 @@ fn bonded_pair_holds_below_tensile_strength_and_breaks_above() {
     let (dem, cn) = pulled_pair(1.0 - 1e-9, 60_000);
     let c = dem.contact_counts();
     assert_eq!((c.contacts, c.bonded), (1, 1), "holds just below C_n");
-    let fn_ = dem.pairs()[0].state.fn_;
+    let fn_ = dem.pairs().state(0).fn_;
     assert!(
         (fn_ + cn * (1.0 - 1e-9)).abs() < 1e-10 * cn,
         "static tension {fn_} vs −C_n(1 − 1e-9)"
@@ -261,7 +261,7 @@ fn broken_pair_recontacts_frictionally() {
         (1, 1),
         "back in contact, frictional"
     );
-    assert!(dem.pairs()[0].state.cn == 0.0 && dem.pairs()[0].state.fn_ > 0.0);
+    assert!(dem.pairs().state(0).cn == 0.0 && dem.pairs().state(0).fn_ > 0.0);
     dem.grains.ext_force[0] = [-1e-3 * cn, 0.0];
     dem.grains.ext_force[1] = [1e-3 * cn, 0.0];
     dem.run(60_000);
@@ -419,7 +419,7 @@ fn contact_history_survives_rebuilds() {
     l.cohesion_s_per_d = 1.27;
     let mut dem = Dem::new(g, vec![], l);
     dem.bond_all(1e-9);
-    let before = dem.pairs()[0].state;
+    let before = dem.pairs().state(0);
     assert!(before.bonded);
     for v in dem.grains.vel.iter_mut() {
         *v = [0.05, 0.02];
@@ -431,7 +431,7 @@ fn contact_history_survives_rebuilds() {
         "the pair travelled {travel:e} m, skin {:e} m",
         dem.skin
     );
-    let after = dem.pairs()[0].state;
+    let after = dem.pairs().state(0);
     assert!(after.bonded && after.active);
     assert_eq!(after.overlap0, before.overlap0);
     assert!(

@@ -18,7 +18,7 @@
 //! first (with `hydrodynamic_radius_ratio` < 1 the disks of grains in contact never
 //! overlap; at 1 the overlap is a fraction of a node).
 
-use crate::dem::{Dem, Grains, Pair};
+use crate::dem::{Dem, Grains, PairEnds};
 use crate::lbm::{Real, RigidMotion, Solver, SolverError, FLUID};
 use crate::units::Units;
 
@@ -169,7 +169,7 @@ impl Coupling {
         &mut self,
         fluid: &mut Solver<T>,
         grains: &Grains,
-        pairs: &[Pair],
+        pairs: &[PairEnds],
     ) -> Result<Vec<[f64; 2]>, SolverError> {
         if !self.stamps.is_empty() && self.last.0 != grains.id {
             self.drop_removed(fluid, grains)?;

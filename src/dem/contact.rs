@@ -187,7 +187,7 @@ pub struct Outcome {
 }
 
 /// Advances a contact by one step of length `dt`.
-#[inline]
+#[inline(always)]
 pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -> Outcome {
     let (ra, rb, m_eff, d_ij) = (k.branch_a, k.branch_b, k.m_eff, k.d_ij);
     let mut out = Outcome::default();

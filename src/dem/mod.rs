@@ -7,10 +7,12 @@ pub mod contact;
 pub mod grains;
 pub mod neighbors;
 pub mod packing;
+pub mod pairs;
 pub mod system;
 pub mod walls;
 
 pub use contact::{ContactLaw, ContactState};
 pub use grains::Grains;
-pub use system::{ContactCounts, Dem, Dissipation, Pair, DEFAULT_DT_FRACTION};
+pub use pairs::{Pair, PairEnds, PairTable};
+pub use system::{ContactCounts, Dem, Dissipation, DEFAULT_DT_FRACTION};
 pub use walls::Wall;

@@ -198,7 +198,7 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
 fn mean_overlap(dem: &Dem) -> (f64, usize) {
     let g = &dem.grains;
     let (mut sum, mut n) = (0.0, 0);
-    for p in dem.pairs() {
+    for p in dem.pairs().iter() {
         if !p.state.active {
             continue;
         }

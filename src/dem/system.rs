@@ -10,27 +10,14 @@
 //! α |F| in the direction opposing the velocity (Cundall 1987), the usual way to reach
 //! quasi-static equilibrium; it is counted in the dissipated energy.
 
-use rayon::prelude::*;
-
-use super::contact::{pair_diameter, update, ContactLaw, ContactState, Kinematics, Outcome};
+use super::contact::{ContactLaw, ContactState};
 use super::grains::Grains;
 use super::neighbors::{candidates, Candidate};
+use super::pairs::{Bodies, PairEnds, PairTable};
 use super::walls::Wall;
 
 /// Default time step as a fraction of the critical step √(m_min/k_n).
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
-
-/// A candidate pair with its contact state.
-#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
-pub struct Pair {
-    pub key: u64,
-    /// Index of grain a.
-    pub a: u32,
-    /// Index of grain b, or of the wall when `wall`.
-    pub b: u32,
-    pub wall: bool,
-    pub state: ContactState,
-}
 
 /// Sums of the contact loop, in pair-key order.
 struct Accumulator<'a> {
@@ -42,32 +29,26 @@ struct Accumulator<'a> {
 }
 
 impl Accumulator<'_> {
-    #[inline]
-    fn add(&mut self, p: &Pair, o: &Outcome) {
-        let a = p.a as usize;
-        self.force[a][0] -= o.force_on_b[0];
-        self.force[a][1] -= o.force_on_b[1];
-        self.torque[a] += o.torque_a;
-        if !p.wall {
-            let b = p.b as usize;
-            self.force[b][0] += o.force_on_b[0];
-            self.force[b][1] += o.force_on_b[1];
-            self.torque[b] += o.torque_b;
+    /// Adds every pair's outcome, in key order.
+    fn add_all(&mut self, pairs: &PairTable) {
+        let o = &pairs.outcomes;
+        for (k, e) in pairs.ends().iter().enumerate() {
+            let a = e.a as usize;
+            let f = [o.fx[k], o.fy[k]];
+            self.force[a][0] -= f[0];
+            self.force[a][1] -= f[1];
+            self.torque[a] += o.torque_a[k];
+            if !e.wall {
+                let b = e.b as usize;
+                self.force[b][0] += f[0];
+                self.force[b][1] += f[1];
+                self.torque[b] += o.torque_b[k];
+            }
+            self.friction += o.friction_work[k];
+            self.viscous += o.damping_work[k];
+            self.broke += o.slow[k] as u64;
         }
-        self.friction += o.friction_work;
-        self.viscous += o.damping_work;
-        self.broke += o.broke as u64;
     }
-}
-
-/// What the contact loop reads of one grain.
-#[derive(Clone, Copy, Debug)]
-struct Body {
-    pos: [f64; 2],
-    vel: [f64; 2],
-    omega: f64,
-    radius: f64,
-    mass: f64,
 }
 
 /// Energy dissipated since the start, J per metre of depth.
@@ -105,14 +86,11 @@ pub struct Dem {
     pub broken_bonds: u64,
     pub time: f64,
     pub steps: u64,
-    pairs: Vec<Pair>,
+    pairs: PairTable,
     ref_pos: Vec<[f64; 2]>,
     ref_radius: Vec<f64>,
-    /// Per-pair results of the last force evaluation (kept to avoid reallocating).
     #[serde(skip)]
-    outcomes: Vec<Outcome>,
-    #[serde(skip)]
-    bodies: Vec<Body>,
+    bodies: Bodies,
     forces_valid: bool,
     needs_rebuild: bool,
 }
@@ -134,11 +112,10 @@ impl Dem {
             broken_bonds: 0,
             time: 0.0,
             steps: 0,
-            pairs: Vec::new(),
+            pairs: PairTable::default(),
             ref_pos: Vec::new(),
             ref_radius: Vec::new(),
-            outcomes: Vec::new(),
-            bodies: Vec::new(),
+            bodies: Bodies::default(),
             forces_valid: false,
             needs_rebuild: true,
         };
@@ -163,7 +140,7 @@ impl Dem {
     }
 
     /// The candidate pairs with their states (sorted by key).
-    pub fn pairs(&self) -> &[Pair] {
+    pub fn pairs(&self) -> &PairTable {
         &self.pairs
     }
 
@@ -213,26 +190,23 @@ impl Dem {
         let fresh: Vec<Candidate> = candidates(&self.grains, &self.walls, self.skin);
         let old = std::mem::take(&mut self.pairs);
         let mut k = 0;
-        self.pairs = fresh
-            .into_iter()
-            .map(|c| {
-                while k < old.len() && old[k].key < c.key {
-                    k += 1;
-                }
-                let state = if k < old.len() && old[k].key == c.key {
-                    old[k].state
-                } else {
-                    ContactState::default()
-                };
-                Pair {
-                    key: c.key,
-                    a: c.a,
-                    b: c.b,
-                    wall: c.wall,
-                    state,
-                }
-            })
-            .collect();
+        for c in fresh {
+            while k < old.len() && old.ends()[k].key < c.key {
+                k += 1;
+            }
+            let state = if k < old.len() && old.ends()[k].key == c.key {
+                old.state(k)
+            } else {
+                ContactState::default()
+            };
+            let ends = PairEnds {
+                key: c.key,
+                a: c.a,
+                b: c.b,
+                wall: c.wall,
+            };
+            self.pairs.push(ends, &state);
+        }
         // A contact dropped here is out of reach: its springs were already released.
         self.ref_pos = self.grains.pos.clone();
         self.ref_radius = self.grains.radius.clone();
@@ -248,108 +222,24 @@ impl Dem {
             .iter()
             .zip(&self.ref_pos)
             .zip(g.radius.iter().zip(&self.ref_radius))
-            .any(|((p, q), (r, r0))| {
+            // A fold rather than `any`: without the early exit the loop is vectorised.
+            .fold(false, |far, ((p, q), (r, r0))| {
                 let room = half - (r - r0).max(0.0);
                 let moved2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
-                room <= 0.0 || moved2 > room * room
+                far | (room <= 0.0) | (moved2 > room * room)
             })
-    }
-
-    /// Kinematics of a pair from the compact per-grain copy `bodies`. The effective mass
-    /// is computed only with dashpots and the pair diameter only for a new contact.
-    #[inline]
-    fn kinematics(&self, bodies: &[Body], p: &Pair) -> Kinematics {
-        let ga = bodies[p.a as usize];
-        let damped = self.law.damping_ratio > 0.0;
-        if p.wall {
-            let wall = &self.walls[p.b as usize];
-            let n = [-wall.normal[0], -wall.normal[1]];
-            let overlap = ga.radius - wall.distance(ga.pos);
-            // Contact point of a at pa + ra n; the wall moves rigidly.
-            let vpa = [
-                ga.vel[0] - ga.omega * ga.radius * n[1],
-                ga.vel[1] + ga.omega * ga.radius * n[0],
-            ];
-            let vrel = [wall.velocity[0] - vpa[0], wall.velocity[1] - vpa[1]];
-            return Kinematics {
-                normal: n,
-                overlap,
-                vn: vrel[0] * n[0] + vrel[1] * n[1],
-                vt: -vrel[0] * n[1] + vrel[1] * n[0],
-                branch_a: ga.radius,
-                branch_b: 0.0,
-                m_eff: ga.mass,
-                d_ij: 2.0 * ga.radius,
-                w_rel: -ga.omega,
-            };
-        }
-        let gb = bodies[p.b as usize];
-        let (dx, dy) = (gb.pos[0] - ga.pos[0], gb.pos[1] - ga.pos[1]);
-        let dist = (dx * dx + dy * dy).sqrt();
-        let inv = 1.0 / dist;
-        let n = [dx * inv, dy * inv];
-        let (ra, rb) = (ga.radius, gb.radius);
-        // Contact-point velocities: v + ω × r, with r = ra n for a and −rb n for b.
-        let vpa = [
-            ga.vel[0] - ga.omega * ra * n[1],
-            ga.vel[1] + ga.omega * ra * n[0],
-        ];
-        let vpb = [
-            gb.vel[0] + gb.omega * rb * n[1],
-            gb.vel[1] - gb.omega * rb * n[0],
-        ];
-        let vrel = [vpb[0] - vpa[0], vpb[1] - vpa[1]];
-        let m_eff = if !damped {
-            0.0
-        } else if ga.mass.is_infinite() {
-            gb.mass
-        } else if gb.mass.is_infinite() {
-            ga.mass
-        } else {
-            ga.mass * gb.mass / (ga.mass + gb.mass)
-        };
-        Kinematics {
-            normal: n,
-            overlap: ra + rb - dist,
-            vn: vrel[0] * n[0] + vrel[1] * n[1],
-            vt: -vrel[0] * n[1] + vrel[1] * n[0],
-            w_rel: gb.omega - ga.omega,
-            branch_a: ra,
-            branch_b: rb,
-            m_eff,
-            d_ij: if p.state.active {
-                0.0
-            } else {
-                pair_diameter(2.0 * ra, 2.0 * rb)
-            },
-        }
-    }
-
-    /// Compact copy of what the contact loop reads of each grain (one cache line per grain
-    /// instead of six arrays); fixed grains get an infinite mass.
-    fn fill_bodies(&mut self) {
-        let g = &self.grains;
-        self.bodies.clear();
-        self.bodies.extend((0..g.len()).map(|i| Body {
-            pos: g.pos[i],
-            vel: g.vel[i],
-            omega: g.omega[i],
-            radius: g.radius[i],
-            mass: if g.fixed[i] { f64::INFINITY } else { g.mass[i] },
-        }));
     }
 
     /// Contact, gravity and external forces at the current positions.
     fn compute_forces(&mut self) {
-        if self.needs_rebuild || self.moved_beyond_half_skin() {
+        if self.needs_rebuild
+            || self.ref_pos.len() != self.grains.len()
+            || self.moved_beyond_half_skin()
+        {
             self.rebuild();
         }
         let dt = self.dt;
         let law = self.law;
-        self.fill_bodies();
-        let bodies = std::mem::take(&mut self.bodies);
-        let mut pairs = std::mem::take(&mut self.pairs);
-        let mut outcomes = std::mem::take(&mut self.outcomes);
         let n = self.grains.len();
         let mut force: Vec<[f64; 2]> = std::mem::take(&mut self.grains.force);
         let mut torque: Vec<f64> = std::mem::take(&mut self.grains.torque);
@@ -372,37 +262,13 @@ impl Dem {
             viscous: 0.0,
             broke: 0,
         };
-        const CHUNK: usize = 1024;
-        let this = &*self;
-        if pairs.len() > 2 * CHUNK && rayon::current_num_threads() > 1 {
-            // Contacts in parallel into a buffer, then summed serially in key order.
-            outcomes.resize(pairs.len(), Outcome::default());
-            pairs
-                .par_chunks_mut(CHUNK)
-                .zip(outcomes.par_chunks_mut(CHUNK))
-                .for_each(|(ps, os)| {
-                    for (p, o) in ps.iter_mut().zip(os.iter_mut()) {
-                        let k = this.kinematics(&bodies, p);
-                        *o = update(&mut p.state, &law, &k, dt);
-                    }
-                });
-            for (p, o) in pairs.iter().zip(outcomes.iter()) {
-                acc.add(p, o);
-            }
-        } else {
-            // One thread: the same sums in the same order, without the buffer.
-            for p in pairs.iter_mut() {
-                let k = this.kinematics(&bodies, p);
-                let o = update(&mut p.state, &law, &k, dt);
-                acc.add(p, &o);
-            }
-        }
+        self.pairs
+            .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
+        self.pairs.update_contacts(&law, &self.grains, dt);
+        acc.add_all(&self.pairs);
         self.dissipation.friction += acc.friction;
         self.dissipation.viscous += acc.viscous;
         self.broken_bonds += acc.broke;
-        self.pairs = pairs;
-        self.bodies = bodies;
-        self.outcomes = outcomes;
         self.grains.force = force;
         self.grains.torque = torque;
         let g = &mut self.grains;
@@ -429,15 +295,16 @@ impl Dem {
 
     fn kick(&mut self, h: f64) {
         let g = &mut self.grains;
-        for i in 0..g.len() {
-            if g.fixed[i] {
-                continue;
-            }
-            let im = h / g.mass[i];
-            g.vel[i][0] += g.force[i][0] * im;
-            g.vel[i][1] += g.force[i][1] * im;
-            g.omega[i] += g.torque[i] * h / g.inertia[i];
-        }
+        kick(
+            &mut g.vel,
+            &mut g.omega,
+            &g.force,
+            &g.torque,
+            &g.mass,
+            &g.inertia,
+            &g.fixed,
+            h,
+        );
     }
 
     /// One time step of length `dt`.
@@ -448,11 +315,7 @@ impl Dem {
         let dt = self.dt;
         self.kick(0.5 * dt);
         let g = &mut self.grains;
-        for i in 0..g.len() {
-            g.pos[i][0] += g.vel[i][0] * dt;
-            g.pos[i][1] += g.vel[i][1] * dt;
-            g.theta[i] += g.omega[i] * dt;
-        }
+        drift(&mut g.pos, &mut g.theta, &g.vel, &g.omega, dt);
         for w in self.walls.iter_mut() {
             w.point[0] += w.velocity[0] * dt;
             w.point[1] += w.velocity[1] * dt;
@@ -479,22 +342,16 @@ impl Dem {
         self.rebuild();
         let law = self.law;
         let mut bonds = 0;
-        self.fill_bodies();
-        let mut pairs = std::mem::take(&mut self.pairs);
-        for p in pairs.iter_mut() {
-            let k = self.kinematics(
-                &self.bodies,
-                &Pair {
-                    state: ContactState::default(),
-                    ..*p
-                },
-            );
-            if -k.overlap < gap_tolerance {
-                p.state = ContactState::bond(&law, k.d_ij, k.overlap);
+        self.pairs
+            .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
+        for k in 0..self.pairs.len() {
+            let kin = self.pairs.kinematics(k, &self.grains);
+            if -kin.overlap < gap_tolerance {
+                let bond = ContactState::bond(&law, kin.d_ij, kin.overlap);
+                self.pairs.set_state(k, &bond);
                 bonds += 1;
             }
         }
-        self.pairs = pairs;
         self.skin = skin.max(gap_tolerance * 1.01);
         self.forces_valid = false;
         bonds
@@ -503,10 +360,10 @@ impl Dem {
     /// N_c, N_cφ and bonded contacts.
     pub fn contact_counts(&self) -> ContactCounts {
         let mut c = ContactCounts::default();
-        for p in &self.pairs {
-            if p.state.active {
+        for k in 0..self.pairs.len() {
+            if self.pairs.is_active(k) {
                 c.contacts += 1;
-                if p.state.bonded {
+                if self.pairs.is_bonded(k) {
                     c.bonded += 1;
                 } else {
                     c.frictional += 1;
@@ -518,7 +375,9 @@ impl Dem {
 
     /// Elastic energy stored in all contacts, J/m.
     pub fn elastic_energy(&self) -> f64 {
-        self.pairs.iter().map(|p| p.state.elastic_energy()).sum()
+        (0..self.pairs.len())
+            .map(|k| self.pairs.state(k).elastic_energy())
+            .sum()
     }
 
     /// Potential energy in gravity, −Σ m g·x, J/m.
@@ -532,6 +391,46 @@ impl Dem {
     /// Kinetic + elastic + gravitational energy, J/m.
     pub fn total_energy(&self) -> f64 {
         self.grains.kinetic_energy() + self.elastic_energy() + self.gravity_energy()
+    }
+}
+
+/// Half kick of the free grains: v += F h/m, ω += T h/I (a function of its own, so that
+/// the arrays are known not to alias and the loop is vectorised).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn kick(
+    vel: &mut [[f64; 2]],
+    omega: &mut [f64],
+    force: &[[f64; 2]],
+    torque: &[f64],
+    mass: &[f64],
+    inertia: &[f64],
+    fixed: &[bool],
+    h: f64,
+) {
+    let n = vel.len();
+    let (omega, force, torque) = (&mut omega[..n], &force[..n], &torque[..n]);
+    let (mass, inertia, fixed) = (&mass[..n], &inertia[..n], &fixed[..n]);
+    for i in 0..n {
+        let im = h / mass[i];
+        let v = [vel[i][0] + force[i][0] * im, vel[i][1] + force[i][1] * im];
+        let w = omega[i] + torque[i] * h / inertia[i];
+        if !fixed[i] {
+            vel[i] = v;
+            omega[i] = w;
+        }
+    }
+}
+
+/// Drift of every grain (fixed ones move at their prescribed velocity): x += v Δt,
+/// θ += ω Δt.
+#[inline(never)]
+fn drift(pos: &mut [[f64; 2]], theta: &mut [f64], vel: &[[f64; 2]], omega: &[f64], dt: f64) {
+    let n = pos.len();
+    let (theta, vel, omega) = (&mut theta[..n], &vel[..n], &omega[..n]);
+    for i in 0..n {
+        pos[i] = [pos[i][0] + vel[i][0] * dt, pos[i][1] + vel[i][1] * dt];
+        theta[i] += omega[i] * dt;
     }
 }
 

@@ -93,7 +93,7 @@ pub fn write_grains_vtp(
     let g = &dem.grains;
     let n = g.len();
     let mut bonds = vec![0u32; n];
-    for p in dem.pairs() {
+    for p in dem.pairs().iter() {
         if p.state.active && p.state.bonded {
             bonds[p.a as usize] += 1;
             if !p.wall {

@@ -149,6 +149,10 @@ pub struct PairTable {
     walls: Vec<u32>,
     /// One more than the largest grain index of any pair (0 when there are none).
     grains_needed: usize,
+    /// Each grain's pairs in key order, as 2 × pair + side (0: the grain is a, 1: b),
+    /// from `incidence_start[i]` to `incidence_start[i + 1]` (built when first needed).
+    incidence: Vec<u32>,
+    incidence_start: Vec<u32>,
     states: States,
     motion: Motion,
     pub(super) outcomes: Outcomes,
@@ -195,6 +199,7 @@ impl PairTable {
         }
         self.a.push(e.a);
         self.b.push(if e.wall { e.a } else { e.b });
+        self.incidence_start.clear();
         let top = if e.wall { e.a } else { e.a.max(e.b) };
         self.grains_needed = self.grains_needed.max(top as usize + 1);
         self.ends.push(e);
@@ -409,6 +414,77 @@ impl PairTable {
                 }
             }
         }
+    }
+
+    /// Adds every pair's force and torque (of the last [`Self::update_contacts`]) to its
+    /// grains, −F on a and +F on b. Each grain receives its terms in key order, as a loop
+    /// over the pairs in key order would add them (the same sums, bit for bit), but grain
+    /// by grain: the sums of different grains no longer wait on one another through
+    /// memory. Returns the works of friction and of the dashpots and the bonds broken.
+    pub(super) fn add_forces(
+        &mut self,
+        force: &mut [[f64; 2]],
+        torque: &mut [f64],
+    ) -> (f64, f64, u64) {
+        let n = force.len();
+        assert!(torque.len() == n && self.grains_needed <= n);
+        if self.incidence_start.len() != n + 1 {
+            self.index_grains(n);
+        }
+        let o = &self.outcomes;
+        let m = self.len();
+        let (fx, fy, ta, tb) = (&o.fx[..m], &o.fy[..m], &o.torque_a[..m], &o.torque_b[..m]);
+        for i in 0..n {
+            let terms = &self.incidence
+                [self.incidence_start[i] as usize..self.incidence_start[i + 1] as usize];
+            let (mut f, mut t) = (force[i], torque[i]);
+            for &c in terms {
+                let p = (c >> 1) as usize;
+                // x + (−1)·F is x − F exactly.
+                let on_b = c & 1 == 1;
+                let sign = if on_b { 1.0 } else { -1.0 };
+                f = [f[0] + sign * fx[p], f[1] + sign * fy[p]];
+                t += if on_b { tb[p] } else { ta[p] };
+            }
+            force[i] = f;
+            torque[i] = t;
+        }
+        let (mut friction, mut viscous, mut broke) = (0.0, 0.0, 0);
+        for k in 0..m {
+            friction += o.friction_work[k];
+            viscous += o.damping_work[k];
+            broke += o.slow[k] as u64;
+        }
+        (friction, viscous, broke)
+    }
+
+    /// Builds each grain's list of pairs (a counting sort, stable: key order).
+    fn index_grains(&mut self, n: usize) {
+        let mut start = vec![0u32; n + 1];
+        for e in &self.ends {
+            start[e.a as usize + 1] += 1;
+            if !e.wall {
+                start[e.b as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut next = start.clone();
+        let mut incidence = vec![0u32; start[n] as usize];
+        for (k, e) in self.ends.iter().enumerate() {
+            let sides: &[(u32, u32)] = if e.wall {
+                &[(e.a, 0)]
+            } else {
+                &[(e.a, 0), (e.b, 1)]
+            };
+            for &(i, side) in sides {
+                incidence[next[i as usize] as usize] = 2 * k as u32 + side;
+                next[i as usize] += 1;
+            }
+        }
+        self.incidence = incidence;
+        self.incidence_start = start;
     }
 
     /// [`update`] for pair `k`, its outcome stored in `outcomes`.

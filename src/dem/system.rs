@@ -19,38 +19,6 @@ use super::walls::Wall;
 /// Default time step as a fraction of the critical step √(m_min/k_n).
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
-/// Sums of the contact loop, in pair-key order.
-struct Accumulator<'a> {
-    force: &'a mut [[f64; 2]],
-    torque: &'a mut [f64],
-    friction: f64,
-    viscous: f64,
-    broke: u64,
-}
-
-impl Accumulator<'_> {
-    /// Adds every pair's outcome, in key order.
-    fn add_all(&mut self, pairs: &PairTable) {
-        let o = &pairs.outcomes;
-        for (k, e) in pairs.ends().iter().enumerate() {
-            let a = e.a as usize;
-            let f = [o.fx[k], o.fy[k]];
-            self.force[a][0] -= f[0];
-            self.force[a][1] -= f[1];
-            self.torque[a] += o.torque_a[k];
-            if !e.wall {
-                let b = e.b as usize;
-                self.force[b][0] += f[0];
-                self.force[b][1] += f[1];
-                self.torque[b] += o.torque_b[k];
-            }
-            self.friction += o.friction_work[k];
-            self.viscous += o.damping_work[k];
-            self.broke += o.slow[k] as u64;
-        }
-    }
-}
-
 /// Energy dissipated since the start, J per metre of depth.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Dissipation {
@@ -255,20 +223,13 @@ impl Dem {
                 torque[i] = g.ext_torque[i] - br * g.omega[i];
             }
         }
-        let mut acc = Accumulator {
-            force: &mut force,
-            torque: &mut torque,
-            friction: 0.0,
-            viscous: 0.0,
-            broke: 0,
-        };
         self.pairs
             .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
         self.pairs.update_contacts(&law, &self.grains, dt);
-        acc.add_all(&self.pairs);
-        self.dissipation.friction += acc.friction;
-        self.dissipation.viscous += acc.viscous;
-        self.broken_bonds += acc.broke;
+        let (friction, viscous, broke) = self.pairs.add_forces(&mut force, &mut torque);
+        self.dissipation.friction += friction;
+        self.dissipation.viscous += viscous;
+        self.broken_bonds += broke;
         self.grains.force = force;
         self.grains.torque = torque;
         let g = &mut self.grains;
@@ -413,12 +374,15 @@ fn kick(
     let (mass, inertia, fixed) = (&mass[..n], &inertia[..n], &fixed[..n]);
     for i in 0..n {
         let im = h / mass[i];
-        let v = [vel[i][0] + force[i][0] * im, vel[i][1] + force[i][1] * im];
+        let (old, f) = (vel[i], force[i]);
+        let v = [old[0] + f[0] * im, old[1] + f[1] * im];
         let w = omega[i] + torque[i] * h / inertia[i];
-        if !fixed[i] {
-            vel[i] = v;
-            omega[i] = w;
-        }
+        // A fixed grain keeps its velocity. Selected by bit mask: as a branch, or as a
+        // select, the compiler stores through masked scatters, several times slower.
+        let keep = (fixed[i] as u64).wrapping_neg();
+        let pick = |a: f64, b: f64| f64::from_bits((a.to_bits() & keep) | (b.to_bits() & !keep));
+        vel[i] = [pick(old[0], v[0]), pick(old[1], v[1])];
+        omega[i] = pick(omega[i], w);
     }
 }
 

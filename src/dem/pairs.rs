@@ -129,8 +129,8 @@ struct Motion {
 pub(super) struct Outcomes {
     pub fx: Vec<f64>,
     pub fy: Vec<f64>,
-    pub torque_a: Vec<f64>,
-    pub torque_b: Vec<f64>,
+    /// Torques on a (first half) and on b (second half), N.
+    pub torque: Vec<f64>,
     pub friction_work: Vec<f64>,
     pub damping_work: Vec<f64>,
     /// Pairs the vectorised pass left to [`update`]; after the pass, whether the bond broke.
@@ -350,13 +350,12 @@ impl PairTable {
         for v in [
             &mut o.fx,
             &mut o.fy,
-            &mut o.torque_a,
-            &mut o.torque_b,
             &mut o.friction_work,
             &mut o.damping_work,
         ] {
             v.resize(m, 0.0);
         }
+        o.torque.resize(2 * m, 0.0);
         o.slow.resize(m, false);
         let mo = &self.motion;
         let st = &mut self.states;
@@ -380,6 +379,7 @@ impl PairTable {
             dash_n: &st.dash_n,
             dash_t: &st.dash_t,
         };
+        let (torque_a, torque_b) = o.torque.split_at_mut(m);
         contact_kernel(
             &input,
             law.tan_friction,
@@ -392,8 +392,8 @@ impl PairTable {
             &mut st.damping_energy,
             &mut o.fx,
             &mut o.fy,
-            &mut o.torque_a,
-            &mut o.torque_b,
+            torque_a,
+            torque_b,
             &mut o.friction_work,
             &mut o.damping_work,
             &mut o.slow,
@@ -433,18 +433,19 @@ impl PairTable {
         }
         let o = &self.outcomes;
         let m = self.len();
-        let (fx, fy, ta, tb) = (&o.fx[..m], &o.fy[..m], &o.torque_a[..m], &o.torque_b[..m]);
+        let (fx, fy, tq) = (&o.fx[..m], &o.fy[..m], &o.torque[..2 * m]);
         for i in 0..n {
             let terms = &self.incidence
                 [self.incidence_start[i] as usize..self.incidence_start[i + 1] as usize];
             let (mut f, mut t) = (force[i], torque[i]);
             for &c in terms {
                 let p = (c >> 1) as usize;
-                // x + (−1)·F is x − F exactly.
-                let on_b = c & 1 == 1;
-                let sign = if on_b { 1.0 } else { -1.0 };
+                // ±1 from the side's bit, without a branch (the sides alternate at
+                // random); x + (−1)·F is x − F exactly.
+                let side = (c & 1) as u64;
+                let sign = f64::from_bits(1f64.to_bits() | ((side ^ 1) << 63));
                 f = [f[0] + sign * fx[p], f[1] + sign * fy[p]];
-                t += if on_b { tb[p] } else { ta[p] };
+                t += tq[p + side as usize * m];
             }
             force[i] = f;
             torque[i] = t;
@@ -493,10 +494,10 @@ impl PairTable {
         let mut s = self.states.get(k);
         let out: Outcome = update(&mut s, law, &kin, dt);
         self.states.set(k, &s);
-        let o = &mut self.outcomes;
+        let (m, o) = (self.ends.len(), &mut self.outcomes);
         [o.fx[k], o.fy[k]] = out.force_on_b;
-        o.torque_a[k] = out.torque_a;
-        o.torque_b[k] = out.torque_b;
+        o.torque[k] = out.torque_a;
+        o.torque[m + k] = out.torque_b;
         o.friction_work[k] = out.friction_work;
         o.damping_work[k] = out.damping_work;
         o.slow[k] = out.broke;
@@ -840,8 +841,8 @@ mod tests {
                 let t = &table.outcomes;
                 let got = (
                     [t.fx[k], t.fy[k]],
-                    t.torque_a[k],
-                    t.torque_b[k],
+                    t.torque[k],
+                    t.torque[table.len() + k],
                     t.friction_work[k],
                     t.damping_work[k],
                     t.slow[k],

@@ -102,10 +102,11 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
 
 /// The local remap (only moved grains unstamped and restamped, only changed nodes sent to
 /// the solver) gives exactly the solid map a whole rebuild gives: 60 grains of r_h = 0.7 r
-/// (their hydrodynamic disks never overlap), a third of them jittering by up to 1e-3 h per
-/// step (so a grain is restamped only once its drift reaches its stamp's margin), the
-/// others moved by up to 0.6 h per step in random directions, over 200 remaps, around a
-/// fixed obstacle.
+/// (their hydrodynamic disks never overlap), a sixth of them jittering by 1e-3 h per step
+/// (so a grain is restamped only once its drift reaches its stamp's margin), a sixth by
+/// 0.03 h per step (drifts within their stamps' edge margins, where only the edge nodes
+/// are tested, and edge nodes do cross), the others moved by up to 0.6 h per step in
+/// random directions, over 200 remaps, around a fixed obstacle.
 #[test]
 fn local_remap_equals_whole_rebuild() {
     use rand::{Rng, SeedableRng};
@@ -153,7 +154,7 @@ fn local_remap_equals_whole_rebuild() {
         for (k, home) in home.iter().enumerate() {
             if k % 3 == 0 {
                 let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
-                let s = 1e-3 * h;
+                let s = if k % 6 == 0 { 1e-3 } else { 0.03 } * h;
                 g.pos[k] = [g.pos[k][0] + s * a.cos(), g.pos[k][1] + s * a.sin()];
                 continue;
             }

@@ -34,6 +34,81 @@ struct Stamp {
     /// grain is stamped): while the centre stays closer than this to where it was stamped,
     /// no node crosses the circle and the stamp stands.
     margin: f64,
+    /// The nodes nearest the circle (flat indices, the `edge_count` first), and the
+    /// distance to the circle of the next nearest, capped at ½: while the centre stays
+    /// closer than `edge_margin` to where it was stamped, only these nodes can cross the
+    /// circle, and testing them tells whether the stamp stands (a bonded grain vibrating
+    /// in place moves past its margin most steps, but rarely moves a node across).
+    #[serde(default)]
+    edge: [u32; EDGE_NODES],
+    #[serde(default)]
+    edge_count: u8,
+    #[serde(default)]
+    edge_margin: f64,
+}
+
+/// Whether a node of stamp `old`'s edge lies on the other side of `new`'s circle.
+fn edge_crossed(nx: usize, old: &Stamp, new: &Stamp) -> bool {
+    let (oc, or2, c, r2) = (
+        old.center,
+        old.radius * old.radius,
+        new.center,
+        new.radius * new.radius,
+    );
+    old.edge[..old.edge_count as usize].iter().any(|&j| {
+        let (x, y) = ((j as usize % nx) as f64, (j as usize / nx) as f64);
+        let (dx, dy) = (x - c[0], y - c[1]);
+        let (ox, oy) = (x - oc[0], y - oc[1]);
+        (dx * dx + dy * dy < r2) != (ox * ox + oy * oy < or2)
+    })
+}
+
+/// How many of the nodes nearest its circle a stamp keeps.
+const EDGE_NODES: usize = 8;
+
+/// The nodes nearest a circle, kept while a grain is stamped: the `EDGE_NODES` smallest
+/// distances |d − r| with their nodes, in increasing order, and the next smallest.
+struct EdgeNodes {
+    nearest: [(f64, u32); EDGE_NODES + 1],
+    count: usize,
+}
+
+impl EdgeNodes {
+    fn new() -> Self {
+        EdgeNodes {
+            nearest: [(f64::INFINITY, 0); EDGE_NODES + 1],
+            count: 0,
+        }
+    }
+
+    /// Offers node `j` at distance `gap` from the circle.
+    #[inline]
+    fn offer(&mut self, gap: f64, j: u32) {
+        let last = EDGE_NODES;
+        if self.count > last && gap >= self.nearest[last].0 {
+            return;
+        }
+        let mut i = self.count.min(last);
+        while i > 0 && self.nearest[i - 1].0 > gap {
+            self.nearest[i] = self.nearest[i - 1];
+            i -= 1;
+        }
+        self.nearest[i] = (gap, j);
+        self.count = (self.count + 1).min(last + 1);
+    }
+
+    /// Sets the stamp's margin, edge nodes and edge margin (both margins capped at ½).
+    fn finish(&self, s: &mut Stamp) {
+        let kept = self.count.min(EDGE_NODES);
+        s.margin = self.nearest[0].0.min(0.5);
+        s.edge = std::array::from_fn(|i| if i < kept { self.nearest[i].1 } else { 0 });
+        s.edge_count = kept as u8;
+        s.edge_margin = if self.count > EDGE_NODES {
+            self.nearest[EDGE_NODES].0.min(0.5)
+        } else {
+            0.5
+        };
+    }
 }
 
 /// The coupling's data: the fixed obstacles' map, and where each grain was last stamped.
@@ -135,6 +210,9 @@ impl Coupling {
                 ((c[1] + r).ceil().max(0.0) as usize).min(self.ny - 1),
             ),
             margin: 0.0,
+            edge: [0; EDGE_NODES],
+            edge_count: 0,
+            edge_margin: 0.0,
         }
     }
 
@@ -200,12 +278,19 @@ impl Coupling {
         };
         // A grain is restamped when its covered nodes may have changed: it moved by its
         // stamp's margin or more (nodes cross the circle only then), or its radius changed.
+        // Moved by less than the edge margin of an exact stamp, it is restamped only if one
+        // of its edge nodes crossed.
         let moved: Vec<usize> = (0..grains.len())
             .filter(|&k| {
                 full || {
                     let (old, new) = (&self.stamps[k], &stamps[k]);
                     let d = [new.center[0] - old.center[0], new.center[1] - old.center[1]];
-                    old.radius != new.radius || d[0] * d[0] + d[1] * d[1] >= old.margin.powi(2)
+                    let d2 = d[0] * d[0] + d[1] * d[1];
+                    old.radius != new.radius
+                        || (d2 >= old.margin.powi(2)
+                            && (old.margin == 0.0
+                                || d2 >= old.edge_margin.powi(2)
+                                || edge_crossed(self.nx, old, new)))
                 }
             })
             .collect();
@@ -273,13 +358,13 @@ impl Coupling {
         for &k in &moved {
             let mut s = stamps[k];
             let (c, r) = (s.center, s.radius);
-            let mut margin: f64 = 0.5;
+            let mut edge = EdgeNodes::new();
             // Only nodes of the annulus |d − r| < ½ (padded against round-off) can lower
-            // the margin below its cap.
+            // the margins below their cap.
             let (lo2, hi2) = ((r - 0.5 - 1e-9).max(0.0).powi(2), (r + 0.5 + 1e-9).powi(2));
-            let mut near = |d2: f64| {
+            let mut near = |d2: f64, j: usize| {
                 if d2 > lo2 && d2 < hi2 {
-                    margin = margin.min((d2.sqrt() - r).abs());
+                    edge.offer((d2.sqrt() - r).abs(), j as u32);
                 }
             };
             if full || entangled[k] {
@@ -287,8 +372,8 @@ impl Coupling {
                     for x in s.x.0..=s.x.1 {
                         let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
                         let d2 = dx * dx + dy * dy;
-                        near(d2);
                         let j = y * self.nx + x;
+                        near(d2, j);
                         if d2 < r * r && map[j] == FLUID {
                             touch(j, map[j]);
                             map[j] = owner(k);
@@ -314,7 +399,7 @@ impl Coupling {
                         let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
                         let d2 = dx * dx + dy * dy;
                         if in_y && (s.x.0..=s.x.1).contains(&x) {
-                            near(d2);
+                            near(d2, y * self.nx + x);
                         }
                         if exact {
                             let (ox, oy) = (x as f64 - oc[0], y as f64 - oc[1]);
@@ -336,7 +421,7 @@ impl Coupling {
                     }
                 }
             }
-            s.margin = margin;
+            edge.finish(&mut s);
             stamped[k] = s;
         }
         let mut bridges = Vec::new();

@@ -44,6 +44,7 @@ fn rotating_disk_torque_matches_taylor_couette() {
         center: c,
         velocity: [0.0; 2],
         omega,
+        prescribed: false,
     };
     s.update_obstacles(solid, vec![spin, RigidMotion::at_rest(c)])
         .unwrap();
@@ -158,6 +159,7 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
                     center: c,
                     velocity: [v, 0.0],
                     omega: 0.0,
+                    prescribed: false,
                 }],
             )
             .unwrap();

@@ -507,12 +507,18 @@ impl Coupling {
             self.map = map;
             return Ok(vec![[0.0; 2]; n_fixed + grains.len()]);
         }
-        // Fixed obstacles at rest (torques about the origin, unused), then the grains.
-        let mut motion = vec![RigidMotion::default(); n_fixed];
+        // Fixed obstacles at rest (torques about the origin, unused), then the grains; a
+        // fixed grain's motion is prescribed (its link damping is not needed).
+        let fixed = RigidMotion {
+            prescribed: true,
+            ..Default::default()
+        };
+        let mut motion = vec![fixed; n_fixed];
         motion.extend((0..grains.len()).map(|k| RigidMotion {
             center: centers[k],
             velocity: vel[k],
             omega: omega[k],
+            prescribed: grains.fixed[k],
         }));
         let impulse = if full {
             fluid.update_obstacles(map.clone(), motion)
@@ -635,6 +641,7 @@ impl Coupling {
                 center: stamps[k].center,
                 velocity: [v[0] * dt / h, v[1] * dt / h],
                 omega: motion.1[k] * dt,
+                prescribed: false,
             }
         }));
         fluid.update_obstacle_nodes(&changes, surface)?;

@@ -132,6 +132,10 @@ pub struct RigidMotion {
     pub center: [f64; 2],
     pub velocity: [f64; 2],
     pub omega: f64,
+    /// The motion is prescribed (a fixed obstacle or grain), not a response to the fluid:
+    /// nobody needs its link damping, which is then not summed (left 0).
+    #[serde(default)]
+    pub prescribed: bool,
 }
 
 impl RigidMotion {

@@ -386,7 +386,7 @@ impl<T: Real> Solver<T> {
     /// link's midpoint (lattice units, ρ = 1).
     ///
     /// Summed over the links in each step with the momentum exchange (empty before the
-    /// first).
+    /// first); 0 for an obstacle whose motion is prescribed ([`RigidMotion::prescribed`]).
     pub fn obstacle_link_damping(&self) -> &[[f64; 4]] {
         &self.link_damping
     }
@@ -1517,7 +1517,8 @@ impl BoundaryLinks<'_> {
         // locals, then added to the block's sums when the owner changes.
         let mut run_owner = usize::MAX;
         let mut run = [0.0f64; 7];
-        let mut owner = (usize::MAX, None::<&RigidMotion>, [0.0; 2]);
+        // (owner, its motion, a wall's velocity, whether its link damping is summed)
+        let mut owner = (usize::MAX, None::<&RigidMotion>, [0.0; 2], false);
         for link in &self.bounce[y] {
             let (cell, o) = (link.cell as usize, link.owner as usize);
             let d = &dirs[link.dir as usize];
@@ -1533,7 +1534,8 @@ impl BoundaryLinks<'_> {
                 } else {
                     [0.0; 2]
                 };
-                owner = (o, motion, wall_v);
+                let damped = o < self.n_obstacles && motion.is_none_or(|m| !m.prescribed);
+                owner = (o, motion, wall_v, damped);
             }
             let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
             let uw = match owner.1 {
@@ -1562,15 +1564,19 @@ impl BoundaryLinks<'_> {
                 run[0] += force[0];
                 run[1] += force[1];
                 if o < self.n_obstacles {
-                    run[3] += d.kcc[0];
-                    run[4] += d.kcc[1];
-                    run[5] += d.kcc[2];
+                    if owner.3 {
+                        run[3] += d.kcc[0];
+                        run[4] += d.kcc[1];
+                        run[5] += d.kcc[2];
+                    }
                     if let Some(m) = owner.1 {
                         // Lever arm from the centre to the link's midpoint.
                         let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
                         run[2] += arm[0] * force[1] - arm[1] * force[0];
-                        let cross = arm[0] * c[1] - arm[1] * c[0];
-                        run[6] += d.k * cross * cross;
+                        if owner.3 {
+                            let cross = arm[0] * c[1] - arm[1] * c[0];
+                            run[6] += d.k * cross * cross;
+                        }
                     }
                 }
             }
@@ -1808,6 +1814,7 @@ mod tests {
                 center: [c.0, c.1],
                 velocity: [0.7, 0.1],
                 omega: 0.0,
+                prescribed: false,
             };
             s.update_obstacles(disk(c.0, c.1), vec![motion]).unwrap();
             s.step();

@@ -350,10 +350,11 @@ impl Coupling {
                 }
             }
         }
+        // The stamps, updated in place (a grain's old stamp is read before it is replaced).
         let mut stamped: Vec<Stamp> = if full {
             stamps.clone()
         } else {
-            self.stamps.clone()
+            std::mem::take(&mut self.stamps)
         };
         for &k in &moved {
             let mut s = stamps[k];
@@ -386,7 +387,7 @@ impl Coupling {
                 // the old stamp exactly (the grain's nodes are those inside its old circle
                 // that are not fixed), so only nodes that change side are read — unless
                 // the stamp was reset (margin 0, after a removal freed nodes inside it).
-                let old = self.stamps[k];
+                let old = stamped[k];
                 let exact = old.margin > 0.0;
                 let (oc, or2) = (old.center, old.radius * old.radius);
                 let (xs, ys) = (

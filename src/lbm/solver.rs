@@ -525,6 +525,31 @@ impl<T: Real> Solver<T> {
         let g = self.grid;
         let y = y as isize;
         let (mut bounce, mut periodic) = (Vec::new(), Vec::new());
+        let nx = g.nx;
+        if y >= 1 && (y as usize) + 1 < g.ny && x0 >= 1 && x1 + 1 < nx {
+            // Every neighbour is an interior node: read the three rows of the map directly
+            // (the same links, in the same order, as below).
+            let row = |dy: isize| &self.solid[(y + dy) as usize * nx..(y + dy + 1) as usize * nx];
+            let rows = [row(-1), row(0), row(1)];
+            for x in x0..=x1 {
+                if rows[1][x] != FLUID {
+                    continue;
+                }
+                let cell = g.idx(x as isize, y) as u32;
+                for i in 1..9 {
+                    let (sx, sy) = (x as isize - C[i][0] as isize, 1 - C[i][1] as isize);
+                    let owner = rows[sy as usize][sx as usize];
+                    if owner != FLUID {
+                        bounce.push(BounceLink {
+                            cell,
+                            owner,
+                            dir: i as u8,
+                        });
+                    }
+                }
+            }
+            return (bounce, periodic);
+        }
         for x in x0 as isize..=x1 as isize {
             if self.solid[y as usize * g.nx + x as usize] != FLUID {
                 continue;

@@ -466,7 +466,9 @@ fn run_typed<T: Real>(
         pb
     });
     let plain = opts.progress == ProgressMode::Auto && bar.is_none();
-    let fluid_nodes = sim.fluid.fluid_nodes() as f64;
+    // MLUPS count every lattice node (as the benchmarks do), whatever the grains cover:
+    // the fluid-node count changes as grains are mapped, moved and removed.
+    let lattice_nodes = sim.fluid.grid().interior_len() as f64;
     let start = Instant::now();
     let mut step = sim.steps();
     let first_step = step;
@@ -526,7 +528,7 @@ fn run_typed<T: Real>(
             break;
         }
         let elapsed = start.elapsed().as_secs_f64().max(1e-9);
-        let mlups = fluid_nodes * (step - first_step) as f64 / elapsed / 1e6;
+        let mlups = lattice_nodes * (step - first_step) as f64 / elapsed / 1e6;
         if let Some(pb) = &bar {
             pb.set_position(step);
             pb.set_message(format!(
@@ -549,7 +551,7 @@ fn run_typed<T: Real>(
         pb.finish();
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let mlups = fluid_nodes * (step - first_step) as f64 / wall_s.max(1e-9) / 1e6;
+    let mlups = lattice_nodes * (step - first_step) as f64 / wall_s.max(1e-9) / 1e6;
     if let RunEnd::Stopped(at) = end {
         out.files.push(dir.join(CHECKPOINT));
         return Ok(RunSummary {

@@ -124,6 +124,22 @@ struct Motion {
     rb: Vec<f64>,
 }
 
+impl Motion {
+    /// Every array, in the field order.
+    fn arrays(&mut self) -> [&mut Vec<f64>; 8] {
+        [
+            &mut self.nx,
+            &mut self.ny,
+            &mut self.overlap,
+            &mut self.vn,
+            &mut self.vt,
+            &mut self.w_rel,
+            &mut self.ra,
+            &mut self.rb,
+        ]
+    }
+}
+
 /// What the contact law gives each pair at one force evaluation (scratch).
 #[derive(Clone, Debug, Default)]
 pub(super) struct Outcomes {
@@ -249,39 +265,17 @@ impl PairTable {
     pub(super) fn fill_kinematics(&mut self, g: &Grains, walls: &[Wall], scratch: &mut Bodies) {
         let m = self.len();
         scratch.fill(g);
-        let mo = &mut self.motion;
-        for v in [
-            &mut mo.nx,
-            &mut mo.ny,
-            &mut mo.overlap,
-            &mut mo.vn,
-            &mut mo.vt,
-            &mut mo.w_rel,
-            &mut mo.ra,
-            &mut mo.rb,
-        ] {
+        for v in self.motion.arrays() {
             v.resize(m, 0.0);
         }
         assert!(
             self.grains_needed <= scratch.x.len(),
             "pairs index grains that are gone (the pair list must be rebuilt)"
         );
-        let mo = &mut self.motion;
+        let [nx, ny, overlap, vn, vt, w_rel, ra, rb_out] = self.motion.arrays();
         grain_pair_kinematics(
-            scratch,
-            &self.a,
-            &self.b,
-            &mut mo.nx,
-            &mut mo.ny,
-            &mut mo.overlap,
-            &mut mo.vn,
-            &mut mo.vt,
-            &mut mo.w_rel,
-            &mut mo.ra,
-            &mut mo.rb,
+            scratch, &self.a, &self.b, nx, ny, overlap, vn, vt, w_rel, ra, rb_out,
         );
-        let (nx, ny, overlap) = (&mut mo.nx, &mut mo.ny, &mut mo.overlap);
-        let (vn, vt, w_rel, rb_out) = (&mut mo.vn, &mut mo.vt, &mut mo.w_rel, &mut mo.rb);
         for &k in &self.walls {
             let k = k as usize;
             let ia = self.ends[k].a as usize;

@@ -74,6 +74,15 @@ fn install_signal_handlers() {
     }
 }
 
+/// Every checkpoint file starts with this tag and its format's version (little-endian
+/// u32). The payload is bincode, which is positional: a checkpoint is readable only by a
+/// build that saves the same structures, so the version is raised whenever one changes,
+/// and a checkpoint of another version is refused instead of misread.
+const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
+/// 1: the first versioned format (pairs as a list of `Pair`, stamps with edge nodes,
+/// `RigidMotion::prescribed`).
+const CHECKPOINT_FORMAT: u32 = 1;
+
 /// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
 /// the summary and plots) and the VTK collections.
 #[derive(serde::Serialize, serde::Deserialize)]
@@ -367,12 +376,32 @@ fn run_typed<T: Real>(
     let checkpoint: Option<RunCheckpoint> = if resuming {
         let bytes = std::fs::read(dir.join(CHECKPOINT))
             .with_context(|| format!("no checkpoint to resume from in {}", dir.display()))?;
-        let c: RunCheckpoint = bincode::deserialize(&bytes).with_context(|| {
-            format!(
-                "{} is not a readable checkpoint",
-                dir.join(CHECKPOINT).display()
-            )
-        })?;
+        let path = dir.join(CHECKPOINT);
+        let header = CHECKPOINT_TAG.len() + 4;
+        if bytes.len() < header || &bytes[..CHECKPOINT_TAG.len()] != CHECKPOINT_TAG {
+            anyhow::bail!(
+                "{} has no checkpoint format tag: it was written by an erosim older than \
+                 checkpoint format {CHECKPOINT_FORMAT} (or is not a checkpoint), and this build \
+                 cannot resume it; resume it with the erosim that wrote it, or rerun from the \
+                 start (`erosim run ... --overwrite`)",
+                path.display()
+            );
+        }
+        let format = u32::from_le_bytes(
+            bytes[CHECKPOINT_TAG.len()..header]
+                .try_into()
+                .expect("4 bytes"),
+        );
+        if format != CHECKPOINT_FORMAT {
+            anyhow::bail!(
+                "{} has checkpoint format {format}; this build reads format \
+                 {CHECKPOINT_FORMAT}: resume it with the erosim that wrote it, or rerun from the \
+                 start (`erosim run ... --overwrite`)",
+                path.display()
+            );
+        }
+        let c: RunCheckpoint = bincode::deserialize(&bytes[header..])
+            .with_context(|| format!("{} is not a readable checkpoint", path.display()))?;
         sim.restore_bytes(&c.sim)?;
         let (step, t) = (c.step, sim.time_s());
         truncate_csv(&dir.join(RUN_MARKER), |r| {
@@ -520,6 +549,8 @@ fn run_typed<T: Real>(
                 files: out.files.clone(),
             };
             crate::io::atomic::write_atomic(&dir.join(CHECKPOINT), |w| {
+                w.write_all(CHECKPOINT_TAG)?;
+                w.write_all(&CHECKPOINT_FORMAT.to_le_bytes())?;
                 Ok(w.write_all(&bincode::serialize(&c)?)?)
             })?;
         }

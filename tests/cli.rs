@@ -413,7 +413,7 @@ fn resume_continues_bit_identically() {
         .assert()
         .success()
         .stderr(predicate::str::contains("stopped at step 2000"));
-    assert!(b.join("checkpoint.bin").exists());
+    let stopped = std::fs::read(b.join("checkpoint.bin")).unwrap();
     erosim().arg("resume").arg(&b).arg("-q").assert().success();
     same_outputs(&a, &b, "stop + resume");
     let summary: serde_json::Value =
@@ -430,37 +430,26 @@ fn resume_continues_bit_identically() {
         .failure()
         .stderr(predicate::str::contains("does not hold a run"));
     // A checkpoint of another format is refused with its version, one without the format
-    // tag (written before checkpoints were versioned) as such: never misread.
-    let c = dir.path().join("c");
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&c)
-        .args(["-q", "--stop-at-step", "2000"])
-        .assert()
-        .success();
-    let bytes = std::fs::read(c.join("checkpoint.bin")).unwrap();
-    assert_eq!(&bytes[..8], b"erosimck");
-    let mut other = bytes.clone();
+    // tag (written before checkpoints were versioned) as such: never misread. Put back as
+    // written (the checkpoint of the stop), it resumes to the same outputs again.
+    assert_eq!(&stopped[..8], b"erosimck");
+    let mut other = stopped.clone();
     other[8..12].copy_from_slice(&999u32.to_le_bytes());
-    std::fs::write(c.join("checkpoint.bin"), &other).unwrap();
-    erosim()
-        .arg("resume")
-        .arg(&c)
-        .assert()
-        .failure()
-        .stderr(predicate::str::contains("has checkpoint format 999"));
-    std::fs::write(c.join("checkpoint.bin"), &bytes[12..]).unwrap();
-    erosim()
-        .arg("resume")
-        .arg(&c)
-        .assert()
-        .failure()
-        .stderr(predicate::str::contains("no checkpoint format tag"));
-    // Put back as written, it resumes.
-    std::fs::write(c.join("checkpoint.bin"), &bytes).unwrap();
-    erosim().arg("resume").arg(&c).arg("-q").assert().success();
+    for (bytes, message) in [
+        (&other[..], "has checkpoint format 999"),
+        (&stopped[12..], "no checkpoint format tag"),
+    ] {
+        std::fs::write(b.join("checkpoint.bin"), bytes).unwrap();
+        erosim()
+            .arg("resume")
+            .arg(&b)
+            .assert()
+            .failure()
+            .stderr(predicate::str::contains(message));
+    }
+    std::fs::write(b.join("checkpoint.bin"), &stopped).unwrap();
+    erosim().arg("resume").arg(&b).arg("-q").assert().success();
+    same_outputs(&a, &b, "resume of a restored checkpoint");
 }
 
 /// A run killed with SIGKILL (no chance to clean up, possibly mid-write) resumes from its

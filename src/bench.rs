@@ -141,6 +141,13 @@ pub struct CoupledBenchResult {
     pub solid_fraction: f64,
     pub grains: usize,
     pub mlups: f64,
+    /// The same channel without grains, stepped the same way (one step at a time): the
+    /// issue's reference for the coupled throughput.
+    pub bare_mlups: f64,
+    /// Bounce-back links per lattice node (at the end).
+    pub links_per_node: f64,
+    /// DEM substeps per fluid step.
+    pub substeps: u64,
     pub fluid_s: f64,
     pub remap_s: f64,
     pub forces_s: f64,
@@ -218,6 +225,8 @@ pub fn run_coupled_bench(
             solid: vec![FLUID; nx * ny],
             kernel: Kernel::AaPattern,
         };
+        let mut bare = Solver::<f64>::new(cfg.clone())?;
+        bare.initialize(|_, _| (1.0, [0.0, 0.0]));
         let mut fluid = Solver::<f64>::new(cfg)?;
         fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
@@ -249,11 +258,17 @@ pub fn run_coupled_bench(
             dem_s += t.elapsed().as_secs_f64();
         }
         let seconds = total.elapsed().as_secs_f64();
+        let t = Instant::now();
+        bare.run_unfused(steps);
+        let bare_s = t.elapsed().as_secs_f64();
         Ok(CoupledBenchResult {
             nodes: nx * ny,
             solid_fraction,
             grains: dem.grains.len(),
             mlups: (nx * ny) as f64 * steps as f64 / seconds / 1e6,
+            bare_mlups: (nx * ny) as f64 * steps as f64 / bare_s / 1e6,
+            links_per_node: fluid.bounce_links().count() as f64 / (nx * ny) as f64,
+            substeps,
             fluid_s,
             remap_s,
             forces_s,

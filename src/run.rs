@@ -80,8 +80,9 @@ fn install_signal_handlers() {
 /// and a checkpoint of another version is refused instead of misread.
 const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// 1: the first versioned format (pairs as a list of `Pair`, stamps with edge nodes,
-/// `RigidMotion::prescribed`).
-const CHECKPOINT_FORMAT: u32 = 1;
+/// `RigidMotion::prescribed`); 2: the coupling keeps the grains' last two step means
+/// (`Coupling::step_means`, for `FluidVelocity::OddEvenFiltered`).
+const CHECKPOINT_FORMAT: u32 = 2;
 
 /// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
 /// the summary and plots) and the VTK collections.

@@ -90,6 +90,7 @@ impl<T: Real> Simulation<T> {
                 );
                 c.full_radius_grains = resolved.disks.len();
                 c.velocity_filter = g.spec.fluid_velocity_filter;
+                c.fluid_velocity = g.spec.fluid_velocity;
                 c
             });
         let erosion = match (&resolved.erosion, &grains) {

@@ -234,14 +234,18 @@ fn shear_stress_procedure_balances_the_body_force_between_rows_of_grains() {
     );
 }
 
-/// The open coupling instability and the option that tames it (docs/validation.md,
-/// "Coupled runs: stability"): the small hole erosion test at C/d = 12.7 N/m with
-/// r_h = 0.8 r (one-node fluid layers between bonded grains and the walls) blows up within
-/// 1 s (the run stops at `numerics.stop_mach`); with `grains.fluid_velocity_filter = 0.3`
-/// the same run stays calm (max Ma below 0.05, no bond broken) over 1 s.
+/// The thin-layer coupling instability and its cure (docs/validation.md, "Coupled runs:
+/// stability"): the small hole erosion test at C/d = 12.7 N/m, where nothing should erode
+/// (the paper), with r_h = 0.8 r (one-node fluid layers between bonded grains and the
+/// channel walls). When the fluid sees the grains' mean motion over the last step
+/// (`grains.fluid_velocity = "step_mean"`), the odd–even mode of those layers grows until
+/// the run stops at `numerics.stop_mach` (at 0.6 s). With the default `odd_even_filtered`
+/// motion the same run stays calm over 1 s (max Ma below 0.05, that of the undisturbed
+/// flow; no bond broken), and so does r_h = r (the thinnest layers); so does the older
+/// remedy, a low-pass filter of the step means (`grains.fluid_velocity_filter = 0.3`).
 #[test]
-fn thin_layer_instability_and_the_velocity_filter() {
-    let scenario = |filter: f64| {
+fn thin_layer_instability_and_its_cure() {
+    let run = |ratio: f64, motion: &str, filter: f64| -> Result<(f64, u64), String> {
         let text = default_edited(|s| {
             s.replace(
                 "cohesion_n_over_d_n_m = 0.506, cohesion_s_over_d_n_m = 0.506",
@@ -249,18 +253,18 @@ fn thin_layer_instability_and_the_velocity_filter() {
             )
             .replace(
                 "hydrodynamic_radius_ratio = 0.6",
-                &format!("hydrodynamic_radius_ratio = 0.8\nfluid_velocity_filter = {filter}"),
+                &format!(
+                    "hydrodynamic_radius_ratio = {ratio}\nfluid_velocity = \"{motion}\"\n\
+                     fluid_velocity_filter = {filter}"
+                ),
             )
         });
         let sc = Scenario::from_toml_str(&text, "test").unwrap();
-        resolve(&sc, Path::new("."), Some(2)).unwrap()
-    };
-    let run = |filter: f64| -> Result<(f64, u64), String> {
-        let r = scenario(filter);
-        let steps = (1.0 / r.units.dt).round() as u64;
+        let r = resolve(&sc, Path::new("."), Some(2)).unwrap();
+        let end = (1.0 / r.units.dt).round() as u64;
         let mut sim = Simulation::<f64>::new(r).unwrap();
         let mut max_mach: f64 = 0.0;
-        while sim.steps() < steps {
+        while sim.steps() < end {
             sim.advance(129).unwrap();
             let m = sim.fluid.fields().max_speed() * 3f64.sqrt();
             max_mach = max_mach.max(m);
@@ -270,18 +274,28 @@ fn thin_layer_instability_and_the_velocity_filter() {
         }
         Ok((max_mach, sim.grains.as_ref().unwrap().broken_bonds))
     };
-    let unfiltered = run(1.0);
-    let filtered = run(0.3);
+    let step_mean = run(0.8, "step_mean", 1.0);
+    let odd_even = run(0.8, "odd_even_filtered", 1.0);
+    let full_radius = run(1.0, "odd_even_filtered", 1.0);
+    let filtered = run(0.8, "step_mean", 0.3);
     eprintln!(
-        "r_h = 0.8 r, C/d = 12.7 N/m: unfiltered {unfiltered:?}; filtered (α = 0.3) {filtered:?}"
+        "C/d = 12.7 N/m: r_h = 0.8 r, step means {step_mean:?}; odd-even filtered \
+         {odd_even:?}; r_h = r, odd-even filtered {full_radius:?}; r_h = 0.8 r, step means \
+         low-passed (α = 0.3) {filtered:?}"
     );
     assert!(
-        unfiltered.is_err(),
-        "the instability this option is for is still there"
+        step_mean.is_err(),
+        "the instability the odd-even filter cures shows with step means"
     );
-    let (mach, broken) = filtered.expect("stable with the filter");
-    assert!(
-        mach < 0.05 && broken == 0,
-        "calm: Ma {mach}, {broken} bonds broken"
-    );
+    for (case, result) in [
+        ("odd-even filtered", odd_even),
+        ("r_h = r, odd-even filtered", full_radius),
+        ("low-passed step means", filtered),
+    ] {
+        let (mach, broken) = result.unwrap_or_else(|e| panic!("{case}: unstable, {e}"));
+        assert!(
+            mach < 0.05 && broken == 0,
+            "{case}: calm, Ma {mach}, {broken} bonds broken"
+        );
+    }
 }

@@ -481,6 +481,17 @@ fn dt_fraction_must_lie_in_unit_interval() {
 }
 
 #[test]
+fn fluid_velocity_must_be_a_known_scheme() {
+    let r = with_grains(|t| set(t, &["grains"], "fluid_velocity", "two_steps"));
+    expect_parse_error(r, "fluid_velocity");
+    let r = with_grains(|t| set(t, &["grains"], "fluid_velocity", "two_steps"));
+    expect_parse_error(r, "odd_even_filtered");
+    for ok in ["step_mean", "odd_even_filtered"] {
+        assert!(with_grains(|t| set(t, &["grains"], "fluid_velocity", ok)).is_ok());
+    }
+}
+
+#[test]
 fn restitution_must_lie_in_unit_interval() {
     expect_key(
         with_grains(|t| set(t, &["grains"], "restitution", 0.0)),

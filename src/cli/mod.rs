@@ -565,11 +565,16 @@ pub fn check_report(r: &Resolved) -> String {
         }
     }
     if let Some(g) = &r.grains {
-        if g.spec.coupled && g.spec.bond_at_start && g.spec.hydrodynamic_radius_ratio > 0.7 {
+        if g.spec.coupled
+            && g.spec.bond_at_start
+            && g.spec.hydrodynamic_radius_ratio > 0.7
+            && g.spec.fluid_velocity == crate::coupling::FluidVelocity::StepMean
+            && g.spec.fluid_velocity_filter == 1.0
+        {
             line(
                 "warning",
                 format!(
-                    "hydrodynamic_radius_ratio = {} leaves fluid layers one or two nodes thin next to bonded grains, where coupled runs are known to go unstable (docs/validation.md, \"Coupled runs: stability\"); the presets use 0.6",
+                    "hydrodynamic_radius_ratio = {} leaves fluid layers one node thin next to bonded grains, whose odd-even mode the step means (`grains.fluid_velocity = \"step_mean\"`) feed until the run blows up (docs/validation.md, \"Coupled runs: stability\"); the default `odd_even_filtered` does not",
                     g.spec.hydrodynamic_radius_ratio
                 ),
             );

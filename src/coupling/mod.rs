@@ -141,6 +141,9 @@ pub struct Coupling {
     last: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
     /// Velocities (m/s) and angular velocities (rad/s) the fluid saw at the last remap.
     motion: (Vec<[f64; 2]>, Vec<f64>),
+    /// The grains' own mean velocities and angular velocities over the last two fluid steps
+    /// (newest first; before `fluid_velocity` and the filter), each empty while unknown.
+    step_means: [(Vec<[f64; 2]>, Vec<f64>); 2],
     /// The same at the remap before (whose moving terms the links still carry).
     prev_motion: (Vec<[f64; 2]>, Vec<f64>),
     /// Weight α of the new mean velocity in the motion the fluid sees, V_f ← V_f + α (V̄ −
@@ -149,6 +152,8 @@ pub struct Coupling {
     /// with r_h = 0.8 r stable that blows up at 0.6 s unfiltered), at the price of a lag
     /// of about 1/α fluid steps in the motion the fluid sees.
     pub velocity_filter: f64,
+    /// Which grain motion the fluid sees (see [`FluidVelocity`]).
+    pub fluid_velocity: FluidVelocity,
     /// The first `full_radius_grains` grains (the scenario's fixed disks, which a coupled
     /// run turns into fixed grains) are seen at their full radius, not at r_h.
     pub full_radius_grains: usize,
@@ -161,6 +166,31 @@ pub struct Coupling {
 /// around the contact point and the diagonal links between them (tested for contacts at,
 /// between and diagonal to lattice rows in `tests/coupled_validation.rs`).
 const BRIDGE_RADIUS: f64 = 1.5;
+
+/// Which grain motion the links' moving term carries (and I_G pairs with the force).
+///
+/// Why not simply the last step's mean: a fluid node in a one-node layer (between a grain
+/// and a wall, or two grains) whose neighbours above and below are all solid has every
+/// population moving along y bounced back each step, and the collision conserves momentum,
+/// so its momentum along y just flips sign each step: an odd–even mode that nothing in the
+/// fluid damps. The moving term of a grain whose step mean alternates pumps that mode,
+/// whose force on the grain makes its step mean alternate in turn (measured at r_h = 0.8 r:
+/// ×1.34 per 100 steps, until the run stops at Ma 0.3; docs/validation.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FluidVelocity {
+    /// The grain's mean velocity over the last fluid step, V̄₁ = ΔX/Δt (and Δθ/Δt).
+    StepMean,
+    /// ¾ V̄₁ + ½ V̄₂ − ¼ V̄₃ over the last three step means (newest first): no component at
+    /// the odd–even frequency (¾ − ½ − ¼ = 0), so that loop is open, and the same timing
+    /// as V̄₁ for smooth motion (weights summing to 1 with zero first moment about V̄₁:
+    /// ½ − 2·¼ = 0), so it adds no lag to the coupling, unlike the plain mean of two steps
+    /// (measured: a settling grain's velocity after 900 steps differs from `step_mean`'s by
+    /// 6e-6 relative, where the two-step mean made it fall 0.74 % less far). A jump in
+    /// velocity is seen as ¾, 1¼, then 1 of it.
+    #[default]
+    OddEvenFiltered,
+}
 
 impl Coupling {
     /// A coupling over an `nx` × `ny` lattice whose fixed obstacles are `fixed_solid`
@@ -188,10 +218,12 @@ impl Coupling {
             bridges: Vec::new(),
             last: (Vec::new(), Vec::new(), Vec::new()),
             motion: (Vec::new(), Vec::new()),
+            step_means: Default::default(),
             prev_motion: (Vec::new(), Vec::new()),
             full_radius_grains: 0,
             removal_energy_j_m: 0.0,
             velocity_filter: 1.0,
+            fluid_velocity: FluidVelocity::default(),
         }
     }
 
@@ -470,6 +502,29 @@ impl Coupling {
         self.stamps = stamped;
         let (dt, n_fixed) = (self.units.dt, self.n_fixed);
         let (mut v_si, mut w_si) = self.grain_motion(grains);
+        let same_grains = self.last.0 == grains.id;
+        let step_mean = (v_si.clone(), w_si.clone());
+        let [m2, m3] = &self.step_means;
+        if self.fluid_velocity == FluidVelocity::OddEvenFiltered
+            && same_grains
+            && m2.0.len() == v_si.len()
+            && m3.0.len() == v_si.len()
+        {
+            let mix = |a: f64, b: f64, c: f64| 0.75 * a + 0.5 * b - 0.25 * c;
+            for (k, (v, w)) in v_si.iter_mut().zip(w_si.iter_mut()).enumerate() {
+                let (b, c) = (m2.0[k], m3.0[k]);
+                *v = [mix(v[0], b[0], c[0]), mix(v[1], b[1], c[1])];
+                *w = mix(*w, m2.1[k], m3.1[k]);
+            }
+        }
+        // The history stays aligned with the grains: when they changed, `step_mean` holds
+        // their current velocities and the older mean is forgotten.
+        let older = std::mem::replace(&mut self.step_means[0], step_mean);
+        self.step_means[1] = if same_grains {
+            older
+        } else {
+            Default::default()
+        };
         // Optional low-pass filter of the motion the fluid sees (see `velocity_filter`).
         let a = self.velocity_filter;
         if a < 1.0 && self.motion.0.len() == v_si.len() && self.last.0 == grains.id {
@@ -705,6 +760,21 @@ impl Coupling {
         self.last = (grains.id.clone(), pos, theta);
         self.motion = (v, w);
         self.prev_motion = (pv, pw);
+        // The step means follow the grains (or are forgotten when they do not match).
+        for m in &mut self.step_means {
+            *m = if m.0.len() == mapping.len() {
+                let mut kept = (vec![[0.0; 2]; n], vec![0.0; n]);
+                for (k, i) in mapping.iter().enumerate() {
+                    if let Some(i) = *i {
+                        kept.0[i] = m.0[k];
+                        kept.1[i] = m.1[k];
+                    }
+                }
+                kept
+            } else {
+                Default::default()
+            };
+        }
         Ok(())
     }
 
@@ -753,8 +823,9 @@ impl Coupling {
             // drives instead of damping (measured: at rest, no flow, 12–17 cells per grain,
             // the grains' rotation grew ×10⁸ per 0.1 s until every bond broke). Momentum:
             // the fluid gave −β V_seen Δt, the grain receives about −β ΔX; the difference
-            // telescopes over the steps (V_seen is the last step's ΔX/Δt), so it stays of
-            // order β Δt |V| and does not drift (tests/coupling.rs).
+            // telescopes over the steps (V_seen combines the last step means ΔX/Δt with
+            // weights summing to 1), so it stays of order β Δt |V| and does not drift
+            // (tests/coupling.rs).
             let d = damping.get(o).copied().unwrap_or([0.0; 4]);
             let t_si = |b: f64| u.force_to_si(b) * u.dt / u.h;
             let b_si = [

@@ -428,6 +428,10 @@ pub struct GrainsSpec {
     /// Hold the grains still while the open sides are ramped (`boundaries.ramp_s`).
     #[serde(default)]
     pub hold_during_ramp: bool,
+    /// Which grain motion the fluid sees: `odd_even_filtered` (default) or `step_mean`
+    /// (see `coupling::FluidVelocity` and docs/validation.md, "Coupled runs: stability").
+    #[serde(default)]
+    pub fluid_velocity: crate::coupling::FluidVelocity,
     /// Low-pass filter of the grain motion the fluid sees, α in (0, 1]: V_f ← V_f +
     /// α (V̄ − V_f) each fluid step; 1 = off. See docs/validation.md.
     #[serde(default = "GrainsSpec::default_velocity_filter")]

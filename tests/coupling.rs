@@ -14,7 +14,8 @@ use erosim::units::Units;
 /// in step n the fluid gave −β V_seen Δt, the grain received ≈ −β ΔX. Booking D_n = the
 /// grain's momentum change minus the momentum the fluid reports giving (force + remap
 /// impulse), the fluid's own momentum must balance exactly (round-off, 1e-10 allowed),
-/// and Σ D_n telescopes (V_seen is the last step's ΔX/Δt), so it stays within a few
+/// and Σ D_n telescopes (V_seen combines the last steps' ΔX/Δt with weights summing to
+/// 1), so it stays within a few
 /// β Δt |V| instead of drifting (checked: |Σ D| ≤ 3 max β Δt |V̄|).
 #[test]
 fn coupled_fluid_and_free_disk_conserve_momentum() {
@@ -220,6 +221,82 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
         }
     }
     assert_eq!(restamps, 150, "the grains are on the map");
+}
+
+/// The motion the fluid sees (`Coupling::grain_motion_seen`). A grain moved along x by
+/// a uniform drift plus an odd–even wiggle, x_n = x₀ + a n + b (−1)ⁿ, and turned likewise:
+/// with the default `FluidVelocity::OddEvenFiltered` the fluid sees the drift only, exactly
+/// (the weights ¾, ½, −¼ cancel at the odd–even frequency) once three step means are known;
+/// with `StepMean` it sees the wiggle too, ±2b/Δt. A grain accelerating uniformly,
+/// x_n = x₀ + c n², is seen at its last step mean ΔX/Δt, without lag (the weights have no
+/// first moment about it), in both.
+#[test]
+fn fluid_sees_the_grains_motion_without_its_odd_even_part() {
+    use erosim::coupling::FluidVelocity;
+    let n = 40usize;
+    let units = water_units();
+    let (h, dt) = (units.h, units.dt);
+    let (a, b, c) = (0.01 * h, 0.03 * h, 0.002 * h);
+    let seen = |scheme: FluidVelocity, x_of: &dyn Fn(f64) -> f64| -> Vec<(f64, f64, f64)> {
+        let mut fluid =
+            Solver::<f64>::new(SolverConfig::periodic(n, n, Collision::Bgk { tau: 0.8 })).unwrap();
+        fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
+        let mut g = Grains::new();
+        g.push([x_of(0.0), 20.0 * h], 5.5 * h, 2600.0, false);
+        let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
+        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; n * n], 0, n, n);
+        coupling.fluid_velocity = scheme;
+        let mut out = Vec::new();
+        for step in 0..12 {
+            let t = step as f64;
+            dem.grains.pos[0][0] = x_of(t);
+            dem.grains.theta[0] = x_of(t) / h;
+            coupling
+                .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
+                .unwrap();
+            let (v, w) = coupling.grain_motion_seen();
+            let step_mean = (x_of(t) - x_of(t - 1.0)) / dt;
+            out.push((v[0][0], w[0] * h, step_mean));
+        }
+        out
+    };
+    let wiggle = |t: f64| 10.0 * h + a * t + b * if t as i64 % 2 == 0 { 1.0 } else { -1.0 };
+    let accelerating = |t: f64| 10.0 * h + c * t * t;
+    let tol = 1e-9 * a / dt;
+    for (k, &(v, w, _)) in seen(FluidVelocity::OddEvenFiltered, &wiggle)
+        .iter()
+        .enumerate()
+        .skip(3)
+    {
+        assert!(
+            (v - a / dt).abs() < tol,
+            "remap {k}: seen {v:e}, drift {:e}",
+            a / dt
+        );
+        assert!((w - a / dt).abs() < tol, "remap {k}: seen ω h {w:e}");
+    }
+    for (k, &(v, _, mean)) in seen(FluidVelocity::StepMean, &wiggle)
+        .iter()
+        .enumerate()
+        .skip(1)
+    {
+        assert!(
+            (v - mean).abs() < tol,
+            "remap {k}: step means seen as they are"
+        );
+        assert!(
+            ((v - a / dt).abs() - 2.0 * b / dt).abs() < tol,
+            "remap {k}: the wiggle shows"
+        );
+    }
+    for scheme in [FluidVelocity::OddEvenFiltered, FluidVelocity::StepMean] {
+        for (k, &(v, _, mean)) in seen(scheme, &accelerating).iter().enumerate().skip(3) {
+            assert!(
+                (v - mean).abs() < 1e-9 * mean.abs(),
+                "{scheme:?}, remap {k}: {v:e} vs {mean:e}"
+            );
+        }
+    }
 }
 
 /// `n.0 × n.1` free grains on a grid from `first` with `spacing` (lattice spacings of size

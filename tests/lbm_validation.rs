@@ -525,3 +525,50 @@ fn parabolic_velocity_inlet_gives_poiseuille_flow() {
     let (q0, q1) = (flux(0), flux(nx - 1));
     assert!((q0 - q1).abs() < 1e-9 * q0, "mass flux in {q0}, out {q1}");
 }
+
+/// The odd–even mode behind the thin-layer coupling instability (docs/validation.md,
+/// "Coupled runs: stability"): a row of fluid nodes between two solid rows (a one-node
+/// layer, periodic along it) has every population moving along y bounced back each step,
+/// and the collision conserves momentum, so each node's momentum along y flips sign every
+/// step and keeps its magnitude: nothing in the fluid damps it (BGK and TRT alike). The
+/// coupling therefore must not feed it (`FluidVelocity::OddEvenFiltered`, tests/coupling.rs).
+#[test]
+fn one_node_layer_keeps_its_transverse_momentum_undamped() {
+    let (nx, ny) = (12usize, 3usize);
+    let mut solid = vec![FLUID; nx * ny];
+    for x in 0..nx {
+        solid[x] = 0;
+        solid[2 * nx + x] = 0;
+    }
+    for collision in [
+        Collision::Bgk { tau: 0.8 },
+        Collision::Trt {
+            tau: 0.8,
+            magic: 3.0 / 16.0,
+        },
+    ] {
+        let mut cfg = SolverConfig::periodic(nx, ny, collision);
+        cfg.solid = solid.clone();
+        let mut s = Solver::<f64>::new(cfg).unwrap();
+        s.initialize(|x, _| (1.0, [0.002 * (x as f64 * 0.7).sin(), 0.01]));
+        let j_y = |s: &Solver<f64>| -> Vec<f64> {
+            (0..nx)
+                .map(|x| {
+                    let m = s.moments(x, 1);
+                    m.rho * m.u[1]
+                })
+                .collect()
+        };
+        let j0 = j_y(&s);
+        for step in 1..=100u32 {
+            s.step();
+            let sign = if step % 2 == 1 { -1.0 } else { 1.0 };
+            for (x, (j, j0)) in j_y(&s).iter().zip(&j0).enumerate() {
+                assert!(
+                    (j - sign * j0).abs() < 1e-12,
+                    "{collision:?}, step {step}, x = {x}: j_y = {j:e}, started at {j0:e}"
+                );
+            }
+        }
+    }
+}

@@ -147,10 +147,11 @@ pub struct Coupling {
     /// The same at the remap before (whose moving terms the links still carry).
     prev_motion: (Vec<[f64; 2]>, Vec<f64>),
     /// Weight α of the new mean velocity in the motion the fluid sees, V_f ← V_f + α (V̄ −
-    /// V_f); 1 = no filter (the default). α < 1 damps the fast grain vibrations the
-    /// fluid would otherwise feed back on (measured: α = 0.1 or 0.3 keeps a bonded run
-    /// with r_h = 0.8 r stable that blows up at 0.6 s unfiltered), at the price of a lag
-    /// of about 1/α fluid steps in the motion the fluid sees.
+    /// V_f), applied after `fluid_velocity`; 1 = no filter (the default). α < 1 damps the
+    /// fast grain vibrations the fluid would otherwise feed back on (measured with step
+    /// means: α = 0.1 or 0.3 keeps a bonded run with r_h = 0.8 r stable that blows up at
+    /// 0.6 s unfiltered; α ≥ 0.7 only delays it), at the price of a lag of about 1/α fluid
+    /// steps in the motion the fluid sees.
     pub velocity_filter: f64,
     /// Which grain motion the fluid sees (see [`FluidVelocity`]).
     pub fluid_velocity: FluidVelocity,

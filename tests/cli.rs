@@ -56,6 +56,42 @@ fn check_prints_derived_quantities() {
     );
 }
 
+/// `erosim check` says which grain motion the fluid sees, and warns about one-node fluid
+/// layers next to bonded grains only where the step means would feed them
+/// (docs/validation.md, "Coupled runs: stability").
+#[test]
+fn check_names_the_grain_motion_the_fluid_sees() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = |name: &str, extra: &str| {
+        let text = erosim::scenario::DEFAULT_SCENARIO.replace(
+            "hydrodynamic_radius_ratio = 0.6",
+            &format!("hydrodynamic_radius_ratio = 0.8\n{extra}"),
+        );
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    erosim()
+        .arg("check")
+        .arg(scenario("default.toml", ""))
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("(odd_even_filtered)")
+                .and(predicate::str::contains("warning").not()),
+        );
+    erosim()
+        .arg("check")
+        .arg(scenario("step.toml", "fluid_velocity = \"step_mean\""))
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("(step_mean)")
+                .and(predicate::str::contains("warning"))
+                .and(predicate::str::contains("one node thin")),
+        );
+}
+
 #[test]
 fn invalid_scenario_fails_with_the_key_named() {
     let dir = tempfile::tempdir().unwrap();
@@ -249,7 +285,13 @@ fn coupled_and_dem_benches_run() {
         ])
         .assert()
         .success()
-        .stdout(predicate::str::contains("MLUPS").and(predicate::str::contains("remap")));
+        .stdout(
+            predicate::str::contains("MLUPS")
+                .and(predicate::str::contains("remap"))
+                .and(predicate::str::contains(
+                    "of the same channel without grains",
+                )),
+        );
     erosim()
         .args([
             "bench", "dem", "--grains", "100", "--steps", "5", "--repeat", "1",

@@ -564,6 +564,27 @@ pub fn check_report(r: &Resolved) -> String {
             );
         }
     }
+    if let Some(g) = r.grains.as_ref().filter(|g| g.spec.coupled) {
+        let filter = if g.spec.fluid_velocity_filter < 1.0 {
+            format!(
+                ", then low-passed with α = {}",
+                g.spec.fluid_velocity_filter
+            )
+        } else {
+            String::new()
+        };
+        line(
+            "grain motion the fluid sees",
+            match g.spec.fluid_velocity {
+                crate::coupling::FluidVelocity::OddEvenFiltered => {
+                    format!("¾ V̄₁ + ½ V̄₂ − ¼ V̄₃ of the last step means (odd_even_filtered){filter}")
+                }
+                crate::coupling::FluidVelocity::StepMean => {
+                    format!("the last step mean ΔX/Δt (step_mean){filter}")
+                }
+            },
+        );
+    }
     if let Some(g) = &r.grains {
         if g.spec.coupled
             && g.spec.bond_at_start

@@ -225,8 +225,7 @@ pub fn run_coupled_bench(
             solid: vec![FLUID; nx * ny],
             kernel: Kernel::AaPattern,
         };
-        let mut bare = Solver::<f64>::new(cfg.clone())?;
-        bare.initialize(|_, _| (1.0, [0.0, 0.0]));
+        let bare_cfg = cfg.clone();
         let mut fluid = Solver::<f64>::new(cfg)?;
         fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
@@ -258,6 +257,9 @@ pub fn run_coupled_bench(
             dem_s += t.elapsed().as_secs_f64();
         }
         let seconds = total.elapsed().as_secs_f64();
+        // Built only now, so that it shares no cache or memory with the timed coupled steps.
+        let mut bare = Solver::<f64>::new(bare_cfg)?;
+        bare.initialize(|_, _| (1.0, [0.0, 0.0]));
         let t = Instant::now();
         bare.run_unfused(steps);
         let bare_s = t.elapsed().as_secs_f64();

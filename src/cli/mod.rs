@@ -584,10 +584,7 @@ pub fn check_report(r: &Resolved) -> String {
                 }
             },
         );
-    }
-    if let Some(g) = &r.grains {
-        if g.spec.coupled
-            && g.spec.bond_at_start
+        if g.spec.bond_at_start
             && g.spec.hydrodynamic_radius_ratio > 0.7
             && g.spec.fluid_velocity == crate::coupling::FluidVelocity::StepMean
             && g.spec.fluid_velocity_filter == 1.0

@@ -140,12 +140,12 @@ pub struct Coupling {
     /// Grain ids, positions (m) and angles (rad) at the last remap.
     last: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
     /// Velocities (m/s) and angular velocities (rad/s) the fluid saw at the last remap.
-    motion: (Vec<[f64; 2]>, Vec<f64>),
+    motion: Motions,
     /// The grains' own mean velocities and angular velocities over the last two fluid steps
     /// (newest first; before `fluid_velocity` and the filter), each empty while unknown.
-    step_means: [(Vec<[f64; 2]>, Vec<f64>); 2],
+    step_means: [Motions; 2],
     /// The same at the remap before (whose moving terms the links still carry).
-    prev_motion: (Vec<[f64; 2]>, Vec<f64>),
+    prev_motion: Motions,
     /// Weight α of the new mean velocity in the motion the fluid sees, V_f ← V_f + α (V̄ −
     /// V_f), applied after `fluid_velocity`; 1 = no filter (the default). α < 1 damps the
     /// fast grain vibrations the fluid would otherwise feed back on (measured with step
@@ -167,6 +167,25 @@ pub struct Coupling {
 /// around the contact point and the diagonal links between them (tested for contacts at,
 /// between and diagonal to lattice rows in `tests/coupled_validation.rs`).
 const BRIDGE_RADIUS: f64 = 1.5;
+
+/// Per-grain motions: velocities (m/s) and angular velocities (rad/s).
+type Motions = (Vec<[f64; 2]>, Vec<f64>);
+
+/// `m` renumbered after a removal for the `n` grains left (`mapping`: each old index to
+/// its new one, none for a removed grain); None when `m` has not one entry per old grain.
+fn renumbered(m: &Motions, mapping: &[Option<usize>], n: usize) -> Option<Motions> {
+    if m.0.len() != mapping.len() {
+        return None;
+    }
+    let mut kept = (vec![[0.0; 2]; n], vec![0.0; n]);
+    for (k, i) in mapping.iter().enumerate() {
+        if let Some(i) = *i {
+            kept.0[i] = m.0[k];
+            kept.1[i] = m.1[k];
+        }
+    }
+    Some(kept)
+}
 
 /// Which grain motion the links' moving term carries (and I_G pairs with the force).
 ///
@@ -528,7 +547,7 @@ impl Coupling {
         };
         // Optional low-pass filter of the motion the fluid sees (see `velocity_filter`).
         let a = self.velocity_filter;
-        if a < 1.0 && self.motion.0.len() == v_si.len() && self.last.0 == grains.id {
+        if a < 1.0 && self.motion.0.len() == v_si.len() && same_grains {
             for (k, (v, w)) in v_si.iter_mut().zip(w_si.iter_mut()).enumerate() {
                 let (pv, pw) = (self.motion.0[k], self.motion.1[k]);
                 *v = [pv[0] + a * (v[0] - pv[0]), pv[1] + a * (v[1] - pv[1])];
@@ -541,7 +560,7 @@ impl Coupling {
             .collect();
         let omega: Vec<f64> = w_si.iter().map(|w| w * dt).collect();
         let prev = std::mem::replace(&mut self.motion, (v_si, w_si));
-        self.prev_motion = if self.last.0 == grains.id {
+        self.prev_motion = if same_grains {
             prev
         } else {
             self.motion.clone()
@@ -549,7 +568,7 @@ impl Coupling {
         self.last = (grains.id.clone(), grains.pos.clone(), grains.theta.clone());
         // Nothing moved and nothing moves: links, moving terms (zero) and centres are as
         // they were; only the (zero) impulses are due.
-        let at_rest = |m: &(Vec<[f64; 2]>, Vec<f64>)| {
+        let at_rest = |m: &Motions| {
             m.0.iter().all(|v| v[0] == 0.0 && v[1] == 0.0) && m.1.iter().all(|&w| w == 0.0)
         };
         if !full
@@ -610,7 +629,7 @@ impl Coupling {
     /// receive; and the DEM substeps resolve bond vibrations much faster than a fluid step,
     /// which a velocity sampled at the end of the substeps would alias (measured: a bonded
     /// assembly under a sliding lid diverged with the sampled velocity).
-    fn grain_motion(&self, grains: &Grains) -> (Vec<[f64; 2]>, Vec<f64>) {
+    fn grain_motion(&self, grains: &Grains) -> Motions {
         let dt = self.units.dt;
         if self.last.0 == grains.id {
             let v = grains
@@ -734,9 +753,6 @@ impl Coupling {
         let n = grains.len();
         let (mut stamps, mut pos, mut theta) =
             (vec![self.stamps[0]; n], vec![[0.0; 2]; n], vec![0.0; n]);
-        let (mut v, mut w) = (vec![[0.0; 2]; n], vec![0.0; n]);
-        let (mut pv, mut pw) = (vec![[0.0; 2]; n], vec![0.0; n]);
-        let have_prev = self.prev_motion.0.len() == mapping.len();
         for (k, m) in mapping.iter().enumerate() {
             if let Some(i) = *m {
                 // Restamped at the next remap (margin 0): nodes the removed grains freed may
@@ -747,34 +763,18 @@ impl Coupling {
                 };
                 pos[i] = self.last.1[k];
                 theta[i] = self.last.2[k];
-                v[i] = self.motion.0[k];
-                w[i] = self.motion.1[k];
-                if have_prev {
-                    pv[i] = self.prev_motion.0[k];
-                    pw[i] = self.prev_motion.1[k];
-                } else {
-                    (pv[i], pw[i]) = (v[i], w[i]);
-                }
             }
         }
         self.stamps = stamps;
         self.last = (grains.id.clone(), pos, theta);
-        self.motion = (v, w);
-        self.prev_motion = (pv, pw);
-        // The step means follow the grains (or are forgotten when they do not match).
+        // The per-grain motions follow the grains (`motion`'s length was checked above; an
+        // unknown earlier motion is taken as the last one, unknown step means are forgotten).
+        let motion = renumbered(&self.motion, &mapping, n).unwrap_or_default();
+        self.prev_motion =
+            renumbered(&self.prev_motion, &mapping, n).unwrap_or_else(|| motion.clone());
+        self.motion = motion;
         for m in &mut self.step_means {
-            *m = if m.0.len() == mapping.len() {
-                let mut kept = (vec![[0.0; 2]; n], vec![0.0; n]);
-                for (k, i) in mapping.iter().enumerate() {
-                    if let Some(i) = *i {
-                        kept.0[i] = m.0[k];
-                        kept.1[i] = m.1[k];
-                    }
-                }
-                kept
-            } else {
-                Default::default()
-            };
+            *m = renumbered(m, &mapping, n).unwrap_or_default();
         }
         Ok(())
     }

@@ -158,7 +158,7 @@ pub struct CoupledBenchResult {
 /// of about `n` grains of diameter `cells` lattice spacings (radii 0.95–1 of d/2) seen by the
 /// fluid with `radius_ratio`, driven by a body force; `moving`: grains free, else all fixed. Times `steps` coupled steps (DEM
 /// substeps included) and splits the time into fluid, remap, force transfer and DEM.
-pub fn run_coupled_bench(
+pub fn run_coupled_bench<T: Real>(
     n: usize,
     cells: f64,
     radius_ratio: f64,
@@ -226,7 +226,7 @@ pub fn run_coupled_bench(
             kernel: Kernel::AaPattern,
         };
         let bare_cfg = cfg.clone();
-        let mut fluid = Solver::<f64>::new(cfg)?;
+        let mut fluid = Solver::<T>::new(cfg)?;
         fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
         let mut coupling = Coupling::new(
@@ -258,7 +258,7 @@ pub fn run_coupled_bench(
         }
         let seconds = total.elapsed().as_secs_f64();
         // Built only now, so that it shares no cache or memory with the timed coupled steps.
-        let mut bare = Solver::<f64>::new(bare_cfg)?;
+        let mut bare = Solver::<T>::new(bare_cfg)?;
         bare.initialize(|_, _| (1.0, [0.0, 0.0]));
         let t = Instant::now();
         bare.run_unfused(steps);

@@ -290,8 +290,23 @@ fn coupled_and_dem_benches_run() {
                 .and(predicate::str::contains("remap"))
                 .and(predicate::str::contains(
                     "of the same channel without grains",
-                )),
+                ))
+                .and(predicate::str::contains("coupled (f64)")),
         );
+    erosim()
+        .args([
+            "bench",
+            "coupled",
+            "--grains",
+            "16",
+            "--steps",
+            "2",
+            "--precision",
+            "f32",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("coupled (f32)"));
     erosim()
         .args([
             "bench", "dem", "--grains", "100", "--steps", "5", "--repeat", "1",

@@ -236,6 +236,9 @@ pub struct CoupledBenchArgs {
     /// Timed coupled steps.
     #[arg(long, default_value_t = 100)]
     pub steps: u64,
+    /// Storage precision of the populations (the paper-scale preset uses f32).
+    #[arg(long, value_enum, default_value_t = Precision::F64)]
+    pub precision: Precision,
 }
 
 #[derive(Args, Debug)]
@@ -674,6 +677,14 @@ fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The coupled bench with the CLI's arguments (grains, cells per diameter, radius ratio,
+/// moving, threads, steps).
+fn run_coupled<T: crate::lbm::Real>(
+    (n, cells, ratio, moving, threads, steps): (usize, f64, f64, bool, usize, u64),
+) -> anyhow::Result<crate::bench::CoupledBenchResult> {
+    crate::bench::run_coupled_bench::<T>(n, cells, ratio, moving, threads, steps)
+}
+
 fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     if !(a.radius_ratio > 0.0 && a.radius_ratio <= 1.0) {
         anyhow::bail!("--radius-ratio {}: must lie in (0, 1]", a.radius_ratio);
@@ -686,19 +697,23 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
         );
     }
     let threads = crate::run::effective_threads(a.threads);
-    let r = crate::bench::run_coupled_bench(
+    let args = (
         a.grains,
         a.cells_per_diameter,
         a.radius_ratio,
         a.moving,
         threads,
         a.steps.max(1),
-    )?;
+    );
+    let (r, precision) = match a.precision {
+        Precision::F64 => (run_coupled::<f64>(args)?, "f64"),
+        Precision::F32 => (run_coupled::<f32>(args)?, "f32"),
+    };
     let total = r.fluid_s + r.remap_s + r.forces_s + r.dem_s;
     let pct = |x: f64| 100.0 * x / total;
     println!(
-        "coupled: {} nodes ({:.0} % solid, {:.2} links per node), {} {} grains, {} DEM substeps per step, {} thread(s), {} steps: {:.1} MLUPS (all nodes) = {:.0} % of the same channel without grains ({:.1} MLUPS); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
-        r.nodes, 100.0 * r.solid_fraction, r.links_per_node, r.grains, if a.moving { "moving" } else { "fixed" }, r.substeps, threads, a.steps, r.mlups, 100.0 * r.mlups / r.bare_mlups, r.bare_mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
+        "coupled ({}): {} nodes ({:.0} % solid, {:.2} links per node), {} {} grains, {} DEM substeps per step, {} thread(s), {} steps: {:.1} MLUPS (all nodes) = {:.0} % of the same channel without grains ({:.1} MLUPS); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
+        precision, r.nodes, 100.0 * r.solid_fraction, r.links_per_node, r.grains, if a.moving { "moving" } else { "fixed" }, r.substeps, threads, a.steps, r.mlups, 100.0 * r.mlups / r.bare_mlups, r.bare_mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
     );
     Ok(())
 }

@@ -677,13 +677,9 @@ fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The coupled bench with the CLI's arguments (grains, cells per diameter, radius ratio,
-/// moving, threads, steps).
-fn run_coupled<T: crate::lbm::Real>(
-    (n, cells, ratio, moving, threads, steps): (usize, f64, f64, bool, usize, u64),
-) -> anyhow::Result<crate::bench::CoupledBenchResult> {
-    crate::bench::run_coupled_bench::<T>(n, cells, ratio, moving, threads, steps)
-}
+/// [`crate::bench::run_coupled_bench`] for one storage type.
+type CoupledBench =
+    fn(usize, f64, f64, bool, usize, u64) -> anyhow::Result<crate::bench::CoupledBenchResult>;
 
 fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     if !(a.radius_ratio > 0.0 && a.radius_ratio <= 1.0) {
@@ -697,18 +693,18 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
         );
     }
     let threads = crate::run::effective_threads(a.threads);
-    let args = (
+    let (bench, precision): (CoupledBench, &str) = match a.precision {
+        Precision::F64 => (crate::bench::run_coupled_bench::<f64>, "f64"),
+        Precision::F32 => (crate::bench::run_coupled_bench::<f32>, "f32"),
+    };
+    let r = bench(
         a.grains,
         a.cells_per_diameter,
         a.radius_ratio,
         a.moving,
         threads,
         a.steps.max(1),
-    );
-    let (r, precision) = match a.precision {
-        Precision::F64 => (run_coupled::<f64>(args)?, "f64"),
-        Precision::F32 => (run_coupled::<f32>(args)?, "f32"),
-    };
+    )?;
     let total = r.fluid_s + r.remap_s + r.forces_s + r.dem_s;
     let pct = |x: f64| 100.0 * x / total;
     println!(

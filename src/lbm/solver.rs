@@ -1411,6 +1411,20 @@ struct BlockSums {
     sums: Vec<[f64; 7]>,
 }
 
+/// The owner of the links the bounce-back pass is at, looked up once per run of its links.
+struct LinkOwner<'a> {
+    id: usize,
+    /// Its rigid motion (obstacles that have one), for the moving term and the torque.
+    motion: Option<&'a RigidMotion>,
+    /// Its side's wall velocity (walls; zero for obstacles).
+    wall_velocity: [f64; 2],
+    /// Whether its self-damping is summed (free obstacles).
+    damped: bool,
+    /// Whether it moves: the moving term of an owner at rest is zero, so its surface
+    /// velocity is not computed (fixed grains; ~7 % of the pass by profile shares).
+    moves: bool,
+}
+
 /// Constants of one lattice direction for the bounce-back pass.
 struct Dir {
     c: [f64; 2],
@@ -1542,15 +1556,18 @@ impl BoundaryLinks<'_> {
         // locals, then added to the block's sums when the owner changes.
         let mut run_owner = usize::MAX;
         let mut run = [0.0f64; 7];
-        // (owner, its motion, a wall's velocity, whether its link damping is summed, whether
-        // it moves: the moving term of an owner at rest is zero, and skipping its velocity
-        // saves ~1.3 ns a link, a third of the pass, with fixed grains)
-        let mut owner = (usize::MAX, None::<&RigidMotion>, [0.0; 2], false, false);
+        let mut owner = LinkOwner {
+            id: usize::MAX,
+            motion: None,
+            wall_velocity: [0.0; 2],
+            damped: false,
+            moves: false,
+        };
         for link in &self.bounce[y] {
             let (cell, o) = (link.cell as usize, link.owner as usize);
             let d = &dirs[link.dir as usize];
             let c = d.c;
-            if o != owner.0 {
+            if o != owner.id {
                 let motion = if o < self.n_obstacles {
                     self.motion.get(o)
                 } else {
@@ -1562,13 +1579,18 @@ impl BoundaryLinks<'_> {
                     [0.0; 2]
                 };
                 let damped = o < self.n_obstacles && motion.is_none_or(|m| !m.prescribed);
-                let moves = motion.is_some_and(|m| m.velocity != [0.0; 2] || m.omega != 0.0);
-                owner = (o, motion, wall_v, damped, moves);
+                owner = LinkOwner {
+                    id: o,
+                    motion,
+                    wall_velocity: wall_v,
+                    damped,
+                    moves: motion.is_some_and(|m| m.velocity != [0.0; 2] || m.omega != 0.0),
+                };
             }
             let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
-            let uw = match owner.1 {
-                Some(m) if owner.4 => m.velocity_at(wall),
-                _ => owner.2,
+            let uw = match owner.motion {
+                Some(m) if owner.moves => m.velocity_at(wall),
+                _ => owner.wall_velocity,
             };
             let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
             let out = f.offset(cell as isize + d.out_at).read().to_f64();
@@ -1592,16 +1614,16 @@ impl BoundaryLinks<'_> {
                 run[0] += force[0];
                 run[1] += force[1];
                 if o < self.n_obstacles {
-                    if owner.3 {
+                    if owner.damped {
                         run[3] += d.kcc[0];
                         run[4] += d.kcc[1];
                         run[5] += d.kcc[2];
                     }
-                    if let Some(m) = owner.1 {
+                    if let Some(m) = owner.motion {
                         // Lever arm from the centre to the link's midpoint.
                         let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
                         run[2] += arm[0] * force[1] - arm[1] * force[0];
-                        if owner.3 {
+                        if owner.damped {
                             let cross = arm[0] * c[1] - arm[1] * c[0];
                             run[6] += d.k * cross * cross;
                         }

@@ -28,6 +28,7 @@ use std::sync::Mutex;
 use anyhow::Context;
 use serde::Deserialize;
 
+use crate::run::files::{RunDir, RunState};
 use crate::run::{RunEnd, RunOptions};
 use crate::scenario::{resolve, Resolved, Scenario, DEFAULT_SCENARIO};
 
@@ -231,23 +232,8 @@ fn describe(vary: &[Vary], values: &[toml::Value]) -> String {
         .join(", ")
 }
 
-/// State of a run folder.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RunState {
-    Finished,
-    Interrupted,
-    Fresh,
-}
-
-pub fn run_state(dir: &Path) -> RunState {
-    if dir.join("summary.json").exists() {
-        RunState::Finished
-    } else if dir.join("checkpoint.bin").exists() {
-        RunState::Interrupted
-    } else {
-        RunState::Fresh
-    }
-}
+/// The campaign's index of runs (`campaign.csv`), in the campaign folder.
+pub const CAMPAIGN_INDEX: &str = "campaign.csv";
 
 /// How a local campaign went.
 #[derive(Debug, Default)]
@@ -269,9 +255,9 @@ pub fn run_local(
 ) -> anyhow::Result<CampaignOutcome> {
     std::fs::create_dir_all(&c.out)
         .with_context(|| format!("cannot create {}", c.out.display()))?;
-    crate::io::atomic::write_string_atomic(&c.out.join("campaign.csv"), &c.index_csv())?;
+    crate::io::atomic::write_string_atomic(&c.out.join(CAMPAIGN_INDEX), &c.index_csv())?;
     let threads = c.runs.first().map_or(1, |r| r.resolved.derived.threads);
-    let cores = crate::run::effective_threads(0);
+    let cores = crate::threads::effective_threads(0);
     let at_once = match runs_at_once.unwrap_or(c.spec.runs_at_once) {
         0 => (cores / threads).max(1),
         n => n,
@@ -299,7 +285,7 @@ pub fn run_local(
                 }
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(r) = c.runs.get(k) else { return };
-                let state = run_state(&r.dir);
+                let state = RunDir::new(&r.dir).state();
                 let result = match state {
                     RunState::Finished => Ok(None),
                     _ => {
@@ -372,7 +358,7 @@ pub fn collect(c: &Campaign) -> anyhow::Result<(Vec<PathBuf>, Vec<usize>)> {
     let mut rows = Vec::new();
     let mut missing = Vec::new();
     for r in &c.runs {
-        if run_state(&r.dir) == RunState::Finished {
+        if RunDir::new(&r.dir).state() == RunState::Finished {
             let mut row = crate::analysis::runs::analyze_run(&r.dir)?;
             row.run = format!("run_{:03}", r.index);
             rows.push(row);
@@ -402,7 +388,7 @@ pub fn emit_slurm(c: &Campaign) -> anyhow::Result<PathBuf> {
             &toml::to_string(&table)?,
         )?;
     }
-    crate::io::atomic::write_string_atomic(&c.out.join("campaign.csv"), &c.index_csv())?;
+    crate::io::atomic::write_string_atomic(&c.out.join(CAMPAIGN_INDEX), &c.index_csv())?;
     let out = std::fs::canonicalize(&c.out).unwrap_or(c.out.clone());
     let threads = c.spec.threads_per_run;
     let script = format!(

@@ -460,8 +460,8 @@ steps = 1
     // The disk's force column is owner 0's force.
     let f = sim.fluid.obstacle_force(0);
     let fields = sim.fluid.fields();
-    let row = erosim::diagnostics::sample(&sim, &fields);
-    let header = erosim::diagnostics::header(1, true, false);
+    let row = erosim::run::series::sample(&sim, &fields);
+    let header = erosim::run::series::header(1, true, false);
     let col = |name: &str| header.iter().position(|c| c == name).unwrap();
     assert_eq!(
         row[col("fx_disk0_n_m")],

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use erosim::diagnostics::{header, sample};
+use erosim::run::series::{header, sample};
 use erosim::scenario::{resolve, Scenario, CHANNEL_SCENARIO};
 use erosim::simulation::Simulation;
 

@@ -18,7 +18,7 @@ use super::fit::{self, LinearThresholdFit, PowerLawFit};
 use crate::diagnostics::summary::active_window;
 use crate::io::atomic::write_string_atomic;
 use crate::io::png::{write_panels_png, Panel};
-use crate::scenario::Scenario;
+use crate::run::files::RunDir;
 
 /// The figures of one run (a row of the table), SI per metre of depth.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
@@ -54,20 +54,6 @@ pub struct RunRow {
     pub energy_balance_error: f64,
 }
 
-/// Reads a run's `time_series.csv`: header and rows.
-pub fn read_time_series(dir: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let path = dir.join("time_series.csv");
-    let mut r =
-        csv::Reader::from_path(&path).with_context(|| format!("cannot read {}", path.display()))?;
-    let header: Vec<String> = r.headers()?.iter().map(String::from).collect();
-    let mut rows = Vec::new();
-    for rec in r.records() {
-        let rec = rec?;
-        rows.push(rec.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect());
-    }
-    Ok((header, rows))
-}
-
 /// Mean and block standard error (four blocks) of a per-block statistic over rows a..=b.
 fn block_stat(a: usize, b: usize, stat: impl Fn(usize, usize) -> f64) -> f64 {
     let n = b - a;
@@ -84,24 +70,22 @@ fn block_stat(a: usize, b: usize, stat: impl Fn(usize, usize) -> f64) -> f64 {
 /// The figures of the run in `dir` (needs `time_series.csv`, `scenario.toml` and, for ε̇,
 /// `summary.json`).
 pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
-    let (header, rows) = read_time_series(dir)?;
+    let run = RunDir::new(dir);
+    let (header, rows) = run.read_time_series()?;
     if rows.len() < 2 {
         anyhow::bail!("{}: the time series has fewer than two rows", dir.display());
     }
     let col = |name: &str| -> Vec<f64> {
         crate::diagnostics::summary::column(&header, &rows, name).unwrap_or_default()
     };
-    let text = std::fs::read_to_string(dir.join("scenario.toml"))
-        .with_context(|| format!("cannot read {}", dir.join("scenario.toml").display()))?;
-    let sc = Scenario::from_toml_str(&text, &dir.join("scenario.toml").display().to_string())?;
+    let sc = run.read_scenario()?;
     let cohesion = sc
         .grains
         .as_ref()
         .map_or(f64::NAN, |g| g.contact.cohesion_n_over_d_n_m);
     let pressure_drop = sc.boundaries.pressure_drop_pa().unwrap_or(f64::NAN);
-    let area = std::fs::read_to_string(dir.join("summary.json"))
-        .ok()
-        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+    let area = run
+        .read_summary_json()
         .and_then(|v| v["erosion"]["hole_surface_m2"].as_f64());
     let t = col("time_s");
     let me = col("eroded_mass_kg_m");

@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::bench::{run_lbm_bench, LbmBench};
 use crate::lbm::{Collision, Kernel};
+use crate::run::files::{self, RunDir};
 use crate::run::{run, ProgressMode, RunOptions};
 use crate::scenario::config::Precision;
 use crate::scenario::{resolve, Resolved, Scenario};
@@ -382,8 +383,8 @@ fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
 }
 
 fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
-    let path = a.dir.join("scenario.toml");
-    let sc = Scenario::from_file(&path)
+    let sc = RunDir::new(&a.dir)
+        .read_scenario()
         .with_context(|| format!("{} does not hold a run to resume", a.dir.display()))?;
     let resolved = resolve(&sc, &a.dir, a.threads)?;
     if !a.quiet {
@@ -427,23 +428,22 @@ fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet
             .filter_map(|f| f.file_name())
             .map(|n| n.to_string_lossy().into_owned())
             .collect();
-        let count = |prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
-        let extra: Vec<&str> = [
-            "profiles.csv",
-            "near_grain_dissipation.csv",
-            "near_grain_dissipation_mean.csv",
-            "energy.png",
-            "erosion.png",
-        ]
-        .into_iter()
-        .filter(|f| names.iter().any(|n| n == f))
-        .collect();
+        let count = |kind: &str| files::count_step_files(names.iter().map(String::as_str), kind);
+        let extra: Vec<&str> = files::OPTIONAL_FILES
+            .into_iter()
+            .filter(|f| names.iter().any(|n| n == f))
+            .collect();
         println!(
-            "  time_series.csv, summary.json, scenario.toml, derived.toml, {} × fields_*.vti (open fields.pvd in ParaView), {} × grains_*.vtp, {} × speed_*.png, {} × dissipation_*.png{}",
-            count("fields_"),
-            count("grains_"),
-            count("speed_"),
-            count("dissipation_"),
+            "  {}, {}, {}, {}, {} × fields_*.vti (open {} in ParaView), {} × grains_*.vtp, {} × speed_*.png, {} × dissipation_*.png{}",
+            files::TIME_SERIES,
+            files::SUMMARY,
+            files::SCENARIO,
+            files::DERIVED,
+            count("fields"),
+            files::FIELDS_PVD,
+            count("grains"),
+            count("speed"),
+            count("dissipation"),
             extra.iter().map(|e| format!(", {e}")).collect::<String>()
         );
         println!("{}", summary.summary.report());
@@ -692,7 +692,7 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
             a.cells_per_diameter
         );
     }
-    let threads = crate::run::effective_threads(a.threads);
+    let threads = crate::threads::effective_threads(a.threads);
     let (bench, precision): (CoupledBench, &str) = match a.precision {
         Precision::F64 => (crate::bench::run_coupled_bench::<f64>, "f64"),
         Precision::F32 => (crate::bench::run_coupled_bench::<f32>, "f32"),
@@ -818,7 +818,7 @@ fn cmd_lab(a: LabArgs) -> anyhow::Result<()> {
 }
 
 fn cmd_bench_energy(a: EnergyBenchArgs) -> anyhow::Result<()> {
-    let threads = crate::run::effective_threads(a.threads);
+    let threads = crate::threads::effective_threads(a.threads);
     let resolved = load(a.scenario.as_deref(), Some(threads))?;
     let name = resolved.scenario.name.clone();
     let every = resolved.derived.energy_every_steps;
@@ -842,7 +842,7 @@ fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
     if a.grains < 4 {
         anyhow::bail!("--grains {}: need at least 4 grains", a.grains);
     }
-    let threads = crate::run::effective_threads(a.threads);
+    let threads = crate::threads::effective_threads(a.threads);
     let mut best: Option<crate::bench::DemBenchResult> = None;
     for _ in 0..a.repeat.max(1) {
         let r = crate::bench::run_dem_bench(a.grains, threads, a.steps.max(1))?;
@@ -859,7 +859,7 @@ fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
 }
 
 fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
-    let threads = crate::run::effective_threads(a.threads);
+    let threads = crate::threads::effective_threads(a.threads);
     let collision = match a.collision {
         CollisionArg::Bgk => Collision::Bgk { tau: 0.8 },
         CollisionArg::Trt => Collision::Trt {

@@ -141,6 +141,54 @@ impl Dem {
         g.ext_damping[k] = damping;
     }
 
+    /// Removes the grains no bond holds in place: those not reachable through grain–grain
+    /// bonds from a grain–wall bond or a fixed grain (rattlers and loose clusters left in
+    /// the pores of a generated packing). Without walls or fixed grains to bond to, every
+    /// bonded grain is kept. Fixed grains are never removed. Returns how many went.
+    pub fn remove_loose_grains(&mut self) -> usize {
+        let n = self.grains.len();
+        let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut held = vec![false; n];
+        let mut any_anchor = false;
+        for p in self.pairs().iter().filter(|p| p.state.bonded) {
+            if p.wall {
+                held[p.a as usize] = true;
+                any_anchor = true;
+            } else {
+                adjacent[p.a as usize].push(p.b as usize);
+                adjacent[p.b as usize].push(p.a as usize);
+            }
+        }
+        for k in 0..n {
+            if self.grains.fixed[k] {
+                held[k] = true;
+                any_anchor = true;
+            }
+        }
+        if !any_anchor {
+            for k in 0..n {
+                held[k] = !adjacent[k].is_empty();
+            }
+        }
+        let mut stack: Vec<usize> = (0..n).filter(|&k| held[k]).collect();
+        while let Some(k) = stack.pop() {
+            for &j in &adjacent[k] {
+                if !held[j] {
+                    held[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+        let loose: Vec<u32> = (0..n)
+            .filter(|&k| !held[k])
+            .map(|k| self.grains.id[k])
+            .collect();
+        for &id in &loose {
+            self.remove_grain(id);
+        }
+        loose.len()
+    }
+
     /// Removes grain `id` (its contacts go with it).
     pub fn remove_grain(&mut self, id: u32) -> bool {
         let removed = self.grains.remove(id);

@@ -3,6 +3,8 @@
 
 use serde::Serialize;
 
+pub use crate::counters::TimeBreakdown;
+
 /// Main figures of a run (SI, per metre of depth).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Summary {
@@ -21,37 +23,6 @@ pub struct Summary {
     pub energy: EnergySummary,
     /// Where the wall time went, s (this process's share of a resumed run).
     pub time_breakdown_s: TimeBreakdown,
-}
-
-/// Wall time per stage of the steps, s: what `erosim` measured around each stage (the
-/// fields are flattened into one object in `summary.json`).
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct TimeBreakdown {
-    /// The fluid's own stages: kernel with the bounce-back, then the open sides and sums.
-    #[serde(flatten)]
-    pub fluid: crate::lbm::solver::SolverTimes,
-    /// Remap, forces, DEM, energy terms.
-    #[serde(flatten)]
-    pub stages: crate::simulation::StageTimes,
-    /// The rest: time series, fields, pictures, checkpoints, progress.
-    pub outputs_s: f64,
-}
-
-impl TimeBreakdown {
-    /// The stages measured in a run of `wall_s` seconds; the rest counts as outputs.
-    pub fn new(
-        fluid: crate::lbm::solver::SolverTimes,
-        stages: crate::simulation::StageTimes,
-        wall_s: f64,
-    ) -> Self {
-        let f = fluid.stream_collide_s + fluid.boundaries_s;
-        let g = stages.remap_s + stages.forces_s + stages.dem_s + stages.diagnostics_s;
-        TimeBreakdown {
-            fluid,
-            stages,
-            outputs_s: (wall_s - f - g).max(0.0),
-        }
-    }
 }
 
 /// The energy figures (diagnostics::energy), per metre of depth.

@@ -1,5 +1,5 @@
 //! The time-series CSV: one row per sample, a header naming each column with its unit
-//! (columns documented in docs/outputs.md and in [`crate::diagnostics::COLUMNS`]). Each
+//! (columns documented in docs/outputs.md and in [`crate::run::series`]). Each
 //! row is flushed as it is written, so a killed run keeps every row it produced.
 
 use std::fs::File;

@@ -1,29 +1,10 @@
 //! Velocity sets. D2Q9 (Qian, d'Humières & Lallemand 1992): nine discrete velocities
 //! c_i, weights w_i, lattice sound speed c_s² = 1/3 (lattice units, h = Δt = 1).
 //!
-//! The constants sit behind the `VelocitySet` trait so that a D3Q19 set is one more
-//! implementation later; the kernels of this crate are written for D2Q9.
+//! The kernels of this crate are written for D2Q9; a D3Q19 set would be a second set of
+//! these tables and kernels.
 
-/// A discrete velocity set: constant tables only.
-pub trait VelocitySet {
-    /// Number of spatial dimensions.
-    const D: usize;
-    /// Number of discrete velocities.
-    const Q: usize;
-    /// Lattice sound speed squared, c_s² (lattice units).
-    const CS2: f64;
-    /// Discrete velocities c_i (lattice units), `[Q][D]` flattened to `(cx, cy)` for 2D.
-    fn c(i: usize) -> [i32; 2];
-    /// Quadrature weights w_i.
-    fn w(i: usize) -> f64;
-    /// Index of the opposite velocity, c_opp(i) = −c_i.
-    fn opp(i: usize) -> usize;
-}
-
-/// The D2Q9 set. Order: rest, E, N, W, S, NE, NW, SW, SE.
-pub struct D2Q9;
-
-/// Discrete velocities of D2Q9, in the order documented on [`D2Q9`].
+/// Discrete velocities of D2Q9. Order: rest, E, N, W, S, NE, NW, SW, SE.
 pub const C: [[i32; 2]; 9] = [
     [0, 0],
     [1, 0],
@@ -55,19 +36,14 @@ pub const OPP: [usize; 9] = [0, 3, 4, 1, 2, 7, 8, 5, 6];
 /// Lattice sound speed squared.
 pub const CS2: f64 = 1.0 / 3.0;
 
-impl VelocitySet for D2Q9 {
-    const D: usize = 2;
-    const Q: usize = 9;
-    const CS2: f64 = CS2;
-    fn c(i: usize) -> [i32; 2] {
-        C[i]
-    }
-    fn w(i: usize) -> f64 {
-        W[i]
-    }
-    fn opp(i: usize) -> usize {
-        OPP[i]
-    }
+/// 1/c_s = √3 in lattice units.
+pub fn inverse_sound_speed() -> f64 {
+    (1.0 / CS2).sqrt()
+}
+
+/// The Mach number |u|/c_s of a lattice speed.
+pub fn mach(speed: f64) -> f64 {
+    speed * inverse_sound_speed()
 }
 
 #[cfg(test)]
@@ -80,19 +56,19 @@ mod tests {
 
     #[test]
     fn weights_sum_to_one() {
-        let s: f64 = (0..9).map(D2Q9::w).sum();
+        let s: f64 = W.iter().sum();
         assert_abs_diff_eq!(s, 1.0, epsilon = 1e-15);
     }
 
     #[test]
     fn first_and_third_moments_vanish() {
         for a in 0..2 {
-            let m1: f64 = (0..9).map(|i| D2Q9::w(i) * C[i][a] as f64).sum();
+            let m1: f64 = (0..9).map(|i| W[i] * C[i][a] as f64).sum();
             assert_abs_diff_eq!(m1, 0.0, epsilon = 1e-15);
             for b in 0..2 {
                 for g in 0..2 {
                     let m3: f64 = (0..9)
-                        .map(|i| D2Q9::w(i) * (C[i][a] * C[i][b] * C[i][g]) as f64)
+                        .map(|i| W[i] * (C[i][a] * C[i][b] * C[i][g]) as f64)
                         .sum();
                     assert_abs_diff_eq!(m3, 0.0, epsilon = 1e-15);
                 }
@@ -104,9 +80,7 @@ mod tests {
     fn second_moment_is_cs2_identity() {
         for a in 0..2 {
             for b in 0..2 {
-                let m2: f64 = (0..9)
-                    .map(|i| D2Q9::w(i) * (C[i][a] * C[i][b]) as f64)
-                    .sum();
+                let m2: f64 = (0..9).map(|i| W[i] * (C[i][a] * C[i][b]) as f64).sum();
                 let expected = if a == b { CS2 } else { 0.0 };
                 assert_abs_diff_eq!(m2, expected, epsilon = 1e-15);
             }
@@ -121,7 +95,7 @@ mod tests {
                 for g in 0..2 {
                     for e in 0..2 {
                         let m4: f64 = (0..9)
-                            .map(|i| D2Q9::w(i) * (C[i][a] * C[i][b] * C[i][g] * C[i][e]) as f64)
+                            .map(|i| W[i] * (C[i][a] * C[i][b] * C[i][g] * C[i][e]) as f64)
                             .sum();
                         let iso =
                             CS2 * CS2 * (d(a, b) * d(g, e) + d(a, g) * d(b, e) + d(a, e) * d(b, g));

@@ -7,17 +7,9 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::config::{Disk, GrainsSpec};
-use super::resolve::ScenarioError;
-use crate::dem::packing::{generate, Packing, PackingSpec};
-use crate::dem::{ContactLaw, Dem, Grains, Wall};
-
-fn invalid(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ScenarioError {
-    ScenarioError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    }
-}
+use super::error::{invalid, ScenarioError};
+use crate::dem::packing::{Packing, PackingSpec};
+use crate::dem::{ContactLaw, Wall};
 
 /// Where the assembly comes from.
 #[derive(Clone, Debug)]
@@ -297,7 +289,7 @@ pub fn resolve_grains(
 }
 
 /// Grains must not overlap the fixed obstacles.
-fn check_fixed_overlaps(
+pub(crate) fn check_fixed_overlaps(
     r: &ResolvedGrains,
     p: &Packing,
     disks: &[Disk],
@@ -312,90 +304,4 @@ fn check_fixed_overlaps(
         }
     }
     Ok(())
-}
-
-/// Builds the DEM system: generates the assembly if needed, removes the band, places it in
-/// the domain, adds the domain walls, bonds at start if asked. Returns the packing used.
-pub fn build_dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), ScenarioError> {
-    let mut packing = match &r.source {
-        AssemblySource::Generate(spec) => {
-            generate(spec)
-                .map_err(|e| invalid("grains.assembly", "(generation)", format!("{e:#}")))?
-                .0
-        }
-        AssemblySource::Loaded(p) => p.clone(),
-    };
-    let a = &r.spec.assembly;
-    if let Some(b) = &a.remove_band {
-        packing.remove_band(b.y_m - a.y_m, b.width_m);
-    }
-    check_fixed_overlaps(r, &packing, disks)?;
-    let mut grains = Grains::new();
-    // The fixed disks come first, as fixed grains: the grains collide with them, and a
-    // coupled run sees them through the same machinery (they keep indices 0..n_disks:
-    // removals only ever take free grains).
-    for d in disks {
-        grains.push([d.x_m, d.y_m], d.radius_m, r.spec.density_kg_m3, true);
-    }
-    for (q, rad) in packing.pos.iter().zip(&packing.radius) {
-        grains.push(
-            [q[0] + a.x_m, q[1] + a.y_m],
-            *rad,
-            r.spec.density_kg_m3,
-            false,
-        );
-    }
-    let mut dem = Dem::new(grains, r.walls.clone(), r.law);
-    dem.dt = r.derived.time_step_s;
-    dem.gravity = r.spec.gravity_m_s2;
-    dem.local_damping = r.spec.local_damping;
-    if r.spec.bond_at_start {
-        dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
-        if r.spec.remove_rattlers {
-            // Grains held by the walls or the fixed disks: reachable from a grain–wall bond
-            // or a fixed grain through grain–grain bonds (without walls or disks to bond
-            // to, every bonded grain is kept). Fixed grains are never removed.
-            let n = dem.grains.len();
-            let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
-            let mut held = vec![false; n];
-            let mut any_wall = false;
-            for p in dem.pairs().iter().filter(|p| p.state.bonded) {
-                if p.wall {
-                    held[p.a as usize] = true;
-                    any_wall = true;
-                } else {
-                    adjacent[p.a as usize].push(p.b as usize);
-                    adjacent[p.b as usize].push(p.a as usize);
-                }
-            }
-            for k in 0..n {
-                if dem.grains.fixed[k] {
-                    held[k] = true;
-                    any_wall = true;
-                }
-            }
-            if !any_wall {
-                for k in 0..n {
-                    held[k] = !adjacent[k].is_empty();
-                }
-            }
-            let mut stack: Vec<usize> = (0..n).filter(|&k| held[k]).collect();
-            while let Some(k) = stack.pop() {
-                for &j in &adjacent[k] {
-                    if !held[j] {
-                        held[j] = true;
-                        stack.push(j);
-                    }
-                }
-            }
-            let loose: Vec<u32> = (0..n)
-                .filter(|&k| !held[k])
-                .map(|k| dem.grains.id[k])
-                .collect();
-            for id in loose {
-                dem.remove_grain(id);
-            }
-        }
-    }
-    Ok((dem, packing))
 }

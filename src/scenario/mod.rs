@@ -1,8 +1,10 @@
 //! Scenarios: the user's input (SI, TOML) and its resolution into a checked lattice set-up.
 
 pub mod config;
+pub mod error;
 pub mod grains;
 pub mod resolve;
 
 pub use config::Scenario;
-pub use resolve::{resolve, Derived, Resolved, ScenarioError, CHANNEL_SCENARIO, DEFAULT_SCENARIO};
+pub use error::ScenarioError;
+pub use resolve::{resolve, Derived, Resolved, CHANNEL_SCENARIO, DEFAULT_SCENARIO};

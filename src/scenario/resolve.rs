@@ -3,58 +3,15 @@
 //! every rule checked with an error that names the key, its value and what is allowed.
 //! `erosim check` and `erosim run` both go through [`resolve`].
 
-use std::fmt::Display;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use serde::Serialize;
 
 use super::config::*;
+use super::error::{invalid, ScenarioError};
 use crate::lbm::boundary::{Side, SideCondition, Sides};
 use crate::lbm::{Collision, Kernel, SolverConfig, FLUID};
 use crate::units::Units;
-
-/// Everything that can be wrong with a scenario.
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    #[error("cannot read scenario file {path}: {source}")]
-    Read {
-        path: PathBuf,
-        source: std::io::Error,
-    },
-    #[error("invalid scenario {origin}: {message}")]
-    Parse { origin: String, message: String },
-    #[error("`{key}` = {value}: {allowed}")]
-    Invalid {
-        key: String,
-        value: String,
-        allowed: String,
-    },
-    #[error("obstacle file `{path}` (from `obstacles.csv`): {message}")]
-    ObstacleCsv { path: PathBuf, message: String },
-}
-
-impl ScenarioError {
-    /// The scenario key an error is about, where there is one.
-    pub fn key(&self) -> Option<&str> {
-        match self {
-            ScenarioError::Invalid { key, .. } => Some(key),
-            ScenarioError::ObstacleCsv { .. } => Some("obstacles.csv"),
-            _ => None,
-        }
-    }
-}
-
-fn invalid(
-    key: impl Into<String>,
-    value: impl Display,
-    allowed: impl Into<String>,
-) -> ScenarioError {
-    ScenarioError::Invalid {
-        key: key.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    }
-}
 
 /// The built-in default scenario (`erosim run` without a file): the small hole erosion
 /// test.
@@ -366,7 +323,7 @@ pub fn resolve(
             "must lie in (0, 1); the weakly compressible LBM needs Ma ≪ 1 (0.1 is the usual limit)",
         ));
     }
-    let threads = crate::run::effective_threads(threads_override.unwrap_or(n.threads));
+    let threads = crate::threads::effective_threads(threads_override.unwrap_or(n.threads));
 
     // Side conditions in lattice units, and the velocity scales they imply.
     let mut u_candidates: Vec<(f64, String)> = Vec::new();

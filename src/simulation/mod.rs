@@ -2,12 +2,16 @@
 //! explicit list of stages of one time step. A fluid-only run is the same pipeline with no
 //! grains attached.
 
+mod build;
+
+pub use build::dem as build_dem;
+
+use crate::counters::StageTimes;
 use crate::coupling::Coupling;
 use crate::dem::Dem;
 use crate::diagnostics::energy::{self, EnergyBudget};
-use crate::diagnostics::erosion::ErosionTracker;
-use crate::lbm::{Real, Solver};
-use crate::scenario::grains::build_dem;
+use crate::diagnostics::erosion::{self, ErosionTracker, Profile};
+use crate::lbm::{Real, Side, SideCondition, Solver};
 use crate::scenario::Resolved;
 
 /// What a checkpoint of a simulation holds (written with bincode).
@@ -41,19 +45,16 @@ pub struct Simulation<T: Real> {
     /// Wall time spent in the coupling and grain stages of [`Simulation::step`] (not part
     /// of a checkpoint; the fluid's own stages are in `fluid.times()`).
     pub times: StageTimes,
+    /// The energy terms the last step evaluated, with the step they belong to (not part of
+    /// a checkpoint: after a resume they are evaluated afresh).
+    evaluated: EvaluatedTerms,
 }
 
-/// Wall time spent in the stages of the steps so far, s.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct StageTimes {
-    /// Remap: restamping moved grains, cover/refill, link rebuild, moving terms.
-    pub remap_s: f64,
-    /// Hydrodynamic forces → grains.
-    pub forces_s: f64,
-    /// DEM substeps.
-    pub dem_s: f64,
-    /// Energy budget terms and grain removal.
-    pub diagnostics_s: f64,
+/// The energy terms of the energy budget last evaluated by a step, with that step.
+#[derive(Clone, Copy, Debug, Default)]
+struct EvaluatedTerms {
+    surface: Option<(u64, energy::SurfacePowers)>,
+    volume: Option<(u64, energy::VolumeTerms)>,
 }
 
 impl<T: Real> Simulation<T> {
@@ -64,7 +65,7 @@ impl<T: Real> Simulation<T> {
         let (rho, u) = (resolved.initial_density, resolved.initial_velocity_lattice);
         fluid.initialize(|_, _| (rho, u));
         let grains = match &resolved.grains {
-            Some(g) => Some(build_dem(g, &resolved.disks)?.0),
+            Some(g) => Some(build::dem(g, &resolved.disks)?.0),
             None => None,
         };
         if resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
@@ -72,39 +73,8 @@ impl<T: Real> Simulation<T> {
             fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         }
         let initial_bonds = grains.as_ref().map_or(0, |g| g.contact_counts().bonded);
-        let coupling = resolved
-            .grains
-            .as_ref()
-            .filter(|g| g.spec.coupled)
-            .map(|g| {
-                // The fixed disks are the first (fixed) grains: no separate obstacle map.
-                let (nx, ny) = (resolved.derived.nx, resolved.derived.ny);
-                let mut c = Coupling::new(
-                    resolved.units,
-                    resolved.derived.first_node_m,
-                    g.spec.hydrodynamic_radius_ratio,
-                    vec![crate::lbm::FLUID; nx * ny],
-                    0,
-                    nx,
-                    ny,
-                );
-                c.full_radius_grains = resolved.disks.len();
-                c.velocity_filter = g.spec.fluid_velocity_filter;
-                c.fluid_velocity = g.spec.fluid_velocity;
-                c
-            });
-        let erosion = match (&resolved.erosion, &grains) {
-            (Some(_), Some(dem)) => {
-                let g = &dem.grains;
-                // M_0: the assembly, not the fixed disks.
-                let m0 = (0..g.len())
-                    .filter(|&k| !g.fixed[k])
-                    .map(|k| g.mass[k])
-                    .sum();
-                Some(ErosionTracker::new(m0))
-            }
-            _ => None,
-        };
+        let coupling = build::coupling(&resolved);
+        let erosion = build::erosion_tracker(&resolved, grains.as_ref());
         let mut sim = Simulation {
             resolved,
             fluid,
@@ -115,6 +85,7 @@ impl<T: Real> Simulation<T> {
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
             times: StageTimes::default(),
+            evaluated: EvaluatedTerms::default(),
         };
         if let Some(dem) = &sim.grains {
             let g = &dem.grains;
@@ -158,6 +129,7 @@ impl<T: Real> Simulation<T> {
         self.erosion = state.erosion;
         self.initial_bonds = state.initial_bonds;
         self.energy = state.energy;
+        self.evaluated = EvaluatedTerms::default();
         Ok(())
     }
 
@@ -219,13 +191,53 @@ impl<T: Real> Simulation<T> {
             .is_multiple_of(self.resolved.derived.energy_every_steps);
         let t = self.time_s();
         if every_step || due {
-            let s = self.surface_powers();
-            self.energy.add_surface(t, s);
+            self.add_surface_powers(t);
         }
         if due {
             let v = energy::volume_terms(&self.fluid, &self.resolved.units);
             self.energy.add_volume(t, v);
+            self.evaluated.volume = Some((self.steps(), v));
         }
+    }
+
+    /// Adds the surface powers of the present state to the budget at `time`.
+    fn add_surface_powers(&mut self, time: f64) {
+        let s = self.surface_powers();
+        self.energy.add_surface(time, s);
+        self.evaluated.surface = Some((self.steps(), s));
+    }
+
+    /// The surface powers and volume terms of the present state: those the step evaluated
+    /// when it evaluated them at this step (the fluid has not changed since), else
+    /// evaluated now. I_G is the step's, before its removals.
+    pub fn present_energy_terms(&self) -> (energy::SurfacePowers, energy::VolumeTerms) {
+        fn at<V>(step: u64, t: Option<(u64, V)>) -> Option<V> {
+            t.filter(|(s, _)| *s == step).map(|(_, v)| v)
+        }
+        let step = self.steps();
+        let surface = at(step, self.evaluated.surface).unwrap_or_else(|| self.surface_powers());
+        let volume = at(step, self.evaluated.volume)
+            .unwrap_or_else(|| energy::volume_terms(&self.fluid, &self.resolved.units));
+        (surface, volume)
+    }
+
+    /// The hole-averaged velocity profile of `fields` (`[erosion]` set-ups; the whole
+    /// length otherwise).
+    pub fn hole_profile(&self, fields: &crate::lbm::macroscopic::Fields) -> Profile {
+        let r = &self.resolved;
+        let hole = r
+            .erosion
+            .as_ref()
+            .map_or([0.0, f64::INFINITY], |e| e.hole_x_m);
+        let sides = self.fluid.sides();
+        let wall = |s: Side| matches!(sides.get(s), SideCondition::Wall { .. });
+        erosion::hole_profile(
+            fields,
+            &r.units,
+            r.derived.first_node_m,
+            hole,
+            (wall(Side::Bottom), wall(Side::Top)),
+        )
     }
 
     /// DEM substeps per fluid step.
@@ -356,8 +368,7 @@ impl<T: Real> Simulation<T> {
             left -= chunk;
             let t0 = std::time::Instant::now();
             if every > 1 && self.steps() % every == every - 1 {
-                let (t, p) = (self.time_s(), self.surface_powers());
-                self.energy.add_surface(t, p);
+                self.add_surface_powers(self.time_s());
             }
             self.observe_energy(false);
             self.times.diagnostics_s += t0.elapsed().as_secs_f64();

@@ -1,0 +1,283 @@
+//! The boundary passes over the links: bounce-back with Ladd's moving-wall term and the
+//! momentum exchange (force, torque, self-damping per owner), periodic and open sides.
+
+use super::layout::Layout;
+use super::links::RowIndex;
+use super::SharedPtr;
+use crate::lbm::boundary::{zou_he, BounceLink, OpenTarget, PeriodicLink, RigidMotion, ZouHeNode};
+use crate::lbm::grid::Grid;
+use crate::lbm::lattice::{C, OPP, W};
+use crate::lbm::real::Real;
+
+/// The momentum exchange of the bounce-back links of one block of rows, per owner met
+/// (in the order met): force x, y; then, for obstacles, the torque about the centre and
+/// the self-damping [β_xx, β_xy, β_yy, β_r] (see [`Solver::obstacle_link_damping`]).
+#[derive(Default)]
+pub(super) struct BlockSums {
+    pub(super) owners: Vec<u32>,
+    pub(super) sums: Vec<[f64; 7]>,
+}
+
+/// The owner of the links the bounce-back pass is at, looked up once per run of its links.
+pub(super) struct LinkOwner<'a> {
+    pub(super) id: usize,
+    /// Its rigid motion (obstacles that have one), for the moving term and the torque.
+    pub(super) motion: Option<&'a RigidMotion>,
+    /// Its side's wall velocity (walls; zero for obstacles).
+    pub(super) wall_velocity: [f64; 2],
+    /// Whether its self-damping is summed (free obstacles).
+    pub(super) damped: bool,
+    /// Whether it moves: the moving term of an owner at rest is zero, so its surface
+    /// velocity is not computed (fixed grains; ~7 % of the pass by profile shares).
+    pub(super) moves: bool,
+}
+
+/// Constants of one lattice direction for the bounce-back pass.
+pub(super) struct Dir {
+    pub(super) c: [f64; 2],
+    /// 6 w_i.
+    pub(super) k: f64,
+    /// 6 w_i c_i c_iᵀ: xx, xy, yy.
+    pub(super) kcc: [f64; 3],
+    /// Storage of f*_ī and of the new f_i relative to the node's flat index.
+    pub(super) out_at: isize,
+    pub(super) in_at: isize,
+}
+
+/// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's.
+#[inline(never)]
+pub(super) fn add_run(sums: &mut BlockSums, slots: &mut [u32], owner: usize, run: &[f64; 7]) {
+    if owner == usize::MAX {
+        return;
+    }
+    let mut slot = slots[owner];
+    if slot == u32::MAX {
+        slot = sums.owners.len() as u32;
+        slots[owner] = slot;
+        sums.owners.push(owner as u32);
+        sums.sums.push([0.0; 7]);
+    }
+    for (a, b) in sums.sums[slot as usize].iter_mut().zip(run) {
+        *a += b;
+    }
+}
+
+/// The boundary passes: what they need of the solver.
+pub(super) struct BoundaryLinks<'a> {
+    pub(super) grid: Grid,
+    /// Bounce-back links per row.
+    pub(super) bounce: &'a [Vec<BounceLink>],
+    pub(super) periodic: &'a [PeriodicLink],
+    pub(super) open: &'a [ZouHeNode],
+    pub(super) rows: &'a RowIndex,
+    pub(super) motion: &'a [RigidMotion],
+    pub(super) wall_velocity: [[f64; 2]; 4],
+    pub(super) n_obstacles: usize,
+    pub(super) body_force: [f64; 2],
+    pub(super) ramp: OpenRamp,
+}
+
+/// Scaling of the open-boundary targets while they are ramped up: density
+/// ρ_ref + s (ρ − ρ_ref), velocity s u.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OpenRamp {
+    pub scale: f64,
+    pub reference_density: f64,
+}
+
+impl OpenRamp {
+    /// Targets applied in full.
+    pub const FULL: OpenRamp = OpenRamp {
+        scale: 1.0,
+        reference_density: 1.0,
+    };
+
+    fn apply(&self, target: OpenTarget) -> OpenTarget {
+        if self.scale == 1.0 {
+            return target;
+        }
+        match target {
+            OpenTarget::Density(rho) => OpenTarget::Density(
+                self.reference_density + self.scale * (rho - self.reference_density),
+            ),
+            OpenTarget::Velocity(u) => OpenTarget::Velocity([self.scale * u[0], self.scale * u[1]]),
+        }
+    }
+}
+
+impl BoundaryLinks<'_> {
+    /// The passes for the links of row `y` only, without force accounting.
+    ///
+    /// # Safety
+    /// As [`Self::bounce_row`]; rows may be processed concurrently (their links write
+    /// disjoint storage cells) once the kernels whose outputs they read are done.
+    pub(super) unsafe fn apply_rows<T: Real>(&self, f: SharedPtr<T>, layout: Layout, y: usize) {
+        let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
+        self.bounce_row(f, layout, y, None);
+        self.periodic_and_open(
+            f,
+            layout,
+            &self.periodic[r(&self.rows.periodic)],
+            &self.open[r(&self.rows.open)],
+        );
+    }
+
+    /// Halfway bounce-back on the links of row `y` with Ladd's moving term
+    /// 2 w_i ρ₀ (c_i·u_w)/c_s², u_w the wall's velocity at the link's midpoint
+    /// x − c_i/2 (the owner's rigid motion, or its side's wall velocity); with `exchange`
+    /// = (block sums, owner → slot map, all unset), the momentum each link gives its owner
+    /// is added to the block's sums.
+    ///
+    /// # Safety
+    /// `f` must point to the population array of the grid, with no other access to the
+    /// storage cells these links read or write while this runs.
+    #[inline]
+    pub(super) unsafe fn bounce_row<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        y: usize,
+        mut exchange: Option<(&mut BlockSums, &mut [u32])>,
+    ) {
+        let g = &self.grid;
+        let f = f.0;
+        let row_start = g.idx(0, y as isize);
+        let yf = y as f64;
+        // Per direction i: c_i, 6 w_i, 6 w_i c_i c_iᵀ (xx, xy, yy), and where f*_ī and the
+        // new f_i live relative to the node's flat index (the layout is fixed for the pass).
+        let base = g.idx(0, 0);
+        let at = |k: usize| k as isize - base as isize;
+        let dirs: [Dir; 9] = std::array::from_fn(|i| {
+            let c = [C[i][0] as f64, C[i][1] as f64];
+            let k = 6.0 * W[i];
+            Dir {
+                c,
+                k,
+                kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
+                out_at: at(layout.outgoing(g, base, OPP[i])),
+                in_at: at(layout.incoming(g, base, i)),
+            }
+        });
+        let with_exchange = exchange.is_some();
+        // The momentum exchange of a run of links with the same owner is summed in these
+        // locals, then added to the block's sums when the owner changes.
+        let mut run_owner = usize::MAX;
+        let mut run = [0.0f64; 7];
+        let mut owner = LinkOwner {
+            id: usize::MAX,
+            motion: None,
+            wall_velocity: [0.0; 2],
+            damped: false,
+            moves: false,
+        };
+        for link in &self.bounce[y] {
+            let (cell, o) = (link.cell as usize, link.owner as usize);
+            let d = &dirs[link.dir as usize];
+            let c = d.c;
+            if o != owner.id {
+                let motion = if o < self.n_obstacles {
+                    self.motion.get(o)
+                } else {
+                    None
+                };
+                let wall_v = if o >= self.n_obstacles {
+                    self.wall_velocity[o - self.n_obstacles]
+                } else {
+                    [0.0; 2]
+                };
+                let damped = o < self.n_obstacles && motion.is_none_or(|m| !m.prescribed);
+                owner = LinkOwner {
+                    id: o,
+                    motion,
+                    wall_velocity: wall_v,
+                    damped,
+                    moves: motion.is_some_and(|m| m.velocity != [0.0; 2] || m.omega != 0.0),
+                };
+            }
+            let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
+            let uw = match owner.motion {
+                Some(m) if owner.moves => m.velocity_at(wall),
+                _ => owner.wall_velocity,
+            };
+            let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
+            let out = f.offset(cell as isize + d.out_at).read().to_f64();
+            let incoming = out + moving_term;
+            f.offset(cell as isize + d.in_at)
+                .write(T::from_f64(incoming));
+            if with_exchange {
+                if o != run_owner {
+                    if let Some((sums, slots)) = exchange.as_mut() {
+                        add_run(sums, slots, run_owner, &run);
+                    }
+                    run_owner = o;
+                    run = [0.0; 7];
+                }
+                // Momentum given to the solid: (f*_ī + f_i) c_ī, with the populations taken
+                // relative to the fluid at rest (f − w): the reference pressure ρ₀ c_s² exerts
+                // no net force on a closed surface, but would push grains whose surfaces are
+                // partly hidden by neighbours in contact; only the gauge pressure acts.
+                let m = out + incoming;
+                let force = [-m * c[0], -m * c[1]];
+                run[0] += force[0];
+                run[1] += force[1];
+                if o < self.n_obstacles {
+                    if owner.damped {
+                        run[3] += d.kcc[0];
+                        run[4] += d.kcc[1];
+                        run[5] += d.kcc[2];
+                    }
+                    if let Some(m) = owner.motion {
+                        // Lever arm from the centre to the link's midpoint.
+                        let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
+                        run[2] += arm[0] * force[1] - arm[1] * force[0];
+                        if owner.damped {
+                            let cross = arm[0] * c[1] - arm[1] * c[0];
+                            run[6] += d.k * cross * cross;
+                        }
+                    }
+                }
+            }
+        }
+        if let Some((sums, slots)) = exchange.as_mut() {
+            add_run(sums, slots, run_owner, &run);
+        }
+    }
+
+    /// The periodic links, then the Zou–He nodes, of the given lists.
+    ///
+    /// # Safety
+    /// As [`Self::bounce_row`], after the bounce-back links.
+    pub(super) unsafe fn periodic_and_open<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        periodic: &[PeriodicLink],
+        open: &[ZouHeNode],
+    ) {
+        let g = &self.grid;
+        let f = f.0;
+        for link in periodic {
+            let (cell, i) = (link.cell as usize, link.dir as usize);
+            let v = f.add(layout.outgoing(g, link.source as usize, i)).read();
+            f.add(layout.incoming(g, cell, i)).write(v);
+        }
+        for node in open {
+            let cell = node.cell as usize;
+            let mut pop: [f64; 9] =
+                std::array::from_fn(|i| f.add(layout.incoming(g, cell, i)).read().to_f64() + W[i]);
+            zou_he(
+                &mut pop,
+                node.side,
+                self.ramp.apply(node.target),
+                self.body_force,
+            );
+            let n = node.side.inward_normal();
+            for i in 0..9 {
+                if C[i][0] * n[0] + C[i][1] * n[1] == 1 {
+                    f.add(layout.incoming(g, cell, i))
+                        .write(T::from_f64(pop[i] - W[i]));
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,86 @@
+//! Tests of the solver's internals.
+
+use super::*;
+use crate::lbm::boundary::{RigidMotion, Side, SideCondition, Sides};
+use crate::lbm::collide::Collision;
+
+/// The incremental row rebuild of `update_obstacles` gives exactly the spans and links a
+/// full rebuild gives, for a disk moving across a periodic edge and along a wall: with
+/// spans of fluid nodes only, and with spans through solid gaps of up to 16 nodes, for
+/// a disk whose chords stay within that (spans kept) and one whose chords exceed it
+/// (spans split and joined as it moves).
+#[test]
+fn incremental_rebuild_equals_full_rebuild() {
+    for (nx, radius, gap) in [(30usize, 4.0, 0u32), (30, 4.0, 16), (60, 9.5, 16)] {
+        check_incremental_rebuild(nx, radius, gap);
+    }
+}
+
+fn check_incremental_rebuild(nx: usize, radius: f64, gap: u32) {
+    let ny = 26usize;
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+    *sides.get_mut(Side::Top) = SideCondition::Wall {
+        velocity: [0.01, 0.0],
+    };
+    let disk = |cx: f64, cy: f64| {
+        let mut m = vec![FLUID; nx * ny];
+        for y in 0..ny {
+            for x in 0..nx {
+                let dx = (x as f64 - cx + nx as f64 / 2.0).rem_euclid(nx as f64) - nx as f64 / 2.0;
+                if dx * dx + (y as f64 - cy).powi(2) < radius * radius {
+                    m[y * nx + x] = 0;
+                }
+            }
+        }
+        m
+    };
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Bgk { tau: 0.8 },
+        body_force: [0.0; 2],
+        sides,
+        solid: disk(10.0, radius + 1.0),
+        kernel: Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_span_gap_max(gap).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    for k in 0..40 {
+        let c = (10.0 + 0.7 * k as f64, radius + 0.1 * k as f64);
+        let motion = RigidMotion {
+            center: [c.0, c.1],
+            velocity: [0.7, 0.1],
+            omega: 0.0,
+            prescribed: false,
+        };
+        s.update_obstacles(disk(c.0, c.1), vec![motion]).unwrap();
+        s.step();
+        let (spans, bounce, periodic) = (
+            s.spans.clone(),
+            s.bounce.clone(),
+            s.periodic
+                .iter()
+                .map(|l| (l.cell, l.dir, l.source))
+                .collect::<Vec<_>>(),
+        );
+        let rows = (s.rows.spans.clone(), s.rows.periodic.clone());
+        s.build_links().unwrap();
+        assert_eq!(spans, s.spans, "spans at move {k}");
+        assert_eq!(bounce, s.bounce, "bounce links at move {k}");
+        assert_eq!(
+            periodic,
+            s.periodic
+                .iter()
+                .map(|l| (l.cell, l.dir, l.source))
+                .collect::<Vec<_>>(),
+            "periodic links at move {k}"
+        );
+        assert_eq!(
+            rows,
+            (s.rows.spans.clone(), s.rows.periodic.clone()),
+            "row index at move {k}"
+        );
+    }
+}

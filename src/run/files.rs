@@ -1,0 +1,267 @@
+//! The run folder: every file name a run writes, defined once, and the reading and
+//! writing of its CSV and JSON files (through the `csv` and `serde` crates). Runs, resumes,
+//! campaigns, the analysis of runs and the CLI all go through [`RunDir`].
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use crate::io::atomic::write_string_atomic;
+use crate::scenario::Scenario;
+
+/// `time_series.csv`: one row per sample (also what marks a folder as holding a run).
+pub const TIME_SERIES: &str = "time_series.csv";
+/// `scenario.toml`: the scenario with every default filled (what `resume` reads).
+pub const SCENARIO: &str = "scenario.toml";
+/// `derived.toml`: the derived quantities of `erosim check`.
+pub const DERIVED: &str = "derived.toml";
+/// `summary.json`: the end-of-run figures (written only by a finished run).
+pub const SUMMARY: &str = "summary.json";
+/// `checkpoint.bin`: the state to resume from.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+/// `profiles.csv`: the hole-averaged velocity profiles (`erosion.save_profiles`).
+pub const PROFILES: &str = "profiles.csv";
+/// `near_grain_dissipation.csv`: the near-grain dissipation curves (coupled grains).
+pub const NEAR_GRAIN: &str = "near_grain_dissipation.csv";
+/// `near_grain_dissipation_mean.csv`: those curves averaged over the saved times.
+pub const NEAR_GRAIN_MEAN: &str = "near_grain_dissipation_mean.csv";
+/// `energy.png`: powers, cumulative energies and balance error against time.
+pub const ENERGY_PNG: &str = "energy.png";
+/// `erosion.png`: M_e/M_0, ṁ, τ_s and N_cφ/N_c against time.
+pub const EROSION_PNG: &str = "erosion.png";
+/// `fields.pvd`: the ParaView collection of the `fields_*.vti` files.
+pub const FIELDS_PVD: &str = "fields.pvd";
+/// `grains.pvd`: the ParaView collection of the `grains_*.vtp` files.
+pub const GRAINS_PVD: &str = "grains.pvd";
+
+/// The per-step files: (prefix, extension) of `<prefix>_<step, 9 digits>.<extension>`.
+const STEP_FILES: [(&str, &str); 4] = [
+    (FIELDS, "vti"),
+    (GRAINS, "vtp"),
+    (SPEED, "png"),
+    (DISSIPATION, "png"),
+];
+const FIELDS: &str = "fields";
+const GRAINS: &str = "grains";
+const SPEED: &str = "speed";
+const DISSIPATION: &str = "dissipation";
+
+/// The extra files a run may write besides the ones every run has, in the order the CLI
+/// lists them.
+pub const OPTIONAL_FILES: [&str; 5] = [
+    PROFILES,
+    NEAR_GRAIN,
+    NEAR_GRAIN_MEAN,
+    ENERGY_PNG,
+    EROSION_PNG,
+];
+
+/// `fields_<step>.vti`: the fluid fields at a step (VTK image data).
+pub fn fields_vti(step: u64) -> String {
+    step_file(FIELDS, step, "vti")
+}
+
+/// `grains_<step>.vtp`: the grains at a step (VTK poly data).
+pub fn grains_vtp(step: u64) -> String {
+    step_file(GRAINS, step, "vtp")
+}
+
+/// `speed_<step>.png`: the velocity magnitude at a step.
+pub fn speed_png(step: u64) -> String {
+    step_file(SPEED, step, "png")
+}
+
+/// `dissipation_<step>.png`: the dissipation density at a step.
+pub fn dissipation_png(step: u64) -> String {
+    step_file(DISSIPATION, step, "png")
+}
+
+fn step_file(prefix: &str, step: u64, ext: &str) -> String {
+    format!("{prefix}_{step:09}.{ext}")
+}
+
+/// How many of `names` are per-step files of the kind `fields`, `grains`, `speed` or
+/// `dissipation`.
+pub fn count_step_files<'a>(names: impl IntoIterator<Item = &'a str>, kind: &str) -> usize {
+    names
+        .into_iter()
+        .filter(|n| n.starts_with(kind) && n[kind.len()..].starts_with('_'))
+        .count()
+}
+
+/// Whether `name` is one of the files a run writes.
+pub fn is_run_output(name: &str) -> bool {
+    [
+        TIME_SERIES,
+        SCENARIO,
+        DERIVED,
+        FIELDS_PVD,
+        GRAINS_PVD,
+        SUMMARY,
+        PROFILES,
+        NEAR_GRAIN,
+        NEAR_GRAIN_MEAN,
+        ENERGY_PNG,
+        EROSION_PNG,
+        CHECKPOINT,
+    ]
+    .contains(&name)
+        || STEP_FILES.iter().any(|(prefix, ext)| {
+            name.starts_with(&format!("{prefix}_")) && name.ends_with(&format!(".{ext}"))
+        })
+}
+
+/// Where a run folder stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunState {
+    /// `summary.json` written.
+    Finished,
+    /// A checkpoint but no summary: stopped or killed.
+    Interrupted,
+    /// Neither.
+    Fresh,
+}
+
+/// A run folder.
+#[derive(Clone, Debug)]
+pub struct RunDir {
+    path: PathBuf,
+}
+
+impl RunDir {
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        RunDir { path: path.into() }
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The path of the file `name` in the folder.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.path.join(name)
+    }
+
+    /// Whether the folder holds a run (its time series).
+    pub fn holds_run(&self) -> bool {
+        self.file(TIME_SERIES).exists()
+    }
+
+    pub fn state(&self) -> RunState {
+        if self.file(SUMMARY).exists() {
+            RunState::Finished
+        } else if self.file(CHECKPOINT).exists() {
+            RunState::Interrupted
+        } else {
+            RunState::Fresh
+        }
+    }
+
+    /// Creates the folder; refuses one that already holds a run unless `overwrite`, in
+    /// which case the earlier run's files are removed first (and nothing else).
+    pub fn prepare(&self, overwrite: bool) -> anyhow::Result<()> {
+        let dir = &self.path;
+        if self.holds_run() {
+            if !overwrite {
+                anyhow::bail!("output folder {} already holds a run ({TIME_SERIES}); pass --overwrite to replace it, or choose another folder with --out", dir.display());
+            }
+            for entry in std::fs::read_dir(dir)? {
+                let entry = entry?;
+                if is_run_output(&entry.file_name().to_string_lossy()) {
+                    std::fs::remove_file(entry.path())?;
+                }
+            }
+        }
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create output folder {}", dir.display()))
+    }
+
+    /// The scenario the run wrote (`scenario.toml`).
+    pub fn read_scenario(&self) -> anyhow::Result<Scenario> {
+        Ok(Scenario::from_file(&self.file(SCENARIO))?)
+    }
+
+    /// Writes `value` as pretty TOML to `name`, atomically.
+    pub fn write_toml<S: serde::Serialize>(&self, name: &str, value: &S) -> anyhow::Result<()> {
+        write_string_atomic(&self.file(name), &toml::to_string_pretty(value)?)
+    }
+
+    /// Writes `value` as pretty JSON to `name`, atomically.
+    pub fn write_json<S: serde::Serialize>(&self, name: &str, value: &S) -> anyhow::Result<()> {
+        write_string_atomic(&self.file(name), &serde_json::to_string_pretty(value)?)
+    }
+
+    /// `summary.json` as a JSON value, if the run wrote a readable one.
+    pub fn read_summary_json(&self) -> Option<serde_json::Value> {
+        let text = std::fs::read_to_string(self.file(SUMMARY)).ok()?;
+        serde_json::from_str(&text).ok()
+    }
+
+    /// The time series: header and rows (cells that are not numbers read as NaN).
+    pub fn read_time_series(&self) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
+        read_numeric_csv(&self.file(TIME_SERIES))
+    }
+
+    /// The rows of the CSV file `name` (after its header).
+    pub fn read_rows(&self, name: &str) -> anyhow::Result<Vec<Vec<f64>>> {
+        Ok(read_numeric_csv(&self.file(name))?.1)
+    }
+
+    /// Keeps the header and the rows of the CSV file `name` whose numbers pass `keep`
+    /// (rewritten atomically, each kept row byte for byte); a row cut short is dropped.
+    pub fn truncate_csv(&self, name: &str, keep: impl Fn(&[f64]) -> bool) -> anyhow::Result<()> {
+        let path = self.file(name);
+        let mut r = csv_reader(&path)?;
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let width = r.headers()?.len();
+        w.write_record(r.headers()?)?;
+        for rec in r.records() {
+            let rec = rec.with_context(|| format!("cannot read {}", path.display()))?;
+            if rec.len() == width && keep(&parse_numbers(&rec)) {
+                w.write_record(&rec)?;
+            }
+        }
+        let text = String::from_utf8(w.into_inner()?)?;
+        write_string_atomic(&path, &text)
+    }
+
+    /// Writes a CSV file of `header` and text `rows`, atomically.
+    pub fn write_csv<R, S>(&self, name: &str, header: &[&str], rows: R) -> anyhow::Result<()>
+    where
+        R: IntoIterator<Item = Vec<S>>,
+        S: AsRef<[u8]>,
+    {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(header)?;
+        for row in rows {
+            w.write_record(row)?;
+        }
+        write_string_atomic(&self.file(name), &String::from_utf8(w.into_inner()?)?)
+    }
+}
+
+/// A reader that also takes rows of another length (the last row of a killed run may be
+/// cut short): callers decide what to do with them.
+fn csv_reader(path: &Path) -> anyhow::Result<csv::Reader<std::fs::File>> {
+    csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .with_context(|| format!("cannot read {}", path.display()))
+}
+
+fn parse_numbers(rec: &csv::StringRecord) -> Vec<f64> {
+    rec.iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect()
+}
+
+/// A CSV file of numbers: header and rows (cells that are not numbers read as NaN).
+pub fn read_numeric_csv(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let mut r = csv_reader(path)?;
+    let header = r.headers()?.iter().map(String::from).collect();
+    let mut rows = Vec::new();
+    for rec in r.records() {
+        let rec = rec.with_context(|| format!("cannot read {}", path.display()))?;
+        rows.push(parse_numbers(&rec));
+    }
+    Ok((header, rows))
+}

@@ -614,10 +614,7 @@ pub fn check_report(r: &Resolved) -> String {
         let band = g.spec.assembly.remove_band.as_ref().map(|b| b.width_m);
         let dp = r.scenario.boundaries.pressure_drop_pa();
         if let (Some(w), Some(dp)) = (band, dp) {
-            let (nu, rho) = (
-                r.scenario.fluid.kinematic_viscosity_m2_s,
-                r.scenario.fluid.density_kg_m3,
-            );
+            let (nu, rho) = (r.fluid.kinematic_viscosity_m2_s, r.fluid.density_kg_m3);
             let length = e.hole_x_m[1] - e.hole_x_m[0];
             let u_mean = dp / length * w * w / (12.0 * rho * nu);
             line(

@@ -114,6 +114,42 @@ impl Sides {
     }
 }
 
+/// A broken rule of the sides' structure (see [`check_side_rules`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SideRuleError {
+    /// This side is periodic and its opposite is not, or the other way round.
+    UnpairedPeriodic(Side),
+    /// These two adjacent sides (an x side, then a y side) are both open.
+    AdjacentOpen(Side, Side),
+}
+
+/// The structural rules every set of sides obeys, for sides described by whether each is
+/// periodic and whether it is open (pressure or velocity): periodic sides come in opposite
+/// pairs, and two open sides do not meet at a corner (the corner node would need two
+/// Zou–He closures). The solver and the scenario check these same rules.
+pub fn check_side_rules(
+    periodic: impl Fn(Side) -> bool,
+    open: impl Fn(Side) -> bool,
+) -> Result<(), SideRuleError> {
+    if let Some(s) = Side::ALL
+        .into_iter()
+        .find(|&s| periodic(s) != periodic(s.opposite()))
+    {
+        return Err(SideRuleError::UnpairedPeriodic(s));
+    }
+    for (a, b) in [
+        (Side::Left, Side::Bottom),
+        (Side::Left, Side::Top),
+        (Side::Right, Side::Bottom),
+        (Side::Right, Side::Top),
+    ] {
+        if open(a) && open(b) {
+            return Err(SideRuleError::AdjacentOpen(a, b));
+        }
+    }
+    Ok(())
+}
+
 /// A halfway bounce-back link: incoming direction `dir` at fluid node `cell` comes from a
 /// solid node owned by `owner`. The wall's velocity, for Ladd's moving term, is that of its
 /// owner's [`RigidMotion`] (obstacles) or of its side (walls), looked up at each step.

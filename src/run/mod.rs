@@ -258,7 +258,7 @@ fn run_typed<T: Real>(
         &out.header,
         &out.rows,
         (steps, sim.time_s(), wall_s, mlups),
-        sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
+        sim.resolved.fluid.kinematic_viscosity_m2_s,
         sim.resolved.erosion.as_ref().map(|e| e.hole_surface_m2),
     );
     summary.time_breakdown_s = TimeBreakdown::new(sim.fluid.times(), sim.times, wall_s);
@@ -285,7 +285,7 @@ fn time_loop<T: Real>(
     progress: &mut Progress,
 ) -> anyhow::Result<RunEnd> {
     let steps = sim.resolved.derived.steps;
-    let stop_mach = sim.resolved.scenario.numerics.stop_mach;
+    let stop_mach = sim.resolved.limits.stop_mach;
     let mut step = sim.steps();
     while step < steps {
         let mut target = schedule.next_event(step);

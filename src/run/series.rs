@@ -282,7 +282,7 @@ fn erosion_sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Option<Erosi
         shear: erosion::wall_shear(
             &sim.hole_profile(fields),
             sim.resolved.units.rho0,
-            sim.resolved.scenario.fluid.kinematic_viscosity_m2_s,
+            sim.resolved.fluid.kinematic_viscosity_m2_s,
         ),
     })
 }

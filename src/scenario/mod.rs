@@ -3,7 +3,9 @@
 pub mod config;
 pub mod error;
 pub mod grains;
+mod obstacles;
 pub mod resolve;
+mod sides;
 
 pub use config::Scenario;
 pub use error::ScenarioError;

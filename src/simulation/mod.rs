@@ -260,20 +260,13 @@ impl<T: Real> Simulation<T> {
     pub fn step(&mut self) -> anyhow::Result<()> {
         self.set_ramp();
         let n = self.substeps();
-        let held = self
-            .resolved
-            .grains
-            .as_ref()
-            .is_some_and(|g| g.spec.hold_during_ramp)
-            && self.steps() < self.resolved.derived.ramp_steps;
+        let limits = self.resolved.limits;
+        let held =
+            limits.hold_grains_during_ramp && self.steps() < self.resolved.derived.ramp_steps;
         match (&mut self.grains, &mut self.coupling) {
             (Some(dem), Some(coupling)) => {
                 if let Some((k, moved)) = coupling.largest_step_displacement(&dem.grains) {
-                    let limit = self
-                        .resolved
-                        .grains
-                        .as_ref()
-                        .map_or(0.5, |g| g.spec.max_step_displacement_h);
+                    let limit = limits.max_step_displacement_h;
                     if moved > limit {
                         let g = &dem.grains;
                         anyhow::bail!(

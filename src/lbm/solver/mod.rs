@@ -26,7 +26,8 @@ mod tests;
 
 use crate::counters::SolverTimes;
 use crate::lbm::boundary::{
-    BounceLink, PeriodicLink, RigidMotion, Side, SideCondition, Sides, ZouHeNode,
+    check_side_rules, BounceLink, PeriodicLink, RigidMotion, Side, SideCondition, SideRuleError,
+    Sides, ZouHeNode,
 };
 use crate::lbm::collide::{Collision, Model, Variant};
 use crate::lbm::grid::Grid;
@@ -169,7 +170,7 @@ impl<T: Real> Solver<T> {
         if solid.len() != nx * ny {
             return Err(SolverError::SolidLength(solid.len(), nx * ny));
         }
-        validate_sides(&sides, nx, ny)?;
+        validate_sides(&sides)?;
         let grid = Grid::new(nx, ny);
         let n_obstacles = solid
             .iter()
@@ -352,26 +353,17 @@ impl<T: Real> Solver<T> {
     }
 }
 
-fn validate_sides(sides: &Sides, nx: usize, ny: usize) -> Result<(), SolverError> {
-    for s in Side::ALL {
-        let periodic = matches!(sides.get(s), SideCondition::Periodic);
-        let opp_periodic = matches!(sides.get(s.opposite()), SideCondition::Periodic);
-        if periodic != opp_periodic {
-            return Err(SolverError::UnpairedPeriodic(s.name(), s.opposite().name()));
+fn validate_sides(sides: &Sides) -> Result<(), SolverError> {
+    check_side_rules(
+        |s| matches!(sides.get(s), SideCondition::Periodic),
+        |s| sides.get(s).is_open(),
+    )
+    .map_err(|e| match e {
+        SideRuleError::UnpairedPeriodic(s) => {
+            SolverError::UnpairedPeriodic(s.name(), s.opposite().name())
         }
-    }
-    for (a, b) in [
-        (Side::Left, Side::Bottom),
-        (Side::Left, Side::Top),
-        (Side::Right, Side::Bottom),
-        (Side::Right, Side::Top),
-    ] {
-        if sides.get(a).is_open() && sides.get(b).is_open() {
-            return Err(SolverError::AdjacentOpenSides(a.name(), b.name()));
-        }
-    }
-    let _ = (nx, ny);
-    Ok(())
+        SideRuleError::AdjacentOpen(a, b) => SolverError::AdjacentOpenSides(a.name(), b.name()),
+    })
 }
 
 /// Asks the kernel to back a large population array with transparent huge pages: the

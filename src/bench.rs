@@ -229,15 +229,7 @@ pub fn run_coupled_bench<T: Real>(
         let mut fluid = Solver::<T>::new(cfg)?;
         fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
-        let mut coupling = Coupling::new(
-            units,
-            [0.5 * h, 0.5 * h],
-            radius_ratio,
-            vec![FLUID; nx * ny],
-            0,
-            nx,
-            ny,
-        );
+        let mut coupling = Coupling::new(units, [0.5 * h, 0.5 * h], radius_ratio, nx, ny);
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
         coupling.map_grains(&mut fluid, &dem.grains, dem.pairs().ends())?;
         let solid_fraction = 1.0 - fluid.fluid_nodes() as f64 / (nx * ny) as f64;

@@ -2,7 +2,7 @@
 //! density ρ₀ = 1; an SI quantity is converted with the powers of h (m), Δt (s) and
 //! ρ₀ (kg/m³) of its dimension. 2D quantities are per metre of depth.
 //!
-//! Relations (SCIENCE.md §2): ν = c_s² (τ − ½) Δt with c_s² = h²/(3 Δt²), so
+//! Relations (docs/science.md §2): ν = c_s² (τ − ½) Δt with c_s² = h²/(3 Δt²), so
 //! Δt = (τ − ½) h² / (3 ν); pressure p = c_s² ρ, i.e. a gauge pressure p (Pa) is a lattice
 //! density ρ = 1 + p / (ρ₀ c_s²).
 
@@ -30,7 +30,7 @@ impl Units {
     }
     /// Speed of sound c_s = h / (√3 Δt), m/s.
     pub fn sound_speed(&self) -> f64 {
-        self.h / (3f64.sqrt() * self.dt)
+        self.h / (crate::lbm::lattice::inverse_sound_speed() * self.dt)
     }
     /// m/s → lattice.
     pub fn velocity_to_lattice(&self, u: f64) -> f64 {
@@ -59,6 +59,25 @@ impl Units {
     /// Lattice force (momentum per step on a body) → N per metre of depth.
     pub fn force_to_si(&self, f: f64) -> f64 {
         f * self.rho0 * self.h.powi(3) / (self.dt * self.dt)
+    }
+    /// Lattice torque (angular momentum per step on a body, about its centre) → N (N·m
+    /// per metre of depth): a force times a length.
+    pub fn torque_to_si(&self, t: f64) -> f64 {
+        self.force_to_si(t) * self.h
+    }
+    /// Lattice link damping β (force per lattice velocity, as summed over a body's links)
+    /// → N·s/m per metre of depth (kg/(m·s)): the SI β with F = −β V.
+    pub fn damping_to_si(&self, b: f64) -> f64 {
+        self.force_to_si(b) * self.dt / self.h
+    }
+    /// Lattice rotational damping β_r (torque per lattice angular velocity) → N·s (N·m·s
+    /// per metre of depth): the SI β_r with T = −β_r ω.
+    pub fn rotational_damping_to_si(&self, b: f64) -> f64 {
+        self.force_to_si(b) * self.h * self.dt
+    }
+    /// rad/s → lattice (rad per step).
+    pub fn angular_velocity_to_lattice(&self, w: f64) -> f64 {
+        w * self.dt
     }
     /// Lattice power (energy per step summed over nodes) → W per metre of depth.
     pub fn power_to_si(&self, p: f64) -> f64 {

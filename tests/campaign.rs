@@ -3,11 +3,8 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
-
-fn erosim() -> Command {
-    Command::cargo_bin("erosim").unwrap()
-}
+mod common;
+use common::erosim;
 
 /// Two short runs of the default scenario: no cohesion and a very high one, ΔP = 0.1 Pa.
 fn write_campaign(dir: &Path, name: &str) -> std::path::PathBuf {

@@ -3,12 +3,10 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
 
-fn erosim() -> Command {
-    Command::cargo_bin("erosim").unwrap()
-}
+mod common;
+use common::erosim;
 
 fn tiny() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/tiny.toml")
@@ -232,7 +230,7 @@ fn no_arguments_runs_the_builtin_default() {
         })
         .count();
     assert!(pictures >= 2, "speed pictures: {pictures}");
-    // The default is the small hole erosion test: it erodes (SCIENCE.md §3).
+    // The default is the small hole erosion test: it erodes (docs/science.md §3).
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let eroded = summary["erosion"]["eroded_fraction"].as_f64().unwrap();

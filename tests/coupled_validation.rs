@@ -92,7 +92,7 @@ fn settling_disk_reaches_faxen_terminal_velocity() {
     let mut dem = Dem::new(g, walls, ContactLaw::paper(0.0));
     dem.gravity = [0.0, -weight / mass];
     dem.dt = u.dt;
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, vec![FLUID; nx * ny], 0, nx, ny);
+    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny);
     let u_expected = weight * k / (4.0 * std::f64::consts::PI * mu);
     let mut history = Vec::new();
     let steps = 40_000;
@@ -182,7 +182,7 @@ fn fluid_mass_stays_bounded_with_many_moving_grains() {
     let mut dem = Dem::new(g, walls, law);
     let substeps = (u.dt / (0.1 * dem.critical_time_step())).ceil() as u64;
     dem.dt = u.dt / substeps as f64;
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 0.8, vec![FLUID; n * n], 0, n, n);
+    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 0.8, n, n);
     let mean_density = |f: &Solver<f64>| f.total_mass() / f.fluid_nodes() as f64;
     let excess = |f: &Solver<f64>| f.total_mass() - f.fluid_nodes() as f64 + f.refill_debt();
     coupling
@@ -272,7 +272,7 @@ fn ring_leaks(ratio: f64, bridges: bool, dx: f64, dy: f64, turn: f64) -> bool {
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.step(); // finds the pairs (the grains are fixed)
     let mut fluid = closed_box(n, n);
-    let mut coupling = Coupling::new(u, [0.0, 0.0], ratio, vec![FLUID; n * n], 0, n, n);
+    let mut coupling = Coupling::new(u, [0.0, 0.0], ratio, n, n);
     let pairs = if bridges { dem.pairs().ends() } else { &[] };
     coupling.map_grains(&mut fluid, &dem.grains, pairs).unwrap();
     let start = ((c[0] / h).round() as usize, (c[1] / h).round() as usize);
@@ -335,7 +335,7 @@ fn resistance_rises_as_two_grains_approach() {
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = u.dt;
     let mut fluid = closed_box(nx, ny);
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, vec![FLUID; nx * ny], 0, nx, ny);
+    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny);
     let mut samples: Vec<(f64, f64)> = Vec::new();
     loop {
         let gap = (dem.grains.pos[1][0] - dem.grains.pos[0][0] - 2.0 * r) / h;

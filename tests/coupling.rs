@@ -4,7 +4,9 @@
 use erosim::coupling::Coupling;
 use erosim::dem::{ContactLaw, Dem, Grains};
 use erosim::lbm::{Collision, Solver, SolverConfig, FLUID};
-use erosim::units::Units;
+
+mod common;
+use common::{periodic_fluid_at_rest, water_units};
 
 /// A free disk at rest in a periodic box of fluid moving at U: fluid and grain exchange
 /// momentum only through the coupling, so their total momentum Σρu (fluid) + m V (grain)
@@ -41,7 +43,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     );
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = units.dt;
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; n * n], 0, n, n);
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
     let lattice_momentum_si = units.rho0 * units.h.powi(3) / units.dt;
     let fluid_momentum = |f: &Solver<f64>| {
         let m = f.fields();
@@ -107,7 +109,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
 /// (so a grain is restamped only once its drift reaches its stamp's margin), a sixth by
 /// 0.03 h per step (drifts within their stamps' edge margins, where only the edge nodes
 /// are tested, and edge nodes do cross), the others moved by up to 0.6 h per step in
-/// random directions, over 200 remaps, around a fixed obstacle.
+/// random directions, over 200 remaps, around a fixed grain.
 #[test]
 fn local_remap_equals_whole_rebuild() {
     use rand::{Rng, SeedableRng};
@@ -115,29 +117,25 @@ fn local_remap_equals_whole_rebuild() {
     let units = water_units();
     let h = units.h;
     let ratio = 0.7;
-    // A fixed square obstacle (owner 0) in one corner.
-    let mut fixed = vec![FLUID; nx * ny];
-    for y in 2..8 {
-        for x in 2..8 {
-            fixed[y * nx + x] = 0;
-        }
-    }
-    let mut cfg = SolverConfig::periodic(nx, ny, Collision::Bgk { tau: 0.8 });
-    cfg.solid = fixed.clone();
-    let mut fluid = Solver::<f64>::new(cfg).unwrap();
-    fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
+    // A fixed grain (owner 0) in one corner, then the free grains (owners 1, 2, …).
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let mut g = grain_rows(&mut rng, (10, 6), [15.0, 18.0], [10.0, 10.0], 3.5..4.5, h);
-    let mut coupling = Coupling::new(units, [0.0, 0.0], ratio, fixed.clone(), 1, nx, ny);
+    let rows = grain_rows(&mut rng, (10, 6), [15.0, 18.0], [10.0, 10.0], 3.5..4.5, h);
+    let mut g = Grains::new();
+    g.push([5.0 * h, 5.0 * h], 3.0 * h / ratio, 2600.0, true);
+    for k in 0..rows.len() {
+        g.push(rows.pos[k], rows.radius[k], 2600.0, false);
+    }
+    let mut fluid = periodic_fluid_at_rest(nx, ny);
+    let mut coupling = Coupling::new(units, [0.0, 0.0], ratio, nx, ny);
     let whole = |g: &Grains| {
-        let mut m = fixed.clone();
+        let mut m = vec![FLUID; nx * ny];
         for k in 0..g.len() {
             let (c, r) = ([g.pos[k][0] / h, g.pos[k][1] / h], ratio * g.radius[k] / h);
             for y in 0..ny {
                 for x in 0..nx {
                     let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
                     if dx * dx + dy * dy < r * r {
-                        m[y * nx + x] = 1 + k as u32;
+                        m[y * nx + x] = k as u32;
                     }
                 }
             }
@@ -152,20 +150,21 @@ fn local_remap_equals_whole_rebuild() {
             "map at remap {step}"
         );
         fluid.step();
-        for (k, home) in home.iter().enumerate() {
+        for (k, home) in home.iter().enumerate().skip(1) {
             if k % 3 == 0 {
                 let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
                 let s = if k % 6 == 0 { 1e-3 } else { 0.03 } * h;
                 g.pos[k] = [g.pos[k][0] + s * a.cos(), g.pos[k][1] + s * a.sin()];
                 continue;
             }
-            // A random walk kept within 2.5 h of home, so the disks (r_h ≤ 3.2 h, 10 h
-            // apart) never overlap.
+            // A random walk kept within 1.5 h of home, so the disks (r_h ≤ 3.2 h, 10 h
+            // apart) never overlap (within 2.5 h they could: no pairs are given, so
+            // overlapping disks would not be restamped together).
             let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             let s: f64 = rng.random_range(0.0..0.6) * h;
             let p = [g.pos[k][0] + s * a.cos(), g.pos[k][1] + s * a.sin()];
             let off = [(p[0] - home[0]) / h, (p[1] - home[1]) / h];
-            if off[0].hypot(off[1]) < 2.5 {
+            if off[0].hypot(off[1]) < 1.5 {
                 g.pos[k] = p;
             }
         }
@@ -184,26 +183,21 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
     let (nx, ny) = (80usize, 60usize);
     let units = water_units();
     let h = units.h;
-    let fresh_solver = || {
-        let mut f = Solver::<f64>::new(SolverConfig::periodic(nx, ny, Collision::Bgk { tau: 0.8 }))
-            .unwrap();
-        f.initialize(|_, _| (1.0, [0.0, 0.0]));
-        f
-    };
+    let fresh_solver = || periodic_fluid_at_rest(nx, ny);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     // Rows of grains 7.4 h apart with radii 3.5–4 h: neighbours overlap by up to 0.6 h.
     let g = grain_rows(&mut rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
     dem.bond_all(0.1 * h);
     let mut fluid = fresh_solver();
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; nx * ny], 0, nx, ny);
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
     let mut restamps = 0;
     for step in 0..150 {
         coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
         let mut fresh = fresh_solver();
-        Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; nx * ny], 0, nx, ny)
+        Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
             .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
             .unwrap();
         if step > 0 && fluid.solid_map() != fresh.solid_map() {
@@ -221,6 +215,58 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
         }
     }
     assert_eq!(restamps, 150, "the grains are on the map");
+}
+
+/// Removal as one event (`Dem::remove_grains` → `Coupling::remove`): grains of a bonded,
+/// overlapping cluster (r_h = r, bridges between touching grains) are removed a few at a
+/// time while the rest jitter; after each removal the local remap must give the map a fresh
+/// coupling builds from scratch, owner k being the grain now at index k, and the freed
+/// nodes must be fluid.
+#[test]
+fn removed_grains_leave_the_map_a_fresh_remap_gives() {
+    use rand::{Rng, SeedableRng};
+    let (nx, ny) = (80usize, 60usize);
+    let units = water_units();
+    let h = units.h;
+    let fresh_solver = || periodic_fluid_at_rest(nx, ny);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let g = grain_rows(&mut rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
+    dem.bond_all(0.1 * h);
+    let mut fluid = fresh_solver();
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
+    let mut removed = 0;
+    for step in 0..60 {
+        coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
+            .unwrap();
+        let mut fresh = fresh_solver();
+        Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
+            .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
+            .unwrap();
+        assert!(
+            fluid.solid_map() == fresh.solid_map(),
+            "local and fresh maps differ at remap {step} ({removed} grains removed)"
+        );
+        fluid.step();
+        for p in dem.grains.pos.iter_mut() {
+            let a: f64 = rng.random_range(0.0..std::f64::consts::TAU);
+            let s = rng.random_range(0.0..0.05) * h;
+            *p = [p[0] + s * a.cos(), p[1] + s * a.sin()];
+        }
+        if step % 5 == 4 {
+            let n = dem.grains.len();
+            let ids: Vec<u32> = (0..3).map(|j| dem.grains.id[(7 * step + j) % n]).collect();
+            let mapping = dem.remove_grains(&ids);
+            assert_eq!(mapping.len(), n);
+            assert_eq!(mapping.iter().filter(|m| m.is_none()).count(), ids.len());
+            removed += ids.len();
+            coupling.remove(&mapping, &mut fluid).unwrap();
+            assert_eq!(fluid.n_obstacles(), dem.grains.len());
+        }
+    }
+    assert_eq!(removed, 36);
+    assert!(coupling.removal_energy_j_m >= 0.0);
 }
 
 /// The motion the fluid sees (`Coupling::grain_motion_seen`). A grain moved along x by
@@ -244,7 +290,7 @@ fn fluid_sees_the_grains_motion_without_its_odd_even_part() {
         let mut g = Grains::new();
         g.push([x_of(0.0), 20.0 * h], 5.5 * h, 2600.0, false);
         let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
-        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, vec![FLUID; n * n], 0, n, n);
+        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
         coupling.fluid_velocity = scheme;
         let mut out = Vec::new();
         for step in 0..12 {
@@ -321,13 +367,4 @@ fn grain_rows(
         }
     }
     g
-}
-
-/// Water on a lattice of h = 0.1 mm at τ = 0.8.
-fn water_units() -> Units {
-    Units {
-        h: 1e-4,
-        dt: Units::dt_from_tau(1e-4, 1e-6, 0.8),
-        rho0: 1000.0,
-    }
 }

@@ -217,7 +217,7 @@ fn pulled_pair(force_over_cn: f64, steps: u64) -> (Dem, f64) {
     (dem, cn)
 }
 
-/// Bonded pair pulled apart (SCIENCE.md §2): it holds at F = C_n (1 − 1e-9) and breaks just
+/// Bonded pair pulled apart (docs/science.md §2): it holds at F = C_n (1 − 1e-9) and breaks just
 /// above, C_n (1 + 1e-9). The pair is critically damped so the static load is reached
 /// without overshoot; 60 000 steps bring it to the load up to rounding (k_n times the
 /// rounding of a position difference, ~1e-11 of C_n; 1e-10 allowed).
@@ -339,7 +339,7 @@ fn compressed_box(nx: usize, ny: usize, fraction: f64, seed: u64) -> Dem {
     dem
 }
 
-/// Energy of a dense box without dissipation (SCIENCE.md §2 contact law, frictionless):
+/// Energy of a dense box without dissipation (docs/science.md §2 contact law, frictionless):
 /// velocity Verlet is symplectic, so the energy error stays bounded, an oscillation of
 /// order (ω Δt)² with no drift. Over 1e5 steps at the default Δt = 0.1 Δt_c the measured
 /// bound is 1.6e-4 of the total energy (1e-6 would need Δt ≈ 0.008 Δt_c); the test checks

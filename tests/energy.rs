@@ -1,4 +1,4 @@
-//! The energy budget (issue 6, SCIENCE.md §5): flow power, external power, viscous
+//! The energy budget (issue 6, docs/science.md §5): flow power, external power, viscous
 //! dissipation and fluid-to-solid power against analytic values, and the balance of their
 //! time integrals, through the whole pipeline (scenario → simulation → budget).
 

@@ -4,22 +4,10 @@
 //! collision operators, forcing, and both parities of the AA pattern.
 
 use erosim::lbm::boundary::{Side, SideCondition, Sides};
-use erosim::lbm::{Collision, Kernel, Real, Solver, SolverConfig, FLUID};
+use erosim::lbm::{Collision, Kernel, Real, Solver, SolverConfig};
 
-fn disk_map(nx: usize, ny: usize, disks: &[(f64, f64, f64)]) -> Vec<u32> {
-    let mut solid = vec![FLUID; nx * ny];
-    for (k, &(cx, cy, r)) in disks.iter().enumerate() {
-        for y in 0..ny {
-            for x in 0..nx {
-                let (dx, dy) = (x as f64 - cx, y as f64 - cy);
-                if dx * dx + dy * dy < r * r {
-                    solid[y * nx + x] = k as u32;
-                }
-            }
-        }
-    }
-    solid
-}
+mod common;
+use common::disk_map;
 
 fn configs() -> Vec<(&'static str, SolverConfig)> {
     let (nx, ny) = (37usize, 23usize);

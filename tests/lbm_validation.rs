@@ -4,6 +4,9 @@
 use erosim::lbm::boundary::{Side, SideCondition, Sides};
 use erosim::lbm::{Collision, Kernel, Solver, SolverConfig, FLUID};
 
+mod common;
+use common::disk_map;
+
 const TRT_MAGIC: f64 = 3.0 / 16.0;
 
 fn wall() -> SideCondition {
@@ -70,19 +73,6 @@ fn run_to_steady(s: &mut Solver<f64>, col: usize, tol: f64, max_steps: u64) -> V
 }
 
 /// Solid map with one obstacle (owner 0): the nodes strictly inside a disk.
-fn disk_map(nx: usize, ny: usize, c: [f64; 2], r: f64) -> Vec<u32> {
-    let mut solid = vec![FLUID; nx * ny];
-    for y in 0..ny {
-        for x in 0..nx {
-            let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
-            if dx * dx + dy * dy < r * r {
-                solid[y * nx + x] = 0;
-            }
-        }
-    }
-    solid
-}
-
 fn rel_l2(num: &[f64], exact: &[f64]) -> f64 {
     let e: f64 = num.iter().zip(exact).map(|(a, b)| (a - b).powi(2)).sum();
     let n: f64 = exact.iter().map(|b| b * b).sum();
@@ -383,7 +373,7 @@ fn shear_wave_decay_rate_matches_viscosity() {
 #[test]
 fn mass_is_conserved_in_closed_and_periodic_boxes() {
     let (nx, ny) = (40usize, 30usize);
-    let solid = disk_map(nx, ny, [20.0, 15.0], 5.0);
+    let solid = disk_map(nx, ny, &[(20.0, 15.0, 5.0)]);
     for closed in [true, false] {
         let sides = if closed {
             let mut s = Sides(std::array::from_fn(|_| wall()));
@@ -435,7 +425,7 @@ fn mass_is_conserved_in_closed_and_periodic_boxes() {
 #[test]
 fn momentum_exchange_balances_body_force_on_obstacle() {
     let (nx, ny) = (40usize, 30usize);
-    let solid = disk_map(nx, ny, [19.5, 14.5], 6.0);
+    let solid = disk_map(nx, ny, &[(19.5, 14.5, 6.0)]);
     let fluid = solid.iter().filter(|&&o| o == FLUID).count() as f64;
     let force = [2e-7, -5e-8];
     let cfg = SolverConfig {

@@ -1,4 +1,4 @@
-//! Fits of erosion laws (SCIENCE.md §4–5): the linear law with a threshold,
+//! Fits of erosion laws (docs/science.md §4–5): the linear law with a threshold,
 //! ε̇ = k_d (τ − τ_c) for τ > τ_c (the paper's Eq 1), by least squares with runs that did
 //! not erode treated as censored; and the power law with a threshold, ṁ = a (P − P*)^α
 //! (Eqs 9–10), by nonlinear least squares (Levenberg–Marquardt, `levenberg-marquardt`).

@@ -1,4 +1,4 @@
-//! Laboratory erosion tests read with the energy terms (SCIENCE.md §6, the paper's
+//! Laboratory erosion tests read with the energy terms (docs/science.md §6, the paper's
 //! Tables 2–3): flow power P_F = i L γ_w Q, the velocity of the detached grains (pore
 //! velocity v_p = Q/(S n) for seepage tests, hole velocity v_h = Q/S_h for hole erosion
 //! tests), their kinetic power P_k = ½ q_s v², the transport power P_t = g q_s L, and

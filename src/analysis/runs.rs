@@ -347,26 +347,85 @@ fn laws_markdown(laws: &Laws) -> String {
 /// The paper's Figs 4/6 (ε̇ against τ_s with the fitted lines), 7 (τ_c and k_d against C)
 /// and 14–15 (ṁ against P_F and P_V^FB, linear and log axes).
 fn plots(rows: &[RunRow], laws: &Laws) -> Vec<(&'static str, Vec<Panel>)> {
-    let label = |c: f64| format!("C/d = {c:.3} N/m");
-    let group = |c: f64| {
-        rows.iter()
-            .filter(move |r| (r.cohesion_n_over_d_n_m - c).abs() <= 1e-9 * c.abs().max(1e-300))
-    };
-    let line = |x0: f64, x1: f64, f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
-        (0..=50)
-            .map(|k| {
-                let x = x0 + (x1 - x0) * k as f64 / 50.0;
-                (x, f(x))
-            })
-            .collect()
-    };
+    let [a, b] = power_panels(rows, laws);
+    let mut logs = [a.clone(), b.clone()];
+    for p in &mut logs {
+        p.log = true;
+        p.title.push_str(", log");
+    }
+    let [c, d] = logs;
+    vec![
+        ("erosion_law_shear.png", vec![shear_panel(rows, laws)]),
+        ("erosion_law_cohesion.png", cohesion_panels(laws)),
+        ("erosion_law_power.png", vec![a, b, c, d]),
+    ]
+}
+
+/// The legend of a cohesion's points.
+fn cohesion_label(c: f64) -> String {
+    format!("C/d = {c:.3} N/m")
+}
+
+/// The runs at cohesion `c`.
+fn runs_at(rows: &[RunRow], c: f64) -> Vec<&RunRow> {
+    rows.iter()
+        .filter(|r| (r.cohesion_n_over_d_n_m - c).abs() <= 1e-9 * c.abs().max(1e-300))
+        .collect()
+}
+
+/// `f` sampled at 51 points over [x0, x1].
+fn fit_line(x0: f64, x1: f64, f: &dyn Fn(f64) -> f64) -> Vec<(f64, f64)> {
+    (0..=50)
+        .map(|k| {
+            let x = x0 + (x1 - x0) * k as f64 / 50.0;
+            (x, f(x))
+        })
+        .collect()
+}
+
+/// ε̇ against τ_s per cohesion, with the fitted linear laws (the paper's Figs 4, 6).
+fn shear_panel(rows: &[RunRow], laws: &Laws) -> Panel {
     let mut shear = Panel {
         title: "erosion rate vs shear stress (Figs 4, 6)".into(),
         x_label: "τ_s (Pa)".into(),
         y_label: "ε̇ (kg/(m²·s))".into(),
         ..Default::default()
     };
-    let mut power_panels = [
+    for c in &laws.per_cohesion {
+        let g = runs_at(rows, c.cohesion_n_over_d_n_m);
+        shear.points.push((
+            cohesion_label(c.cohesion_n_over_d_n_m),
+            g.iter()
+                .map(|r| {
+                    let rate = if r.eroded {
+                        r.erosion_rate_per_area_kg_m2_s
+                    } else {
+                        0.0
+                    };
+                    (r.shear_stress_pa, rate)
+                })
+                .collect(),
+        ));
+        let xmax = g.iter().map(|r| r.shear_stress_pa).fold(0.0, f64::max);
+        if let Some(f) = &c.shear_law {
+            shear.series.push((
+                format!("fit {}", cohesion_label(c.cohesion_n_over_d_n_m)),
+                fit_line(f.threshold, xmax.max(f.threshold), &|x| {
+                    f.slope * (x - f.threshold)
+                }),
+            ));
+        }
+    }
+    shear
+}
+
+/// A figure of a run, read off its row.
+type RunFigure = fn(&RunRow) -> f64;
+
+/// ṁ against P_F and against P_V^FB per cohesion, with the fitted power laws (the paper's
+/// Figs 14, 15).
+fn power_panels(rows: &[RunRow], laws: &Laws) -> [Panel; 2] {
+    let mut panels = [
         ("ṁ vs P_F (Fig 14)", "P_F (W/m)"),
         ("ṁ vs P_V^FB (Fig 15)", "P_V^FB (W/m)"),
     ]
@@ -377,47 +436,15 @@ fn plots(rows: &[RunRow], laws: &Laws) -> Vec<(&'static str, Vec<Panel>)> {
         ..Default::default()
     });
     for c in &laws.per_cohesion {
-        let g: Vec<&RunRow> = group(c.cohesion_n_over_d_n_m).collect();
-        shear.points.push((
-            label(c.cohesion_n_over_d_n_m),
-            g.iter()
-                .map(|r| {
-                    (
-                        r.shear_stress_pa,
-                        if r.eroded {
-                            r.erosion_rate_per_area_kg_m2_s
-                        } else {
-                            0.0
-                        },
-                    )
-                })
-                .collect(),
-        ));
-        let xmax = g.iter().map(|r| r.shear_stress_pa).fold(0.0, f64::max);
-        if let Some(f) = &c.shear_law {
-            shear.series.push((
-                format!("fit {}", label(c.cohesion_n_over_d_n_m)),
-                line(f.threshold, xmax.max(f.threshold), &|x| {
-                    f.slope * (x - f.threshold)
-                }),
-            ));
-        }
-        for (k, (law, x)) in [
-            (
-                &c.flow_power_law,
-                g.iter().map(|r| r.flow_power_w_m).collect::<Vec<_>>(),
-            ),
-            (
-                &c.boundary_dissipation_law,
-                g.iter().map(|r| r.boundary_dissipation_w_m).collect(),
-            ),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            let p = &mut power_panels[k];
+        let g = runs_at(rows, c.cohesion_n_over_d_n_m);
+        let power: [(&Option<PowerLawFit>, RunFigure); 2] = [
+            (&c.flow_power_law, |r| r.flow_power_w_m),
+            (&c.boundary_dissipation_law, |r| r.boundary_dissipation_w_m),
+        ];
+        for (p, (law, x_of)) in panels.iter_mut().zip(power) {
+            let x: Vec<f64> = g.iter().map(|r| x_of(r)).collect();
             p.points.push((
-                label(c.cohesion_n_over_d_n_m),
+                cohesion_label(c.cohesion_n_over_d_n_m),
                 x.iter()
                     .zip(&g)
                     .map(|(&x, r)| (x, if r.eroded { r.erosion_rate_kg_m_s } else { 0.0 }))
@@ -426,60 +453,45 @@ fn plots(rows: &[RunRow], laws: &Laws) -> Vec<(&'static str, Vec<Panel>)> {
             if let Some(f) = law {
                 let x1 = x.iter().copied().fold(0.0, f64::max);
                 p.series.push((
-                    format!("fit {}", label(c.cohesion_n_over_d_n_m)),
-                    line(f.threshold, x1.max(f.threshold), &|x| f.eval(x)),
+                    format!("fit {}", cohesion_label(c.cohesion_n_over_d_n_m)),
+                    fit_line(f.threshold, x1.max(f.threshold), &|x| f.eval(x)),
                 ));
             }
         }
     }
-    let mut logs = power_panels.clone();
-    for p in &mut logs {
-        p.log = true;
-        p.title.push_str(", log");
-    }
-    let fitted: Vec<&CohesionLaws> = laws
+    panels
+}
+
+/// τ_c and k_d of the fitted shear laws against the cohesion (the paper's Fig 7).
+fn cohesion_panels(laws: &Laws) -> Vec<Panel> {
+    let fitted: Vec<(f64, &LinearThresholdFit)> = laws
         .per_cohesion
         .iter()
-        .filter(|c| c.shear_law.is_some())
+        .filter_map(|c| Some((c.cohesion_n_over_d_n_m, c.shear_law.as_ref()?)))
         .collect();
-    let cohesion = vec![
-        Panel {
-            title: "critical shear stress vs cohesion (Fig 7)".into(),
+    let panel =
+        |title: &str, y_label: &str, name: &str, value: fn(&LinearThresholdFit) -> f64| Panel {
+            title: title.into(),
             x_label: "C/d (N/m)".into(),
-            y_label: "τ_c (Pa)".into(),
+            y_label: y_label.into(),
             points: vec![(
-                "τ_c".into(),
-                fitted
-                    .iter()
-                    .map(|c| {
-                        (
-                            c.cohesion_n_over_d_n_m,
-                            c.shear_law.as_ref().unwrap().threshold,
-                        )
-                    })
-                    .collect(),
+                name.into(),
+                fitted.iter().map(|(c, f)| (*c, value(f))).collect(),
             )],
             ..Default::default()
-        },
-        Panel {
-            title: "erosion coefficient vs cohesion (Fig 7)".into(),
-            x_label: "C/d (N/m)".into(),
-            y_label: "k_d (s/m)".into(),
-            points: vec![(
-                "k_d".into(),
-                fitted
-                    .iter()
-                    .map(|c| (c.cohesion_n_over_d_n_m, c.shear_law.as_ref().unwrap().slope))
-                    .collect(),
-            )],
-            ..Default::default()
-        },
-    ];
-    let [a, b] = power_panels;
-    let [c, d] = logs;
+        };
     vec![
-        ("erosion_law_shear.png", vec![shear]),
-        ("erosion_law_cohesion.png", cohesion),
-        ("erosion_law_power.png", vec![a, b, c, d]),
+        panel(
+            "critical shear stress vs cohesion (Fig 7)",
+            "τ_c (Pa)",
+            "τ_c",
+            |f| f.threshold,
+        ),
+        panel(
+            "erosion coefficient vs cohesion (Fig 7)",
+            "k_d (s/m)",
+            "k_d",
+            |f| f.slope,
+        ),
     ]
 }

@@ -1,4 +1,4 @@
-//! The contact law between two grains, or a grain and a wall (SCIENCE.md §2; Cundall &
+//! The contact law between two grains, or a grain and a wall (docs/science.md §2; Cundall &
 //! Strack 1979), composed of independent parts:
 //!
 //! * **normal spring**: F_n = k_n (δ − δ₀), δ the overlap, δ₀ the overlap at which the
@@ -304,7 +304,7 @@ mod tests {
         }
     }
 
-    /// A bond holds exactly down to F_n = −C_n and breaks strictly beyond (SCIENCE.md §2).
+    /// A bond holds exactly down to F_n = −C_n and breaks strictly beyond (docs/science.md §2).
     #[test]
     fn bond_tension_threshold_is_exact() {
         let (law, s0) = bonded_pair();

@@ -1,5 +1,5 @@
 //! Discrete elements for the grains (2D disks, cylinders of 1 m depth), in SI units:
-//! linear contacts with Mohr–Coulomb friction and brittle cohesion (SCIENCE.md §2),
+//! linear contacts with Mohr–Coulomb friction and brittle cohesion (docs/science.md §2),
 //! straight walls, cell-list neighbour search, velocity-Verlet integration, and the
 //! dense-assembly generator. Nothing here knows about the fluid.
 

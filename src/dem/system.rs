@@ -183,22 +183,39 @@ impl Dem {
             .filter(|&k| !held[k])
             .map(|k| self.grains.id[k])
             .collect();
-        for &id in &loose {
-            self.remove_grain(id);
-        }
+        self.remove_grains(&loose);
         loose.len()
     }
 
-    /// Removes grain `id` (its contacts go with it).
+    /// Removes grain `id` (its contacts go with it); false if there is no such grain.
     pub fn remove_grain(&mut self, id: u32) -> bool {
-        let removed = self.grains.remove(id);
-        if removed {
+        self.remove_grains(&[id]).iter().any(Option::is_none)
+    }
+
+    /// Removes the grains `ids` (their contacts go with them; ids not present are
+    /// ignored). Returns where each grain went: entry k is the new index of the grain that
+    /// had index k, None for a removed one (the coupling renumbers its owners with it).
+    pub fn remove_grains(&mut self, ids: &[u32]) -> Vec<Option<usize>> {
+        let n = self.grains.len();
+        // Old index of the grain at each position, following the swap-removes.
+        let mut at: Vec<usize> = (0..n).collect();
+        for &id in ids {
+            if let Some(i) = self.grains.index(id) {
+                self.grains.remove(id);
+                at.swap_remove(i);
+            }
+        }
+        let mut mapping = vec![None; n];
+        for (i, &k) in at.iter().enumerate() {
+            mapping[k] = Some(i);
+        }
+        if at.len() < n {
             // Rebuilt at once (states carried over by pair key), so the pairs' grain
             // indices stay valid for whoever reads them before the next step.
             self.rebuild();
             self.forces_valid = false;
         }
-        removed
+        mapping
     }
 
     /// Rebuilds the candidate list, carrying every existing contact's state over.

@@ -1,4 +1,4 @@
-//! The energy budget of the fluid (SCIENCE.md §5, the paper's Eqs 3–8), SI per metre of
+//! The energy budget of the fluid (docs/science.md §5, the paper's Eqs 3–8), SI per metre of
 //! depth: the powers of one instant and their time integrals.
 //!
 //! Balance of the fluid's kinetic energy E_k over the domain (no gravity):

@@ -1,4 +1,4 @@
-//! The hole erosion test's measurements (SCIENCE.md §3–4): eroded mass and its rate, and
+//! The hole erosion test's measurements (docs/science.md §3–4): eroded mass and its rate, and
 //! the hydraulic shear stress on the hole walls read from the hole-averaged velocity
 //! profile (the paper's Eq 2 and Fig 5).
 

@@ -15,8 +15,9 @@ use crate::io::atomic::write_atomic;
 const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// 1: the first versioned format (pairs as a list of `Pair`, stamps with edge nodes,
 /// `RigidMotion::prescribed`); 2: the coupling keeps the grains' last two step means
-/// (`Coupling::step_means`, for `FluidVelocity::OddEvenFiltered`).
-pub const CHECKPOINT_FORMAT: u32 = 2;
+/// (`Coupling::step_means`, for `FluidVelocity::OddEvenFiltered`); 3: the coupling without
+/// a fixed-obstacle map (owner k = grain k), the simulation with its pending removal.
+pub const CHECKPOINT_FORMAT: u32 = 3;
 
 /// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
 /// the summary and plots) and the VTK collections.

@@ -38,7 +38,7 @@ pub struct Scenario {
     pub erosion: Option<ErosionSpec>,
 }
 
-/// The hole erosion test's measurements (SCIENCE.md §3–4).
+/// The hole erosion test's measurements (docs/science.md §3–4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ErosionSpec {

@@ -63,132 +63,47 @@ pub fn resolve_grains(
     disks: &[Disk],
     base_dir: &Path,
 ) -> Result<ResolvedGrains, ScenarioError> {
-    let rho = check_range(
-        "grains.density_kg_m3",
-        spec.density_kg_m3,
-        spec.density_kg_m3 > 0.0,
-        "must be > 0",
-    )?;
-    let frac = check_range(
-        "grains.dt_fraction",
-        spec.dt_fraction,
-        spec.dt_fraction > 0.0 && spec.dt_fraction <= 1.0,
-        "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)",
-    )?;
-    check_range(
-        "grains.local_damping",
-        spec.local_damping,
-        (0.0..1.0).contains(&spec.local_damping),
-        "must lie in [0, 1) (Cundall's α; 0 = off)",
-    )?;
-    let e = check_range(
-        "grains.restitution",
-        spec.restitution,
-        spec.restitution > 0.0 && spec.restitution <= 1.0,
-        "must lie in (0, 1] (1 = no dashpots)",
-    )?;
-    for (k, g) in spec.gravity_m_s2.iter().enumerate() {
-        check_range(
-            &format!("grains.gravity_m_s2[{k}]"),
-            *g,
-            true,
-            "must be finite",
-        )?;
-    }
-    check_range(
-        "grains.bond_gap_over_d",
-        spec.bond_gap_over_d,
-        spec.bond_gap_over_d >= 0.0 && spec.bond_gap_over_d < 0.5,
-        "must lie in [0, 0.5) mean diameters",
-    )?;
-    check_range(
-        "grains.hydrodynamic_radius_ratio",
-        spec.hydrodynamic_radius_ratio,
-        spec.hydrodynamic_radius_ratio > 0.0 && spec.hydrodynamic_radius_ratio <= 1.0,
-        "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid",
-    )?;
-    check_range(
-        "grains.fluid_velocity_filter",
-        spec.fluid_velocity_filter,
-        spec.fluid_velocity_filter > 0.0 && spec.fluid_velocity_filter <= 1.0,
-        "must lie in (0, 1] (1: no filter)",
-    )?;
-    check_range(
-        "grains.max_step_displacement_h",
-        spec.max_step_displacement_h,
-        spec.max_step_displacement_h > 0.0 && spec.max_step_displacement_h <= 1.0,
-        "must lie in (0, 1] lattice spacings per fluid step",
-    )?;
     let c = &spec.contact;
-    let kn = check_range(
-        "grains.contact.kn_over_d_n_m2",
-        c.kn_over_d_n_m2,
-        c.kn_over_d_n_m2 > 0.0,
-        "must be > 0 (N/m², paper: 150e6)",
-    )?;
-    check_range(
-        "grains.contact.ks_over_kn",
-        c.ks_over_kn,
-        c.ks_over_kn >= 0.0,
-        "must be ≥ 0 (paper: 0.4)",
-    )?;
-    check_range(
-        "grains.contact.friction_angle_deg",
-        c.friction_angle_deg,
-        (0.0..90.0).contains(&c.friction_angle_deg),
-        "must lie in [0, 90) degrees",
-    )?;
-    check_range(
-        "grains.contact.cohesion_n_over_d_n_m",
-        c.cohesion_n_over_d_n_m,
-        c.cohesion_n_over_d_n_m >= 0.0,
-        "must be ≥ 0 (N/m)",
-    )?;
-    check_range(
-        "grains.contact.cohesion_s_over_d_n_m",
-        c.cohesion_s_over_d_n_m,
-        c.cohesion_s_over_d_n_m >= 0.0,
-        "must be ≥ 0 (N/m)",
-    )?;
+    let a = &spec.assembly;
+    // Every range rule of the section, in the order they are checked: key, value, rule,
+    // what is allowed.
+    type Rule = (&'static str, f64, fn(f64) -> bool, &'static str);
+    let rules: [Rule; 20] = [
+        ("grains.density_kg_m3", spec.density_kg_m3, |v| v > 0.0, "must be > 0"),
+        ("grains.dt_fraction", spec.dt_fraction, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)"),
+        ("grains.local_damping", spec.local_damping, |v| (0.0..1.0).contains(&v), "must lie in [0, 1) (Cundall's α; 0 = off)"),
+        ("grains.restitution", spec.restitution, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1 = no dashpots)"),
+        ("grains.gravity_m_s2[0]", spec.gravity_m_s2[0], |_| true, "must be finite"),
+        ("grains.gravity_m_s2[1]", spec.gravity_m_s2[1], |_| true, "must be finite"),
+        ("grains.bond_gap_over_d", spec.bond_gap_over_d, |v| (0.0..0.5).contains(&v), "must lie in [0, 0.5) mean diameters"),
+        ("grains.hydrodynamic_radius_ratio", spec.hydrodynamic_radius_ratio, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid"),
+        ("grains.fluid_velocity_filter", spec.fluid_velocity_filter, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1: no filter)"),
+        ("grains.max_step_displacement_h", spec.max_step_displacement_h, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] lattice spacings per fluid step"),
+        ("grains.contact.kn_over_d_n_m2", c.kn_over_d_n_m2, |v| v > 0.0, "must be > 0 (N/m², paper: 150e6)"),
+        ("grains.contact.ks_over_kn", c.ks_over_kn, |v| v >= 0.0, "must be ≥ 0 (paper: 0.4)"),
+        ("grains.contact.friction_angle_deg", c.friction_angle_deg, |v| (0.0..90.0).contains(&v), "must lie in [0, 90) degrees"),
+        ("grains.contact.cohesion_n_over_d_n_m", c.cohesion_n_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
+        ("grains.contact.cohesion_s_over_d_n_m", c.cohesion_s_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
+        ("grains.contact.bond_rolling_ratio", c.bond_rolling_ratio, |v| v >= 0.0, "must be ≥ 0 (k_r / (k_s (d/2)²); 0: bonds roll freely, as in the paper)"),
+        ("grains.assembly.x_m", a.x_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
+        ("grains.assembly.y_m", a.y_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
+        ("grains.assembly.width_m", a.width_m, |v| v > 0.0, "must be > 0"),
+        ("grains.assembly.height_m", a.height_m, |v| v > 0.0, "must be > 0"),
+    ];
+    for (key, v, ok, allowed) in rules {
+        check_range(key, v, ok(v), allowed)?;
+    }
+    let (rho, frac, kn) = (spec.density_kg_m3, spec.dt_fraction, c.kn_over_d_n_m2);
     let law = ContactLaw {
         kn_per_d: kn,
         ks_over_kn: c.ks_over_kn,
         tan_friction: c.friction_angle_deg.to_radians().tan(),
         cohesion_n_per_d: c.cohesion_n_over_d_n_m,
         cohesion_s_per_d: c.cohesion_s_over_d_n_m,
-        damping_ratio: ContactLaw::damping_ratio_for_restitution(e),
-        bond_rolling_ratio: check_range(
-            "grains.contact.bond_rolling_ratio",
-            c.bond_rolling_ratio,
-            c.bond_rolling_ratio >= 0.0,
-            "must be ≥ 0 (k_r / (k_s (d/2)²); 0: bonds roll freely, as in the paper)",
-        )?,
+        damping_ratio: ContactLaw::damping_ratio_for_restitution(spec.restitution),
+        bond_rolling_ratio: c.bond_rolling_ratio,
     };
-
-    let a = &spec.assembly;
-    for (key, v) in [
-        ("grains.assembly.x_m", a.x_m),
-        ("grains.assembly.y_m", a.y_m),
-    ] {
-        check_range(
-            key,
-            v,
-            v >= 0.0,
-            "must be ≥ 0: the assembly lies inside the domain",
-        )?;
-    }
-    let w = check_range(
-        "grains.assembly.width_m",
-        a.width_m,
-        a.width_m > 0.0,
-        "must be > 0",
-    )?;
-    let h = check_range(
-        "grains.assembly.height_m",
-        a.height_m,
-        a.height_m > 0.0,
-        "must be > 0",
-    )?;
+    let (w, h) = (a.width_m, a.height_m);
     // The lattice rounds the domain to whole cells (by up to half a cell): an assembly
     // whose far edge lies within 1 % of its size from the domain's edge is snapped to it,
     // so that no generated grain starts inside a wall and an assembly meant to fill the

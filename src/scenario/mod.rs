@@ -4,6 +4,7 @@ pub mod config;
 pub mod error;
 pub mod grains;
 mod obstacles;
+mod report;
 pub mod resolve;
 mod sides;
 

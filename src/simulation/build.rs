@@ -63,8 +63,6 @@ pub fn coupling(resolved: &Resolved) -> Option<Coupling> {
         resolved.units,
         resolved.derived.first_node_m,
         g.spec.hydrodynamic_radius_ratio,
-        vec![crate::lbm::FLUID; nx * ny],
-        0,
         nx,
         ny,
     );

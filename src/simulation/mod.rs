@@ -23,6 +23,7 @@ pub struct SimState<G> {
     pub erosion: Option<ErosionTracker>,
     pub initial_bonds: usize,
     pub energy: EnergyBudget,
+    pub pending_removal: Option<Vec<Option<usize>>>,
 }
 
 /// A running simulation.
@@ -42,6 +43,10 @@ pub struct Simulation<T: Real> {
     /// Mean diameter of the free grains at the start, m (0 without grains): the d_mean of
     /// the near-grain dissipation curve.
     pub initial_mean_diameter_m: f64,
+    /// Grains removed from the DEM at the end of the last step whose nodes the coupling
+    /// frees at the start of the next (`Dem::remove_grains`' mapping), so that what is
+    /// sampled after a step sees the fluid as the step left it.
+    pending_removal: Option<Vec<Option<usize>>>,
     /// Wall time spent in the coupling and grain stages of [`Simulation::step`] (not part
     /// of a checkpoint; the fluid's own stages are in `fluid.times()`).
     pub times: StageTimes,
@@ -85,6 +90,7 @@ impl<T: Real> Simulation<T> {
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
             times: StageTimes::default(),
+            pending_removal: None,
             evaluated: EvaluatedTerms::default(),
         };
         if let Some(dem) = &sim.grains {
@@ -115,6 +121,7 @@ impl<T: Real> Simulation<T> {
             erosion: self.erosion.clone(),
             initial_bonds: self.initial_bonds,
             energy: self.energy.clone(),
+            pending_removal: self.pending_removal.clone(),
         };
         Ok(bincode::serialize(&state)?)
     }
@@ -129,6 +136,7 @@ impl<T: Real> Simulation<T> {
         self.erosion = state.erosion;
         self.initial_bonds = state.initial_bonds;
         self.energy = state.energy;
+        self.pending_removal = state.pending_removal;
         self.evaluated = EvaluatedTerms::default();
         Ok(())
     }
@@ -285,6 +293,9 @@ impl<T: Real> Simulation<T> {
                     }
                 }
                 let t = std::time::Instant::now();
+                if let Some(mapping) = self.pending_removal.take() {
+                    coupling.remove(&mapping, &mut self.fluid)?;
+                }
                 let impulse =
                     coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs().ends())?;
                 self.times.remap_s += t.elapsed().as_secs_f64();
@@ -325,14 +336,23 @@ impl<T: Real> Simulation<T> {
             return;
         };
         let t = self.fluid.steps() as f64 * self.resolved.units.dt;
-        let gone: Vec<(u32, f64)> = (0..dem.grains.len())
+        let gone: Vec<usize> = (0..dem.grains.len())
             .filter(|&k| !dem.grains.fixed[k] && dem.grains.pos[k][0] > e.removal_plane_x_m)
-            .map(|k| (dem.grains.id[k], dem.grains.mass[k]))
             .collect();
-        for (id, mass) in gone {
-            if dem.remove_grain(id) {
-                tracker.record(t, mass);
-            }
+        if gone.is_empty() {
+            return;
+        }
+        for &k in &gone {
+            tracker.record(t, dem.grains.mass[k]);
+        }
+        let ids: Vec<u32> = gone.iter().map(|&k| dem.grains.id[k]).collect();
+        let mapping = dem.remove_grains(&ids);
+        if self.coupling.is_some() {
+            // Composed with a removal the coupling has not seen yet.
+            self.pending_removal = Some(match self.pending_removal.take() {
+                Some(first) => first.iter().map(|m| m.and_then(|i| mapping[i])).collect(),
+                None => mapping,
+            });
         }
     }
 

@@ -563,3 +563,20 @@ fn killed_and_interrupted_runs_resume_from_their_checkpoints() {
         same_outputs(&straight, &out, name);
     }
 }
+
+/// Every time-series column a run can write (`run::series`, where each name is bound to
+/// the function computing it) is documented, with its unit, in docs/outputs.md.
+#[test]
+fn every_time_series_column_is_documented() {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/outputs.md"))
+            .unwrap();
+    let columns = erosim::run::series::documented_columns();
+    assert!(columns.len() > 40, "{} columns", columns.len());
+    for (name, unit, _) in columns {
+        assert!(
+            doc.contains(&format!("`{name}`")),
+            "column `{name}` ({unit}) is not in docs/outputs.md"
+        );
+    }
+}

@@ -4,6 +4,7 @@
 use erosim::coupling::Coupling;
 use erosim::dem::{ContactLaw, Dem, Grains};
 use erosim::lbm::{Collision, Solver, SolverConfig, FLUID};
+use erosim::units::Units;
 
 mod common;
 use common::{periodic_fluid_at_rest, water_units};
@@ -183,27 +184,19 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
     let (nx, ny) = (80usize, 60usize);
     let units = water_units();
     let h = units.h;
-    let fresh_solver = || periodic_fluid_at_rest(nx, ny);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    // Rows of grains 7.4 h apart with radii 3.5–4 h: neighbours overlap by up to 0.6 h.
-    let g = grain_rows(&mut rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
-    let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
-    dem.bond_all(0.1 * h);
-    let mut fluid = fresh_solver();
+    let mut dem = overlapping_cluster(&mut rng, h);
+    let mut fluid = periodic_fluid_at_rest(nx, ny);
     let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
     let mut restamps = 0;
     for step in 0..150 {
         coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
-        let mut fresh = fresh_solver();
-        Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
-            .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
-            .unwrap();
-        if step > 0 && fluid.solid_map() != fresh.solid_map() {
+        if step > 0 && fluid.solid_map() != fresh_map(units, nx, ny, &dem) {
             panic!("local and fresh maps differ at remap {step}");
         }
-        restamps += usize::from(fluid.solid_map() != fresh_solver().solid_map());
+        restamps += usize::from(fluid.solid_map() != periodic_fluid_at_rest(nx, ny).solid_map());
         fluid.step();
         let pos = &mut dem.grains.pos;
         for (k, p) in pos.iter_mut().enumerate() {
@@ -228,24 +221,17 @@ fn removed_grains_leave_the_map_a_fresh_remap_gives() {
     let (nx, ny) = (80usize, 60usize);
     let units = water_units();
     let h = units.h;
-    let fresh_solver = || periodic_fluid_at_rest(nx, ny);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    let g = grain_rows(&mut rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
-    let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
-    dem.bond_all(0.1 * h);
-    let mut fluid = fresh_solver();
+    let mut dem = overlapping_cluster(&mut rng, h);
+    let mut fluid = periodic_fluid_at_rest(nx, ny);
     let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
     let mut removed = 0;
     for step in 0..60 {
         coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
             .unwrap();
-        let mut fresh = fresh_solver();
-        Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
-            .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
-            .unwrap();
         assert!(
-            fluid.solid_map() == fresh.solid_map(),
+            fluid.solid_map() == fresh_map(units, nx, ny, &dem),
             "local and fresh maps differ at remap {step} ({removed} grains removed)"
         );
         fluid.step();
@@ -347,6 +333,24 @@ fn fluid_sees_the_grains_motion_without_its_odd_even_part() {
 
 /// `n.0 × n.1` free grains on a grid from `first` with `spacing` (lattice spacings of size
 /// `h`), radii drawn from `radii` (in h).
+/// Rows of 8 × 5 grains 7.4 h apart with radii 3.5–4 h, bonded: neighbours' disks
+/// overlap by up to 0.6 h.
+fn overlapping_cluster(rng: &mut impl rand::Rng, h: f64) -> Dem {
+    let g = grain_rows(rng, (8, 5), [12.0, 12.0], [7.4, 9.0], 3.5..4.0, h);
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(1.0));
+    dem.bond_all(0.1 * h);
+    dem
+}
+
+/// The solid map a fresh coupling (a whole remap, r_h = r) gives the grains of `dem`.
+fn fresh_map(units: Units, nx: usize, ny: usize, dem: &Dem) -> Vec<u32> {
+    let mut fresh = periodic_fluid_at_rest(nx, ny);
+    Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
+        .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
+        .unwrap();
+    fresh.solid_map().to_vec()
+}
+
 fn grain_rows(
     rng: &mut impl rand::Rng,
     n: (usize, usize),

@@ -299,3 +299,32 @@ fn thin_layer_instability_and_its_cure() {
         );
     }
 }
+
+/// A checkpoint written right after a step that removed grains (their nodes still solid in
+/// the fluid, the coupling's removal pending until the next step) resumes exactly: the
+/// default scenario is stepped until the first grain is eroded, its state saved and
+/// restored into a fresh simulation, and both are stepped on; their states must stay equal
+/// byte for byte (bincode of fluid, grains, coupling, tracker, budget).
+#[test]
+fn checkpoint_with_a_pending_removal_resumes_exactly() {
+    let sc = Scenario::from_toml_str(DEFAULT_SCENARIO, "default").unwrap();
+    let r = resolve(&sc, Path::new("."), Some(1)).unwrap();
+    let mut sim = Simulation::<f64>::new(r.clone()).unwrap();
+    while sim.erosion.as_ref().unwrap().eroded_grains == 0 {
+        assert!(sim.steps() < 20_000, "no grain eroded in 20 000 steps");
+        sim.step().unwrap();
+    }
+    let mut resumed = Simulation::<f64>::new(r).unwrap();
+    resumed
+        .restore_bytes(&sim.checkpoint_bytes().unwrap())
+        .unwrap();
+    for _ in 0..50 {
+        sim.step().unwrap();
+        resumed.step().unwrap();
+    }
+    assert!(
+        sim.checkpoint_bytes().unwrap() == resumed.checkpoint_bytes().unwrap(),
+        "the resumed state differs from the uninterrupted one"
+    );
+    assert!(sim.erosion.as_ref().unwrap().eroded_grains >= 1);
+}

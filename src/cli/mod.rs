@@ -238,8 +238,8 @@ pub struct CoupledBenchArgs {
     #[arg(long, default_value_t = 100)]
     pub steps: u64,
     /// Storage precision of the populations (the paper-scale preset uses f32).
-    #[arg(long, value_enum, default_value_t = Precision::F64)]
-    pub precision: Precision,
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    pub precision: PrecisionArg,
 }
 
 #[derive(Args, Debug)]
@@ -256,6 +256,22 @@ pub struct DemBenchArgs {
     /// Repetitions; the best is reported.
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
+}
+
+/// Storage precision of the populations (the scenario's `numerics.precision`).
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PrecisionArg {
+    F64,
+    F32,
+}
+
+impl From<PrecisionArg> for Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::F64 => Precision::F64,
+            PrecisionArg::F32 => Precision::F32,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -284,8 +300,8 @@ pub struct LbmBenchArgs {
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Storage precision.
-    #[arg(long, value_enum, default_value_t = Precision::F64)]
-    pub precision: Precision,
+    #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
+    pub precision: PrecisionArg,
     /// Collision operator.
     #[arg(long, value_enum, default_value_t = CollisionArg::Bgk)]
     pub collision: CollisionArg,
@@ -306,17 +322,21 @@ pub struct LbmBenchArgs {
 
 /// Parses the command line and runs it.
 pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<()> {
-    let cli = Cli::try_parse_from(args).map_err(|e| {
-        // Help and version are not errors.
-        if matches!(
-            e.kind(),
-            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
-        ) {
-            let _ = e.print();
-            std::process::exit(0);
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        // Help and version are not errors: printed, and the command succeeds (a closed
+        // stdout, as with `erosim --help | head -1`, is no error either).
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+            ) =>
+        {
+            e.print().ok();
+            return Ok(());
         }
-        anyhow::anyhow!("{e}")
-    })?;
+        Err(e) => return Err(anyhow::anyhow!("{e}")),
+    };
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
         Command::Run(a) => cmd_run(a),
         Command::Resume(a) => cmd_resume(a),
@@ -510,7 +530,7 @@ fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
         );
     }
     let threads = crate::threads::effective_threads(a.threads);
-    let (bench, precision): (CoupledBench, &str) = match a.precision {
+    let (bench, precision): (CoupledBench, &str) = match Precision::from(a.precision) {
         Precision::F64 => (crate::bench::run_coupled_bench::<f64>, "f64"),
         Precision::F32 => (crate::bench::run_coupled_bench::<f32>, "f32"),
     };
@@ -710,7 +730,7 @@ fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
     };
     let mut results = Vec::new();
     for _ in 0..a.repeat.max(1) {
-        let r = match a.precision {
+        let r = match Precision::from(a.precision) {
             Precision::F64 => run_lbm_bench::<f64>(&b)?,
             Precision::F32 => run_lbm_bench::<f32>(&b)?,
         };
@@ -718,7 +738,7 @@ fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
     }
     let best = results.iter().cloned().fold(0.0, f64::max);
     let worst = results.iter().cloned().fold(f64::INFINITY, f64::min);
-    let bytes = if matches!(a.precision, Precision::F64) {
+    let bytes = if matches!(Precision::from(a.precision), Precision::F64) {
         8.0
     } else {
         4.0

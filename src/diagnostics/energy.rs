@@ -299,9 +299,36 @@ pub fn volume_terms<T: Real>(fluid: &Solver<T>, units: &Units) -> VolumeTerms {
     }
 }
 
+/// Levels of the near-grain dissipation curve per mean diameter.
+const NEAR_GRAIN_LEVELS_PER_D: f64 = 20.0;
+
 /// The d_limit/d_mean of the near-grain dissipation curve: 0, 0.05, …, 3.
 pub fn near_grain_levels() -> Vec<f64> {
-    (0..=60).map(|k| k as f64 / 20.0).collect()
+    (0..=60)
+        .map(|k| k as f64 / NEAR_GRAIN_LEVELS_PER_D)
+        .collect()
+}
+
+/// The fraction of a near-grain curve `curve` ((d_limit/d_mean, fraction) pairs at the
+/// levels of [`near_grain_levels`]) at d_limit/d_mean = `x`: the level's value, or the
+/// linear interpolation between the two levels around `x`; None where they are missing.
+pub fn near_grain_fraction_at(curve: &[(f64, f64)], x: f64) -> Option<f64> {
+    let at = |level: f64| {
+        curve
+            .iter()
+            .find(|(l, _)| (l - level).abs() < 1e-9)
+            .map(|(_, f)| *f)
+    };
+    let k = (x * NEAR_GRAIN_LEVELS_PER_D).floor();
+    let lo = k / NEAR_GRAIN_LEVELS_PER_D;
+    if x == lo {
+        return at(lo);
+    }
+    let hi = (k + 1.0) / NEAR_GRAIN_LEVELS_PER_D;
+    let step = 1.0 / NEAR_GRAIN_LEVELS_PER_D;
+    at(hi)
+        .zip(at(lo))
+        .map(|(a, b)| b + (a - b) * (x - lo) / step)
 }
 
 /// The near-grain dissipation curve (the paper's Figs 12–13): for each d_limit/d_mean of
@@ -445,5 +472,21 @@ mod tests {
             ..t
         };
         assert_relative_eq!(leaky.balance_error(), 0.01, max_relative = 1e-12);
+    }
+
+    /// The near-grain fraction at d_mean/3 interpolates linearly between the levels 0.30
+    /// and 0.35 around it; at d_mean it is the level's own value; a missing level gives
+    /// None. Curve f = level²: f(1/3) = 0.09 + (0.1225 − 0.09)(1/3 − 0.3)/0.05.
+    #[test]
+    fn near_grain_fraction_interpolates_between_levels() {
+        let curve: Vec<(f64, f64)> = near_grain_levels().iter().map(|&l| (l, l * l)).collect();
+        let expected = 0.09 + (0.1225 - 0.09) * (1.0 / 3.0 - 0.3) / 0.05;
+        assert_relative_eq!(
+            near_grain_fraction_at(&curve, 1.0 / 3.0).unwrap(),
+            expected,
+            max_relative = 1e-14
+        );
+        assert_eq!(near_grain_fraction_at(&curve, 1.0), Some(1.0));
+        assert_eq!(near_grain_fraction_at(&curve[..6], 1.0 / 3.0), None);
     }
 }

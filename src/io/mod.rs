@@ -1,6 +1,7 @@
-//! Files a run writes: time series (CSV), fields (VTK image data), pictures (PNG), all
-//! written so that a killed run never leaves a corrupt file.
+//! Files: time series (CSV), fields (VTK image data), pictures (PNG), assemblies (CSV),
+//! all written so that a killed run never leaves a corrupt file.
 
+pub mod assembly;
 pub mod atomic;
 pub mod png;
 pub mod time_series;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use super::files::{self, RunDir};
 use super::plots::{energy_panels, erosion_panels};
 use super::series;
-use crate::diagnostics::energy::near_grain_levels;
+use crate::diagnostics::energy::{near_grain_fraction_at, near_grain_levels};
 use crate::diagnostics::summary::Summary;
 use crate::io::png::{write_dissipation_png, write_panels_png, write_speed_png, GrainOverlay};
 use crate::io::time_series::CsvSeries;
@@ -298,16 +298,9 @@ impl Outputs {
     ) -> anyhow::Result<()> {
         if self.near_grain.take().is_some() {
             if let Some(mean) = self.write_near_grain_mean(sim.initial_mean_diameter_m)? {
-                let at = |level: f64| {
-                    mean.iter()
-                        .find(|(l, _)| (l - level).abs() < 1e-9)
-                        .map(|(_, f)| *f)
-                };
-                summary.energy.near_grain_fraction_third_d = at(0.35).zip(at(0.3)).map(|(a, b)| {
-                    // Linear interpolation to 1/3 between the levels 0.30 and 0.35.
-                    b + (a - b) * (1.0 / 3.0 - 0.3) / 0.05
-                });
-                summary.energy.near_grain_fraction_d = at(1.0);
+                summary.energy.near_grain_fraction_third_d =
+                    near_grain_fraction_at(&mean, 1.0 / 3.0);
+                summary.energy.near_grain_fraction_d = near_grain_fraction_at(&mean, 1.0);
                 self.files.push(self.dir.file(files::NEAR_GRAIN_MEAN));
             }
         }

@@ -136,7 +136,7 @@ pub enum CollisionKind {
 }
 
 /// Storage precision of the populations.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Precision {
     F64,
@@ -334,7 +334,7 @@ fn yes() -> bool {
 impl Default for Every {
     fn default() -> Self {
         Every {
-            enabled: true,
+            enabled: yes(),
             every_s: None,
             every_steps: None,
         }
@@ -513,9 +513,9 @@ impl ContactSpec {
 impl Default for ContactSpec {
     fn default() -> Self {
         ContactSpec {
-            kn_over_d_n_m2: 150e6,
-            ks_over_kn: 0.4,
-            friction_angle_deg: 20.0,
+            kn_over_d_n_m2: Self::default_kn(),
+            ks_over_kn: Self::default_ks(),
+            friction_angle_deg: Self::default_phi(),
             cohesion_n_over_d_n_m: 0.0,
             cohesion_s_over_d_n_m: 0.0,
             bond_rolling_ratio: 0.0,

@@ -47,3 +47,21 @@ pub(crate) fn invalid(
         allowed: allowed.into(),
     }
 }
+
+/// `v`, if finite and > 0.
+pub(crate) fn positive(key: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(invalid(key, v, "must be a finite number > 0"))
+    }
+}
+
+/// `v`, if finite.
+pub(crate) fn finite(key: &str, v: f64) -> Result<f64, ScenarioError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(key, v, "must be a finite number"))
+    }
+}

@@ -4,8 +4,7 @@
 use std::path::Path;
 
 use super::config::{Boundaries, Disk, Obstacles};
-use super::error::{invalid, ScenarioError};
-use super::resolve::{finite, positive};
+use super::error::{finite, invalid, positive, ScenarioError};
 use super::sides::{is_open, side_key, spec_of, Lattice};
 use crate::lbm::boundary::Side;
 use crate::lbm::FLUID;

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::config::*;
-use super::error::{invalid, ScenarioError};
+use super::error::{finite, invalid, positive, ScenarioError};
 use super::obstacles::resolve_obstacles;
 use super::sides::{self, spec_of};
 use crate::lbm::boundary::{Side, Sides};
@@ -144,22 +144,6 @@ impl Resolved {
     }
     pub fn precision(&self) -> Precision {
         self.scenario.numerics.precision
-    }
-}
-
-pub(super) fn positive(key: &str, v: f64) -> Result<f64, ScenarioError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(invalid(key, v, "must be a finite number > 0"))
-    }
-}
-
-pub(super) fn finite(key: &str, v: f64) -> Result<f64, ScenarioError> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        Err(invalid(key, v, "must be a finite number"))
     }
 }
 

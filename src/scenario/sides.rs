@@ -4,8 +4,7 @@
 //! and forcing imply (for the Mach estimate).
 
 use super::config::{Boundaries, Profile, Scenario, SideSpec};
-use super::error::{invalid, ScenarioError};
-use super::resolve::finite;
+use super::error::{finite, invalid, ScenarioError};
 use crate::lbm::boundary::{check_side_rules, Side, SideCondition, SideRuleError, Sides};
 use crate::units::Units;
 

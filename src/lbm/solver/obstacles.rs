@@ -44,9 +44,38 @@ impl<T: Real> Solver<T> {
         changes: &[(u32, u32)],
         motion: Vec<RigidMotion>,
     ) -> Result<Vec<[f64; 2]>, SolverError> {
-        let g = self.grid;
         let n_owners = motion.len();
         // Checks first, so that an error leaves the solver as it was.
+        self.check_changes(changes, n_owners)?;
+        let mut impulse = vec![[0.0; 2]; n_owners];
+        self.cover(changes, &mut impulse);
+        let old: Vec<u32> = changes
+            .iter()
+            .map(|&(k, _)| self.solid[k as usize])
+            .collect();
+        for &(k, new) in changes {
+            self.solid[k as usize] = new;
+        }
+        self.refill(changes, &old, &motion, &mut impulse);
+        // Wall links are numbered after the obstacles: a new obstacle count renumbers them
+        // all, so the whole list is rebuilt; otherwise only the affected rows.
+        let count_changed = n_owners != self.n_obstacles;
+        self.n_obstacles = n_owners;
+        self.forces = vec![[0.0; 2]; n_owners + 4];
+        self.torques = vec![0.0; n_owners];
+        if count_changed {
+            self.build_links()?;
+        } else if !changes.is_empty() {
+            self.rebuild_rows(&self.affected_rows(changes));
+        }
+        self.motion = motion;
+        Ok(impulse)
+    }
+
+    /// Every change names an interior node and an existing owner, and puts no solid node
+    /// on an open side.
+    fn check_changes(&self, changes: &[(u32, u32)], n_owners: usize) -> Result<(), SolverError> {
+        let g = self.grid;
         for &(k, new) in changes {
             let k = k as usize;
             if k >= g.interior_len() {
@@ -73,8 +102,13 @@ impl<T: Real> Solver<T> {
                 }
             }
         }
-        let mut impulse = vec![[0.0; 2]; n_owners];
-        // Covered nodes: their momentum goes to the new owner, their mass to the debt.
+        Ok(())
+    }
+
+    /// Covered nodes: their momentum goes to the new owner's impulse, their excess mass to
+    /// the refill debt.
+    fn cover(&mut self, changes: &[(u32, u32)], impulse: &mut [[f64; 2]]) {
+        let g = self.grid;
         for &(k, new) in changes {
             let k = k as usize;
             if self.solid[k] == FLUID && new != FLUID {
@@ -85,18 +119,23 @@ impl<T: Real> Solver<T> {
                 o[1] += m.rho * m.u[1];
             }
         }
-        let old: Vec<u32> = changes
-            .iter()
-            .map(|&(k, _)| self.solid[k as usize])
-            .collect();
-        for &(k, new) in changes {
-            self.solid[k as usize] = new;
-        }
-        // Uncovered nodes: equilibrium at the surface velocity, density of the neighbours
-        // that were fluid before and after.
+    }
+
+    /// Uncovered nodes (fluid now, `old` owners before): equilibrium at their old owner's
+    /// surface velocity and the density of the neighbours that were fluid before and
+    /// after, plus a share of the refill debt; the momentum they take is their old owner's.
+    fn refill(
+        &mut self,
+        changes: &[(u32, u32)],
+        old: &[u32],
+        motion: &[RigidMotion],
+        impulse: &mut [[f64; 2]],
+    ) {
+        let g = self.grid;
+        let n_owners = motion.len();
         let uncovered: std::collections::HashSet<u32> = changes
             .iter()
-            .zip(&old)
+            .zip(old)
             .filter(|((_, new), &was)| *new == FLUID && was != FLUID)
             .map(|(&(k, _), _)| k)
             .collect();
@@ -112,7 +151,7 @@ impl<T: Real> Solver<T> {
         } else {
             (self.refill_debt / uncovered.len() as f64).clamp(-1e-3, 1e-3)
         };
-        for (&(k, new), &was) in changes.iter().zip(&old) {
+        for (&(k, new), &was) in changes.iter().zip(old) {
             if new != FLUID || was == FLUID {
                 continue;
             }
@@ -147,10 +186,13 @@ impl<T: Real> Solver<T> {
                 o[1] -= rho * u[1];
             }
         }
-        // Rows whose spans or links can change: those of changed nodes and their neighbours
-        // (wrapped, for periodic images).
-        // Per row, the span of x whose links can change (a changed node's 3×3
-        // neighbourhood; the whole row where it wraps around a periodic edge).
+    }
+
+    /// Per row, the span of x whose spans and links can change: a changed node's 3×3
+    /// neighbourhood (wrapped, for periodic images; the whole row where it wraps around a
+    /// periodic edge).
+    fn affected_rows(&self, changes: &[(u32, u32)]) -> Vec<Option<(usize, usize)>> {
+        let g = self.grid;
         let mut affected: Vec<Option<(usize, usize)>> = vec![None; g.ny];
         for &(k, _) in changes {
             let (x, y) = (k as usize % g.nx, k as usize / g.nx);
@@ -164,19 +206,7 @@ impl<T: Real> Solver<T> {
                 *r = Some(r.map_or((x0, x1), |(a, b)| (a.min(x0), b.max(x1))));
             }
         }
-        // Wall links are numbered after the obstacles: a new obstacle count renumbers them
-        // all, so the whole list is rebuilt; otherwise only the affected rows.
-        let count_changed = n_owners != self.n_obstacles;
-        self.n_obstacles = n_owners;
-        self.forces = vec![[0.0; 2]; n_owners + 4];
-        self.torques = vec![0.0; n_owners];
-        if count_changed {
-            self.build_links()?;
-        } else if !changes.is_empty() {
-            self.rebuild_rows(&affected);
-        }
-        self.motion = motion;
-        Ok(impulse)
+        affected
     }
 
     /// Renames the obstacles: owner o becomes `mapping[o]` (in the solid map and on the

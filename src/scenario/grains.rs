@@ -63,36 +63,8 @@ pub fn resolve_grains(
     disks: &[Disk],
     base_dir: &Path,
 ) -> Result<ResolvedGrains, ScenarioError> {
-    let c = &spec.contact;
-    let a = &spec.assembly;
-    // Every range rule of the section, in the order they are checked: key, value, rule,
-    // what is allowed.
-    type Rule = (&'static str, f64, fn(f64) -> bool, &'static str);
-    let rules: [Rule; 20] = [
-        ("grains.density_kg_m3", spec.density_kg_m3, |v| v > 0.0, "must be > 0"),
-        ("grains.dt_fraction", spec.dt_fraction, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)"),
-        ("grains.local_damping", spec.local_damping, |v| (0.0..1.0).contains(&v), "must lie in [0, 1) (Cundall's α; 0 = off)"),
-        ("grains.restitution", spec.restitution, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1 = no dashpots)"),
-        ("grains.gravity_m_s2[0]", spec.gravity_m_s2[0], |_| true, "must be finite"),
-        ("grains.gravity_m_s2[1]", spec.gravity_m_s2[1], |_| true, "must be finite"),
-        ("grains.bond_gap_over_d", spec.bond_gap_over_d, |v| (0.0..0.5).contains(&v), "must lie in [0, 0.5) mean diameters"),
-        ("grains.hydrodynamic_radius_ratio", spec.hydrodynamic_radius_ratio, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid"),
-        ("grains.fluid_velocity_filter", spec.fluid_velocity_filter, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1: no filter)"),
-        ("grains.max_step_displacement_h", spec.max_step_displacement_h, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] lattice spacings per fluid step"),
-        ("grains.contact.kn_over_d_n_m2", c.kn_over_d_n_m2, |v| v > 0.0, "must be > 0 (N/m², paper: 150e6)"),
-        ("grains.contact.ks_over_kn", c.ks_over_kn, |v| v >= 0.0, "must be ≥ 0 (paper: 0.4)"),
-        ("grains.contact.friction_angle_deg", c.friction_angle_deg, |v| (0.0..90.0).contains(&v), "must lie in [0, 90) degrees"),
-        ("grains.contact.cohesion_n_over_d_n_m", c.cohesion_n_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
-        ("grains.contact.cohesion_s_over_d_n_m", c.cohesion_s_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
-        ("grains.contact.bond_rolling_ratio", c.bond_rolling_ratio, |v| v >= 0.0, "must be ≥ 0 (k_r / (k_s (d/2)²); 0: bonds roll freely, as in the paper)"),
-        ("grains.assembly.x_m", a.x_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
-        ("grains.assembly.y_m", a.y_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
-        ("grains.assembly.width_m", a.width_m, |v| v > 0.0, "must be > 0"),
-        ("grains.assembly.height_m", a.height_m, |v| v > 0.0, "must be > 0"),
-    ];
-    for (key, v, ok, allowed) in rules {
-        check_range(key, v, ok(v), allowed)?;
-    }
+    check_ranges(spec)?;
+    let (c, a) = (&spec.contact, &spec.assembly);
     let (rho, frac, kn) = (spec.density_kg_m3, spec.dt_fraction, c.kn_over_d_n_m2);
     let law = ContactLaw {
         kn_per_d: kn,
@@ -103,64 +75,8 @@ pub fn resolve_grains(
         damping_ratio: ContactLaw::damping_ratio_for_restitution(spec.restitution),
         bond_rolling_ratio: c.bond_rolling_ratio,
     };
-    let (w, h) = (a.width_m, a.height_m);
-    // The lattice rounds the domain to whole cells (by up to half a cell): an assembly
-    // whose far edge lies within 1 % of its size from the domain's edge is snapped to it,
-    // so that no generated grain starts inside a wall and an assembly meant to fill the
-    // channel touches (and is bonded to) both walls.
-    let slack = 1e-2 * w.min(h);
-    let snap = |start: f64, size: f64, edge: f64| {
-        if (start + size - edge).abs() <= slack {
-            edge - start
-        } else {
-            size
-        }
-    };
-    let (w, h) = (snap(a.x_m, w, domain[0]), snap(a.y_m, h, domain[1]));
-    if a.x_m + a.width_m > domain[0] + slack || a.y_m + a.height_m > domain[1] + slack {
-        return Err(invalid(
-            "grains.assembly",
-            format!(
-                "[{}, {}] × [{}, {}] m",
-                a.x_m,
-                a.x_m + a.width_m,
-                a.y_m,
-                a.y_m + a.height_m
-            ),
-            format!(
-                "the assembly must lie inside the domain [0, {:.6e}] × [0, {:.6e}] m",
-                domain[0], domain[1]
-            ),
-        ));
-    }
-    let (source, d_mean, d_min, count, estimate) = match (a.d_mean_m, &a.csv) {
-        (Some(_), Some(_)) => return Err(invalid("grains.assembly.csv", a.csv.as_deref().unwrap_or(""), "give either `grains.assembly.d_mean_m` (generate) or `grains.assembly.csv` (load), not both")),
-        (None, None) => return Err(invalid("grains.assembly.d_mean_m", "(missing)", "give `d_mean_m` (m) to generate an assembly, or `csv` to load one")),
-        (Some(d), None) => {
-            let d = check_range("grains.assembly.d_mean_m", d, d > 0.0, "must be > 0 (m)")?;
-            let ratio = check_range("grains.assembly.size_ratio", a.size_ratio, a.size_ratio >= 1.0, "d_max/d_min must be ≥ 1")?;
-            if w < 2.0 * d || h < 2.0 * d {
-                return Err(invalid("grains.assembly.d_mean_m", d, format!("the assembly rectangle {w:e} × {h:e} m must be at least two mean diameters across")));
-            }
-            let d_min = 2.0 * d / (1.0 + ratio);
-            let d_max = ratio * d_min;
-            // E[d²] of the uniform distribution, and the jamming fraction ≈ 0.83.
-            let ed2 = (d_min * d_min + d_min * d_max + d_max * d_max) / 3.0;
-            let n = (0.83 * w * h / (std::f64::consts::PI * ed2 / 4.0)).round() as usize;
-            (AssemblySource::Generate(PackingSpec { width: w, height: h, d_mean: d, size_ratio: ratio, seed: a.seed }), d, d_min, n, true)
-        }
-        (None, Some(csv)) => {
-            let path = base_dir.join(csv);
-            let p = Packing::load_csv(&path, w, h).map_err(|e| invalid("grains.assembly.csv", csv, format!("{e:#}")))?;
-            if p.is_empty() {
-                return Err(invalid("grains.assembly.csv", csv, "the file holds no grains"));
-            }
-            let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
-            let d_min = 2.0 * p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
-            let n = p.len();
-            (AssemblySource::Loaded(p), d_mean, d_min, n, false)
-        }
-    };
+    let (w, h) = assembly_size(spec, domain)?;
+    let (source, d_mean, d_min, count, estimate) = assembly_source(spec, w, h, base_dir)?;
     if let Some(b) = &a.remove_band {
         check_range(
             "grains.assembly.remove_band.width_m",
@@ -201,6 +117,116 @@ pub fn resolve_grains(
         check_fixed_overlaps(&resolved, p, disks)?;
     }
     Ok(resolved)
+}
+
+/// Every range rule of `[grains]`, in the order they are checked: key, value, rule, what
+/// is allowed.
+fn check_ranges(spec: &GrainsSpec) -> Result<(), ScenarioError> {
+    let c = &spec.contact;
+    let a = &spec.assembly;
+    type Rule = (&'static str, f64, fn(f64) -> bool, &'static str);
+    let rules: [Rule; 20] = [
+        ("grains.density_kg_m3", spec.density_kg_m3, |v| v > 0.0, "must be > 0"),
+        ("grains.dt_fraction", spec.dt_fraction, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)"),
+        ("grains.local_damping", spec.local_damping, |v| (0.0..1.0).contains(&v), "must lie in [0, 1) (Cundall's α; 0 = off)"),
+        ("grains.restitution", spec.restitution, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1 = no dashpots)"),
+        ("grains.gravity_m_s2[0]", spec.gravity_m_s2[0], |_| true, "must be finite"),
+        ("grains.gravity_m_s2[1]", spec.gravity_m_s2[1], |_| true, "must be finite"),
+        ("grains.bond_gap_over_d", spec.bond_gap_over_d, |v| (0.0..0.5).contains(&v), "must lie in [0, 0.5) mean diameters"),
+        ("grains.hydrodynamic_radius_ratio", spec.hydrodynamic_radius_ratio, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the grain radius the fluid sees as solid"),
+        ("grains.fluid_velocity_filter", spec.fluid_velocity_filter, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1: no filter)"),
+        ("grains.max_step_displacement_h", spec.max_step_displacement_h, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] lattice spacings per fluid step"),
+        ("grains.contact.kn_over_d_n_m2", c.kn_over_d_n_m2, |v| v > 0.0, "must be > 0 (N/m², paper: 150e6)"),
+        ("grains.contact.ks_over_kn", c.ks_over_kn, |v| v >= 0.0, "must be ≥ 0 (paper: 0.4)"),
+        ("grains.contact.friction_angle_deg", c.friction_angle_deg, |v| (0.0..90.0).contains(&v), "must lie in [0, 90) degrees"),
+        ("grains.contact.cohesion_n_over_d_n_m", c.cohesion_n_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
+        ("grains.contact.cohesion_s_over_d_n_m", c.cohesion_s_over_d_n_m, |v| v >= 0.0, "must be ≥ 0 (N/m)"),
+        ("grains.contact.bond_rolling_ratio", c.bond_rolling_ratio, |v| v >= 0.0, "must be ≥ 0 (k_r / (k_s (d/2)²); 0: bonds roll freely, as in the paper)"),
+        ("grains.assembly.x_m", a.x_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
+        ("grains.assembly.y_m", a.y_m, |v| v >= 0.0, "must be ≥ 0: the assembly lies inside the domain"),
+        ("grains.assembly.width_m", a.width_m, |v| v > 0.0, "must be > 0"),
+        ("grains.assembly.height_m", a.height_m, |v| v > 0.0, "must be > 0"),
+    ];
+    for (key, v, ok, allowed) in rules {
+        check_range(key, v, ok(v), allowed)?;
+    }
+    Ok(())
+}
+
+/// The assembly rectangle's size, m, checked to lie inside the domain (`domain` the size
+/// the lattice represents).
+fn assembly_size(spec: &GrainsSpec, domain: [f64; 2]) -> Result<(f64, f64), ScenarioError> {
+    let a = &spec.assembly;
+    let (w, h) = (a.width_m, a.height_m);
+    // The lattice rounds the domain to whole cells (by up to half a cell): an assembly
+    // whose far edge lies within 1 % of its size from the domain's edge is snapped to it,
+    // so that no generated grain starts inside a wall and an assembly meant to fill the
+    // channel touches (and is bonded to) both walls.
+    let slack = 1e-2 * w.min(h);
+    let snap = |start: f64, size: f64, edge: f64| {
+        if (start + size - edge).abs() <= slack {
+            edge - start
+        } else {
+            size
+        }
+    };
+    let size = (snap(a.x_m, w, domain[0]), snap(a.y_m, h, domain[1]));
+    if a.x_m + a.width_m > domain[0] + slack || a.y_m + a.height_m > domain[1] + slack {
+        return Err(invalid(
+            "grains.assembly",
+            format!(
+                "[{}, {}] × [{}, {}] m",
+                a.x_m,
+                a.x_m + a.width_m,
+                a.y_m,
+                a.y_m + a.height_m
+            ),
+            format!(
+                "the assembly must lie inside the domain [0, {:.6e}] × [0, {:.6e}] m",
+                domain[0], domain[1]
+            ),
+        ));
+    }
+    Ok(size)
+}
+
+/// Where the assembly of the `w` × `h` rectangle comes from (generated or loaded), with
+/// its mean and smallest diameters and its grain count (an estimate when generated).
+fn assembly_source(
+    spec: &GrainsSpec,
+    w: f64,
+    h: f64,
+    base_dir: &Path,
+) -> Result<(AssemblySource, f64, f64, usize, bool), ScenarioError> {
+    let a = &spec.assembly;
+    Ok(match (a.d_mean_m, &a.csv) {
+        (Some(_), Some(_)) => return Err(invalid("grains.assembly.csv", a.csv.as_deref().unwrap_or(""), "give either `grains.assembly.d_mean_m` (generate) or `grains.assembly.csv` (load), not both")),
+        (None, None) => return Err(invalid("grains.assembly.d_mean_m", "(missing)", "give `d_mean_m` (m) to generate an assembly, or `csv` to load one")),
+        (Some(d), None) => {
+            let d = check_range("grains.assembly.d_mean_m", d, d > 0.0, "must be > 0 (m)")?;
+            let ratio = check_range("grains.assembly.size_ratio", a.size_ratio, a.size_ratio >= 1.0, "d_max/d_min must be ≥ 1")?;
+            if w < 2.0 * d || h < 2.0 * d {
+                return Err(invalid("grains.assembly.d_mean_m", d, format!("the assembly rectangle {w:e} × {h:e} m must be at least two mean diameters across")));
+            }
+            let d_min = 2.0 * d / (1.0 + ratio);
+            let d_max = ratio * d_min;
+            // E[d²] of the uniform distribution, and the jamming fraction ≈ 0.83.
+            let ed2 = (d_min * d_min + d_min * d_max + d_max * d_max) / 3.0;
+            let n = (0.83 * w * h / (std::f64::consts::PI * ed2 / 4.0)).round() as usize;
+            (AssemblySource::Generate(PackingSpec { width: w, height: h, d_mean: d, size_ratio: ratio, seed: a.seed }), d, d_min, n, true)
+        }
+        (None, Some(csv)) => {
+            let path = base_dir.join(csv);
+            let p = Packing::load_csv(&path, w, h).map_err(|e| invalid("grains.assembly.csv", csv, format!("{e:#}")))?;
+            if p.is_empty() {
+                return Err(invalid("grains.assembly.csv", csv, "the file holds no grains"));
+            }
+            let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+            let d_min = 2.0 * p.radius.iter().cloned().fold(f64::INFINITY, f64::min);
+            let n = p.len();
+            (AssemblySource::Loaded(p), d_mean, d_min, n, false)
+        }
+    })
 }
 
 /// Grains must not overlap the fixed obstacles.

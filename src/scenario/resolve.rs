@@ -229,16 +229,15 @@ pub fn resolve(
         )?),
     };
     let limits = run_limits(&n, grains.as_ref())?;
-    let erosion = match (&sc.erosion, &grains) {
-        (None, _) => None,
-        (Some(_), None) => {
-            return Err(invalid(
-                "erosion",
-                "(section present)",
-                "needs a [grains] section: erosion is measured on grains",
-            ))
-        }
-        (Some(e), Some(g)) => Some(resolve_erosion(e, g, eff, h, spec_of(&b, Side::Right))?),
+    let erosion = match &sc.erosion {
+        None => None,
+        Some(e) => Some(resolve_erosion(
+            e,
+            grains.as_ref(),
+            eff,
+            h,
+            spec_of(&b, Side::Right),
+        )?),
     };
     let (ramp_steps, energy_every_steps) = ramp_and_energy_steps(&sc, dt)?;
     let bytes_per = if n.precision == Precision::F32 { 4 } else { 8 };
@@ -549,14 +548,21 @@ fn ramp_and_energy_steps(sc: &Scenario, dt: f64) -> Result<(u64, u64), ScenarioE
     Ok(((ramp_s / dt).round() as u64, energy_every_steps))
 }
 
-/// Checks `[erosion]` against the assembly and the domain.
+/// Checks `[erosion]` against the assembly (`g`, which it needs) and the domain.
 fn resolve_erosion(
     e: &crate::scenario::config::ErosionSpec,
-    g: &super::grains::ResolvedGrains,
+    g: Option<&super::grains::ResolvedGrains>,
     eff: [f64; 2],
     h: f64,
     right: &SideSpec,
 ) -> Result<ResolvedErosion, ScenarioError> {
+    let g = g.ok_or_else(|| {
+        invalid(
+            "erosion",
+            "(section present)",
+            "needs a [grains] section: erosion is measured on grains",
+        )
+    })?;
     let a = &g.spec.assembly;
     let (x0, x1) = (a.x_m, a.x_m + a.width_m);
     // A generous largest radius: d_mean (d_max/d_mean ≈ 1.3 for the paper's 1.93 ratio).

@@ -1,268 +1,23 @@
-//! The candidate pairs and their contact states, stored as a structure of arrays so that
-//! the contact loop runs vectorised: the kinematics of every pair in one pass, then the
-//! contact law of every pair whose contact neither starts, breaks, is lost nor sets its
-//! dashpots (almost all of them, every step) in a second pass written with selects instead
-//! of branches; the few pairs left go through the reference [`update`] one by one. Both
-//! paths evaluate the same expressions in the same order, so the results are the same,
-//! bit for bit, as [`update`] applied to every pair (tested).
+//! The contact passes over the pair table: the kinematics of every pair, the vectorised
+//! contact law with the few exceptional pairs through the reference [`update`], and the
+//! sums per grain.
 
-use super::contact::{pair_diameter, update, ContactLaw, ContactState, Kinematics, Outcome};
-use super::grains::Grains;
-use super::walls::Wall;
-
-/// A candidate pair with its contact state (the interface type: checkpoints store the
-/// pairs as a list of these).
-#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
-pub struct Pair {
-    pub key: u64,
-    /// Index of grain a.
-    pub a: u32,
-    /// Index of grain b, or of the wall when `wall`.
-    pub b: u32,
-    pub wall: bool,
-    pub state: ContactState,
-}
-
-/// Which grains (or grain and wall) a pair joins.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PairEnds {
-    pub key: u64,
-    pub a: u32,
-    /// Grain b, or the wall when `wall`.
-    pub b: u32,
-    pub wall: bool,
-}
-
-/// One array per field of [`ContactState`].
-#[derive(Clone, Debug, Default)]
-struct States {
-    active: Vec<bool>,
-    bonded: Vec<bool>,
-    kn: Vec<f64>,
-    ks: Vec<f64>,
-    cn: Vec<f64>,
-    cs: Vec<f64>,
-    overlap0: Vec<f64>,
-    fs: Vec<f64>,
-    fn_: Vec<f64>,
-    kr: Vec<f64>,
-    moment: Vec<f64>,
-    dash_n: Vec<f64>,
-    dash_t: Vec<f64>,
-    friction_energy: Vec<f64>,
-    damping_energy: Vec<f64>,
-}
-
-impl States {
-    fn push(&mut self, s: &ContactState) {
-        self.active.push(s.active);
-        self.bonded.push(s.bonded);
-        self.kn.push(s.kn);
-        self.ks.push(s.ks);
-        self.cn.push(s.cn);
-        self.cs.push(s.cs);
-        self.overlap0.push(s.overlap0);
-        self.fs.push(s.fs);
-        self.fn_.push(s.fn_);
-        self.kr.push(s.kr);
-        self.moment.push(s.moment);
-        self.dash_n.push(s.dashpots[0]);
-        self.dash_t.push(s.dashpots[1]);
-        self.friction_energy.push(s.friction_energy);
-        self.damping_energy.push(s.damping_energy);
-    }
-
-    fn get(&self, k: usize) -> ContactState {
-        ContactState {
-            active: self.active[k],
-            bonded: self.bonded[k],
-            kn: self.kn[k],
-            ks: self.ks[k],
-            cn: self.cn[k],
-            cs: self.cs[k],
-            overlap0: self.overlap0[k],
-            fs: self.fs[k],
-            fn_: self.fn_[k],
-            kr: self.kr[k],
-            moment: self.moment[k],
-            dashpots: [self.dash_n[k], self.dash_t[k]],
-            friction_energy: self.friction_energy[k],
-            damping_energy: self.damping_energy[k],
-        }
-    }
-
-    fn set(&mut self, k: usize, s: &ContactState) {
-        self.active[k] = s.active;
-        self.bonded[k] = s.bonded;
-        self.kn[k] = s.kn;
-        self.ks[k] = s.ks;
-        self.cn[k] = s.cn;
-        self.cs[k] = s.cs;
-        self.overlap0[k] = s.overlap0;
-        self.fs[k] = s.fs;
-        self.fn_[k] = s.fn_;
-        self.kr[k] = s.kr;
-        self.moment[k] = s.moment;
-        self.dash_n[k] = s.dashpots[0];
-        self.dash_t[k] = s.dashpots[1];
-        self.friction_energy[k] = s.friction_energy;
-        self.damping_energy[k] = s.damping_energy;
-    }
-}
-
-/// The kinematics of every pair at one force evaluation (scratch).
-#[derive(Clone, Debug, Default)]
-struct Motion {
-    nx: Vec<f64>,
-    ny: Vec<f64>,
-    overlap: Vec<f64>,
-    vn: Vec<f64>,
-    vt: Vec<f64>,
-    w_rel: Vec<f64>,
-    /// Branch lengths r_a and r_b (0 for a wall).
-    ra: Vec<f64>,
-    rb: Vec<f64>,
-}
-
-impl Motion {
-    /// Every array, in the field order.
-    fn arrays(&mut self) -> [&mut Vec<f64>; 8] {
-        [
-            &mut self.nx,
-            &mut self.ny,
-            &mut self.overlap,
-            &mut self.vn,
-            &mut self.vt,
-            &mut self.w_rel,
-            &mut self.ra,
-            &mut self.rb,
-        ]
-    }
-}
-
-/// What the contact law gives each pair at one force evaluation (scratch).
-#[derive(Clone, Debug, Default)]
-pub(super) struct Outcomes {
-    pub fx: Vec<f64>,
-    pub fy: Vec<f64>,
-    /// Torques on a (first half) and on b (second half), N.
-    pub torque: Vec<f64>,
-    pub friction_work: Vec<f64>,
-    pub damping_work: Vec<f64>,
-    /// Pairs the vectorised pass left to [`update`]; after the pass, whether the bond broke.
-    pub slow: Vec<bool>,
-}
-
-/// The candidate pairs sorted by key, with their contact states.
-#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
-#[serde(from = "Vec<Pair>", into = "Vec<Pair>")]
-pub struct PairTable {
-    ends: Vec<PairEnds>,
-    /// Grain a and grain b of each pair (grain a again for a wall pair), for the gathers.
-    a: Vec<u32>,
-    b: Vec<u32>,
-    /// Indices of the wall pairs.
-    walls: Vec<u32>,
-    /// One more than the largest grain index of any pair (0 when there are none).
-    grains_needed: usize,
-    /// Each grain's pairs in key order, as 2 × pair + side (0: the grain is a, 1: b),
-    /// from `incidence_start[i]` to `incidence_start[i + 1]` (built when first needed).
-    incidence: Vec<u32>,
-    incidence_start: Vec<u32>,
-    states: States,
-    motion: Motion,
-    pub(super) outcomes: Outcomes,
-}
-
-impl From<Vec<Pair>> for PairTable {
-    fn from(pairs: Vec<Pair>) -> Self {
-        let mut t = PairTable::default();
-        for p in &pairs {
-            t.push(
-                PairEnds {
-                    key: p.key,
-                    a: p.a,
-                    b: p.b,
-                    wall: p.wall,
-                },
-                &p.state,
-            );
-        }
-        t
-    }
-}
-
-impl From<PairTable> for Vec<Pair> {
-    fn from(t: PairTable) -> Self {
-        t.iter().collect()
-    }
-}
+use super::PairTable;
+use crate::dem::contact::{pair_diameter, update, ContactLaw, Kinematics, Outcome};
+use crate::dem::grains::Grains;
+use crate::dem::walls::Wall;
 
 impl PairTable {
-    pub fn len(&self) -> usize {
-        self.ends.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.ends.is_empty()
-    }
-
-    /// Appends a pair (keys must be pushed in increasing order).
-    pub fn push(&mut self, e: PairEnds, state: &ContactState) {
-        debug_assert!(self.ends.last().is_none_or(|l| l.key < e.key));
-        if e.wall {
-            self.walls.push(self.ends.len() as u32);
-        }
-        self.a.push(e.a);
-        self.b.push(if e.wall { e.a } else { e.b });
-        self.incidence_start.clear();
-        let top = if e.wall { e.a } else { e.a.max(e.b) };
-        self.grains_needed = self.grains_needed.max(top as usize + 1);
-        self.ends.push(e);
-        self.states.push(state);
-    }
-
-    pub fn ends(&self) -> &[PairEnds] {
-        &self.ends
-    }
-
-    pub fn state(&self, k: usize) -> ContactState {
-        self.states.get(k)
-    }
-
-    pub fn set_state(&mut self, k: usize, s: &ContactState) {
-        self.states.set(k, s);
-    }
-
-    /// Every pair with its state, in key order.
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = Pair> + '_ {
-        (0..self.len()).map(|k| self.pair(k))
-    }
-
-    pub fn pair(&self, k: usize) -> Pair {
-        let e = self.ends[k];
-        Pair {
-            key: e.key,
-            a: e.a,
-            b: e.b,
-            wall: e.wall,
-            state: self.states.get(k),
-        }
-    }
-
-    pub fn is_active(&self, k: usize) -> bool {
-        self.states.active[k]
-    }
-
-    pub fn is_bonded(&self, k: usize) -> bool {
-        self.states.bonded[k]
-    }
-
     /// Fills the kinematics of every pair from the grains (and walls) at their current
     /// positions and velocities: normal n from a to b, overlap, the velocity of b's contact
     /// point relative to a's (v + ω × r with r = r_a n for a, −r_b n for b; a wall moves
     /// rigidly and does not rotate) along n and along t = (−n_y, n_x), ω_b − ω_a.
-    pub(super) fn fill_kinematics(&mut self, g: &Grains, walls: &[Wall], scratch: &mut Bodies) {
+    pub(in crate::dem) fn fill_kinematics(
+        &mut self,
+        g: &Grains,
+        walls: &[Wall],
+        scratch: &mut Bodies,
+    ) {
         let m = self.len();
         scratch.fill(g);
         for v in self.motion.arrays() {
@@ -297,7 +52,7 @@ impl PairTable {
     /// The full kinematics of pair `k` (after [`Self::fill_kinematics`]); the effective
     /// mass and the pair diameter are computed for [`update`], which uses them only to set
     /// a contact's dashpots or to start a contact.
-    pub(super) fn kinematics(&self, k: usize, g: &Grains) -> Kinematics {
+    pub(in crate::dem) fn kinematics(&self, k: usize, g: &Grains) -> Kinematics {
         let mo = &self.motion;
         let e = self.ends[k];
         let ia = e.a as usize;
@@ -338,7 +93,7 @@ impl PairTable {
     /// Advances every contact by `dt` with the kinematics of [`Self::fill_kinematics`],
     /// leaving each pair's force on b, torques and works in `outcomes`, and in
     /// `outcomes.slow` whether its bond broke.
-    pub(super) fn update_contacts(&mut self, law: &ContactLaw, g: &Grains, dt: f64) {
+    pub(in crate::dem) fn update_contacts(&mut self, law: &ContactLaw, g: &Grains, dt: f64) {
         let m = self.len();
         let o = &mut self.outcomes;
         for v in [
@@ -415,7 +170,7 @@ impl PairTable {
     /// over the pairs in key order would add them (the same sums, bit for bit), but grain
     /// by grain: the sums of different grains no longer wait on one another through
     /// memory. Returns the works of friction and of the dashpots and the bonds broken.
-    pub(super) fn add_forces(
+    pub(in crate::dem) fn add_forces(
         &mut self,
         force: &mut [[f64; 2]],
         torque: &mut [f64],
@@ -501,7 +256,7 @@ impl PairTable {
 /// The grains' positions, velocities and radii as separate arrays, for the gathers of
 /// [`PairTable::fill_kinematics`] (scratch).
 #[derive(Clone, Debug, Default)]
-pub(super) struct Bodies {
+pub(in crate::dem) struct Bodies {
     x: Vec<f64>,
     y: Vec<f64>,
     vx: Vec<f64>,
@@ -740,130 +495,5 @@ fn contact_kernel(
         friction_work[k] = if fast { fw } else { 0.0 };
         damping_work[k] = if fast { dw } else { 0.0 };
         slow[k] = left;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use rand::{Rng, SeedableRng};
-
-    /// The vectorised contact pass gives, bit for bit, what the reference [`update`]
-    /// gives applied to each pair, over every kind of pair: bonds that hold, break in
-    /// tension or in shear (and are then lost or slide), frictional contacts that stick,
-    /// slide or are lost, contacts that start, pairs out of reach, with and without
-    /// dashpots still to set, with and without rolling stiffness; one of them fixed grains
-    /// and a wall.
-    #[test]
-    fn vectorised_contact_pass_matches_the_reference_update() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let d = 4.72e-4;
-        for (damping_ratio, rolling) in [(0.0, 0.0), (0.2, 0.0), (0.2, 0.5)] {
-            let law = ContactLaw {
-                damping_ratio,
-                bond_rolling_ratio: rolling,
-                ..ContactLaw::paper(1.27)
-            };
-            let mut g = Grains::new();
-            for i in 0..60 {
-                let pos = [
-                    rng.random_range(0.0..4.0 * d),
-                    rng.random_range(0.0..4.0 * d),
-                ];
-                let r = 0.5 * d * rng.random_range(0.8..1.0);
-                let k = g.push(pos, r, 2600.0, i % 17 == 0) as usize;
-                g.vel[k] = [rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1)];
-                g.omega[k] = rng.random_range(-100.0..100.0);
-            }
-            let walls = vec![Wall::new([0.0, 0.0], [0.0, 1.0])];
-            let mut table = PairTable::default();
-            let n = g.len() as u32;
-            for a in 0..n {
-                for b in a + 1..=n {
-                    let wall = b == n;
-                    let (pa, ra) = (g.pos[a as usize], g.radius[a as usize]);
-                    let gap = if wall {
-                        walls[0].distance(pa) - ra
-                    } else {
-                        let pb = g.pos[b as usize];
-                        (pb[0] - pa[0]).hypot(pb[1] - pa[1]) - ra - g.radius[b as usize]
-                    };
-                    if gap > 0.05 * d {
-                        continue;
-                    }
-                    let d_ij = 2.0 * ra;
-                    let mut s = match rng.random_range(0..3) {
-                        0 => ContactState::default(),
-                        // A bond made at a random separation near the current one.
-                        1 => ContactState::bond(&law, d_ij, -gap + rng.random_range(-2e-8..2e-8)),
-                        _ => {
-                            let (kn, ks) = law.stiffness(d_ij);
-                            ContactState {
-                                active: true,
-                                kn,
-                                ks,
-                                ..Default::default()
-                            }
-                        }
-                    };
-                    if s.active {
-                        s.fs = rng.random_range(-1.0..1.0) * (s.cs + 2e-3);
-                        if damping_ratio > 0.0 && rng.random_bool(0.7) {
-                            s.dashpots = [rng.random_range(0.0..1.0), rng.random_range(0.0..1.0)];
-                        }
-                        s.moment = rng.random_range(-1e-7..1e-7);
-                    }
-                    let key = a as u64 * (n as u64 + 1) + b as u64;
-                    let b = if wall { 0 } else { b };
-                    table.push(PairEnds { key, a, b, wall }, &s);
-                }
-            }
-            let mut scratch = Bodies::default();
-            table.fill_kinematics(&g, &walls, &mut scratch);
-            let before: Vec<ContactState> = (0..table.len()).map(|k| table.state(k)).collect();
-            let dt = 2e-6;
-            table.update_contacts(&law, &g, dt);
-            let (mut broke, mut slid, mut started, mut lost) = (0, 0, 0, 0);
-            for (k, s0) in before.iter().enumerate() {
-                let mut s = *s0;
-                let o = update(&mut s, &law, &table.kinematics(k, &g), dt);
-                assert_eq!(
-                    format!("{:?}", table.state(k)),
-                    format!("{s:?}"),
-                    "state of pair {k}"
-                );
-                let t = &table.outcomes;
-                let got = (
-                    [t.fx[k], t.fy[k]],
-                    t.torque[k],
-                    t.torque[table.len() + k],
-                    t.friction_work[k],
-                    t.damping_work[k],
-                    t.slow[k],
-                );
-                let want = (
-                    o.force_on_b,
-                    o.torque_a,
-                    o.torque_b,
-                    o.friction_work,
-                    o.damping_work,
-                    o.broke,
-                );
-                assert_eq!(
-                    format!("{got:?}"),
-                    format!("{want:?}"),
-                    "outcome of pair {k}"
-                );
-                broke += o.broke as usize;
-                slid += (o.friction_work > 0.0) as usize;
-                started += (!s0.active && s.active) as usize;
-                lost += (s0.active && !s.active) as usize;
-            }
-            assert!(
-                broke > 0 && slid > 0 && started > 0 && lost > 0,
-                "every kind of event is covered: {broke} broke, {slid} slid, {started} started, {lost} lost of {}",
-                table.len()
-            );
-        }
     }
 }

@@ -159,6 +159,13 @@ pub fn markdown(rows: &[LabPowers]) -> String {
     s
 }
 
+/// The lab outputs: the table of energy terms (CSV, Markdown) and the fit of a series
+/// (JSON, plot).
+pub const LAB_POWERS_CSV: &str = "lab_powers.csv";
+pub const LAB_POWERS_MD: &str = "lab_powers.md";
+pub const LAB_FIT_JSON: &str = "lab_fit.json";
+pub const LAB_FIT_PNG: &str = "lab_fit.png";
+
 /// Writes `lab_powers.csv` and `lab_powers.md` into `out`.
 pub fn write_table(
     rows: &[LabPowers],
@@ -171,7 +178,7 @@ pub fn write_table(
         csv.push_str(&lab_cells(r).join(","));
         csv.push('\n');
     }
-    let (c, m) = (out.join("lab_powers.csv"), out.join("lab_powers.md"));
+    let (c, m) = (out.join(LAB_POWERS_CSV), out.join(LAB_POWERS_MD));
     crate::io::atomic::write_string_atomic(&c, &csv)?;
     crate::io::atomic::write_string_atomic(&m, &markdown(rows))?;
     Ok(vec![c, m])
@@ -199,7 +206,7 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
     std::fs::create_dir_all(out)?;
     let json = serde_json::json!({ "linear_threshold": linear, "power_law_threshold": power });
     crate::io::atomic::write_string_atomic(
-        &out.join("lab_fit.json"),
+        &out.join(LAB_FIT_JSON),
         &serde_json::to_string_pretty(&json)?,
     )?;
     let x1 = pts.iter().map(|p| p.0).fold(0.0, f64::max);
@@ -244,11 +251,11 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
     let mut log = panel.clone();
     log.log = true;
     log.title.push_str(", log");
-    crate::io::png::write_panels_png(&out.join("lab_fit.png"), "lab series", &[panel, log])?;
+    crate::io::png::write_panels_png(&out.join(LAB_FIT_PNG), "lab series", &[panel, log])?;
     println!(
         "written: {}, {}",
-        out.join("lab_fit.json").display(),
-        out.join("lab_fit.png").display()
+        out.join(LAB_FIT_JSON).display(),
+        out.join(LAB_FIT_PNG).display()
     );
     Ok(())
 }

@@ -294,10 +294,13 @@ pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<
         write_string_atomic(&out.join(name), &text)?;
         files.push(out.join(name));
     }
-    write_string_atomic(&out.join("laws.json"), &serde_json::to_string_pretty(laws)?)?;
-    files.push(out.join("laws.json"));
-    write_string_atomic(&out.join("laws.md"), &laws_markdown(laws))?;
-    files.push(out.join("laws.md"));
+    for (name, text) in [
+        ("laws.json", serde_json::to_string_pretty(laws)?),
+        ("laws.md", laws_markdown(laws)),
+    ] {
+        write_string_atomic(&out.join(name), &text)?;
+        files.push(out.join(name));
+    }
     for (name, panels) in plots(rows, laws) {
         let path = out.join(name);
         write_panels_png(&path, name.trim_end_matches(".png"), &panels)?;

@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-pub use crate::counters::TimeBreakdown;
+use crate::counters::TimeBreakdown;
 
 /// Main figures of a run (SI, per metre of depth).
 #[derive(Clone, Debug, Default, Serialize)]

@@ -4,8 +4,6 @@
 
 mod build;
 
-pub use build::dem as build_dem;
-
 use crate::counters::StageTimes;
 use crate::coupling::Coupling;
 use crate::dem::Dem;

@@ -28,7 +28,7 @@ use std::sync::Mutex;
 use anyhow::Context;
 use serde::Deserialize;
 
-use crate::run::files::{RunDir, RunState};
+use crate::run::files::{RunDir, RunState, RunStatus};
 use crate::run::{RunEnd, RunOptions};
 use crate::scenario::{resolve, Resolved, Scenario, DEFAULT_SCENARIO};
 
@@ -358,12 +358,20 @@ pub fn collect(c: &Campaign) -> anyhow::Result<(Vec<PathBuf>, Vec<usize>)> {
     let mut rows = Vec::new();
     let mut missing = Vec::new();
     for r in &c.runs {
-        if RunDir::new(&r.dir).state() == RunState::Finished {
-            let mut row = crate::analysis::runs::analyze_run(&r.dir)?;
-            row.run = format!("run_{:03}", r.index);
-            rows.push(row);
-        } else {
-            missing.push(r.index);
+        let dir = RunDir::new(&r.dir);
+        // Finished runs, and runs the physics stopped (they are in the table with their
+        // outcome, outside the fits); runs still to run or to resume are missing.
+        let ended = dir.state() == RunState::Finished
+            || dir
+                .read_status()
+                .is_some_and(|st| st.outcome != RunStatus::STOPPED);
+        match ended.then(|| crate::analysis::runs::analyze_run(&r.dir)) {
+            Some(Ok(mut row)) => {
+                row.run = format!("run_{:03}", r.index);
+                rows.push(row);
+            }
+            Some(Err(e)) if dir.state() == RunState::Finished => return Err(e),
+            _ => missing.push(r.index),
         }
     }
     let laws = crate::analysis::runs::fit_laws(&rows);

@@ -57,12 +57,12 @@ fn small_campaign_runs_resumes_and_collects() {
     let lines: Vec<&str> = table.lines().collect();
     assert_eq!(lines.len(), 3, "header + 2 runs:\n{table}");
     assert!(
-        lines[1].starts_with("run_000,0.000000e0,1.000000e-1,"),
+        lines[1].starts_with("run_000,finished,0.000000e0,1.000000e-1,"),
         "{}",
         lines[1]
     );
     assert!(
-        lines[2].starts_with("run_001,1.270000e1,1.000000e-1,false"),
+        lines[2].starts_with("run_001,finished,1.270000e1,1.000000e-1,false"),
         "high cohesion does not erode: {}",
         lines[2]
     );

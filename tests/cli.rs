@@ -580,3 +580,56 @@ fn every_time_series_column_is_documented() {
         );
     }
 }
+
+/// A run the physics stops (here the Mach limit, set far below the flow's Mach number)
+/// fails with the reason, records it in `status.json`, and `erosim analyze` lists it with
+/// that outcome but fits nothing on it (it is neither an eroding point nor a bound); a
+/// finished run records `finished`.
+#[test]
+fn runs_stopped_early_are_classified_and_left_out_of_the_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = erosim::scenario::DEFAULT_SCENARIO
+        .replace("[numerics]", "[numerics]\nstop_mach = 1e-6")
+        .replace("duration_s = 5.0", "duration_s = 0.05");
+    let scenario = dir.path().join("mach.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let stopped = dir.path().join("stopped");
+    erosim()
+        .args(["run", "-q"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&stopped)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("numerics.stop_mach"));
+    let status: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(stopped.join("status.json")).unwrap())
+            .unwrap();
+    assert_eq!(status["outcome"], "mach_limit", "{status}");
+    assert!(status["message"].as_str().unwrap().contains("Mach number"));
+    assert!(!stopped.join("summary.json").exists());
+    let finished = dir.path().join("finished");
+    run_tiny(&finished, "1", &[]).success();
+    let status = std::fs::read_to_string(finished.join("status.json")).unwrap();
+    assert!(status.contains("\"finished\""), "{status}");
+    let report = dir.path().join("analysis");
+    erosim()
+        .arg("analyze")
+        .arg(&stopped)
+        .arg("--out")
+        .arg(&report)
+        .assert()
+        .success();
+    let mut rdr = csv::Reader::from_path(report.join("runs.csv")).unwrap();
+    let header = rdr.headers().unwrap().clone();
+    let row = rdr.records().next().unwrap().unwrap();
+    let outcome = header.iter().position(|h| h == "outcome").unwrap();
+    assert_eq!(&row[outcome], "mach_limit");
+    let laws: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report.join("laws.json")).unwrap()).unwrap();
+    assert_eq!(
+        laws["per_cohesion"].as_array().unwrap().len(),
+        0,
+        "a stopped run enters no fit: {laws}"
+    );
+}

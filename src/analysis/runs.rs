@@ -18,13 +18,17 @@ use super::fit::{self, LinearThresholdFit, PowerLawFit};
 use crate::diagnostics::summary::active_window;
 use crate::io::atomic::write_string_atomic;
 use crate::io::png::{write_panels_png, Panel};
-use crate::run::files::RunDir;
+use crate::run::files::{RunDir, RunStatus};
 
 /// The figures of one run (a row of the table), SI per metre of depth.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct RunRow {
     /// The run folder.
     pub run: String,
+    /// How the run ended (`status.json`: `finished`, `stopped`, `mach_limit`, `diverged`,
+    /// `grain_displacement_limit`, `failed`; `unfinished` without a status or a summary).
+    /// Only finished runs enter the fits.
+    pub outcome: String,
     /// C/d of the contact law (normal cohesion over mean diameter), N/m; NaN without grains.
     pub cohesion_n_over_d_n_m: f64,
     /// ΔP between the open sides, Pa.
@@ -72,21 +76,46 @@ fn block_stat(a: usize, b: usize, stat: impl Fn(usize, usize) -> f64) -> f64 {
 pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
     let run = RunDir::new(dir);
     let (header, rows) = run.read_time_series()?;
-    if rows.len() < 2 {
-        anyhow::bail!("{}: the time series has fewer than two rows", dir.display());
-    }
-    let col = |name: &str| -> Vec<f64> {
-        crate::diagnostics::summary::column(&header, &rows, name).unwrap_or_default()
-    };
+    let outcome = run
+        .read_status()
+        .map_or_else(|| "unfinished".to_string(), |st| st.outcome);
     let sc = run.read_scenario()?;
     let cohesion = sc
         .grains
         .as_ref()
         .map_or(f64::NAN, |g| g.contact.cohesion_n_over_d_n_m);
     let pressure_drop = sc.boundaries.pressure_drop_pa().unwrap_or(f64::NAN);
+    if rows.len() < 2 {
+        if outcome == RunStatus::FINISHED {
+            anyhow::bail!("{}: the time series has fewer than two rows", dir.display());
+        }
+        // A run stopped at its first sample: in the table with its outcome, no figures.
+        return Ok(RunRow {
+            run: dir.display().to_string(),
+            outcome,
+            cohesion_n_over_d_n_m: cohesion,
+            pressure_drop_pa: pressure_drop,
+            ..RunRow::unknown()
+        });
+    }
+    let col = |name: &str| -> Vec<f64> {
+        crate::diagnostics::summary::column(&header, &rows, name).unwrap_or_default()
+    };
+    // The eroded surface A: from the summary, else (a run that did not finish) from the
+    // time series' ṁ and ε̇ = ṁ/A.
     let area = run
         .read_summary_json()
-        .and_then(|v| v["erosion"]["hole_surface_m2"].as_f64());
+        .and_then(|v| v["erosion"]["hole_surface_m2"].as_f64())
+        .or_else(|| {
+            let (m, e) = (
+                col("erosion_rate_kg_m_s"),
+                col("erosion_rate_per_area_kg_m2_s"),
+            );
+            m.iter()
+                .zip(&e)
+                .find(|(m, e)| **m > 0.0 && **e > 0.0)
+                .map(|(m, e)| m / e)
+        });
     let t = col("time_s");
     let me = col("eroded_mass_kg_m");
     let last = rows.len() - 1;
@@ -99,6 +128,7 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
     let dt = t[b] - t[a];
     let mut row = RunRow {
         run: dir.display().to_string(),
+        outcome,
         cohesion_n_over_d_n_m: cohesion,
         pressure_drop_pa: pressure_drop,
         eroded: me.last().is_some_and(|&m| m > 0.0),
@@ -115,10 +145,10 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
         row.erosion_rate_kg_m_s = (me[b] - me[a]) / (t[b] - t[a]);
         row.erosion_rate_err_kg_m_s = block_stat(a, b, |i, j| (me[j] - me[i]) / (t[j] - t[i]));
     }
-    if let Some(area) = area.filter(|&x| x > 0.0) {
-        row.erosion_rate_per_area_kg_m2_s = row.erosion_rate_kg_m_s / area;
-        row.erosion_rate_per_area_err_kg_m2_s = row.erosion_rate_err_kg_m_s / area;
-    }
+    // ε̇ unknown (NaN) where A is.
+    let area = area.filter(|&x| x > 0.0).unwrap_or(f64::NAN);
+    row.erosion_rate_per_area_kg_m2_s = row.erosion_rate_kg_m_s / area;
+    row.erosion_rate_per_area_err_kg_m2_s = row.erosion_rate_err_kg_m_s / area;
     let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
     if !lower.is_empty() {
         let mean = |v: &[f64], i: usize, j: usize| {
@@ -174,7 +204,9 @@ pub struct CohesionLaws {
 /// Groups the rows by cohesion (equal to 1e-9 relative) and fits each group.
 pub fn fit_laws(rows: &[RunRow]) -> Laws {
     let mut groups: Vec<(f64, Vec<&RunRow>)> = Vec::new();
-    for r in rows {
+    // A run that did not reach its end (stopped by the physics or by the user) says
+    // nothing reliable about its rate: it is neither an eroding point nor a bound.
+    for r in rows.iter().filter(|r| r.finished()) {
         match groups
             .iter_mut()
             .find(|(c, _)| (c - r.cohesion_n_over_d_n_m).abs() <= 1e-9 * c.abs().max(1e-300))
@@ -215,53 +247,72 @@ pub fn fit_laws(rows: &[RunRow]) -> Laws {
     Laws { per_cohesion }
 }
 
-const TABLE_COLUMNS: &[(&str, &str)] = &[
-    ("run", "-"),
-    ("cohesion_n_over_d_n_m", "N/m"),
-    ("pressure_drop_pa", "Pa"),
-    ("eroded", "-"),
-    ("eroded_fraction", "-"),
-    ("window_start_s", "s"),
-    ("window_end_s", "s"),
-    ("erosion_rate_kg_m_s", "kg/(m·s)"),
-    ("erosion_rate_err_kg_m_s", "kg/(m·s)"),
-    ("erosion_rate_per_area_kg_m2_s", "kg/(m²·s)"),
-    ("erosion_rate_per_area_err_kg_m2_s", "kg/(m²·s)"),
-    ("shear_stress_lower_pa", "Pa"),
-    ("shear_stress_upper_pa", "Pa"),
-    ("shear_stress_pa", "Pa"),
-    ("shear_stress_err_pa", "Pa"),
-    ("flow_power_w_m", "W/m"),
-    ("boundary_dissipation_w_m", "W/m"),
-    ("fluid_to_solid_power_w_m", "W/m"),
-    ("fluid_to_solid_over_flow_power", "-"),
-    ("energy_balance_error", "-"),
+impl RunRow {
+    /// A row whose figures are all unknown (NaN).
+    fn unknown() -> Self {
+        let n = f64::NAN;
+        RunRow {
+            eroded_fraction: n,
+            window_start_s: n,
+            window_end_s: n,
+            erosion_rate_kg_m_s: n,
+            erosion_rate_err_kg_m_s: n,
+            erosion_rate_per_area_kg_m2_s: n,
+            erosion_rate_per_area_err_kg_m2_s: n,
+            shear_stress_lower_pa: n,
+            shear_stress_upper_pa: n,
+            shear_stress_pa: n,
+            shear_stress_err_pa: n,
+            flow_power_w_m: n,
+            boundary_dissipation_w_m: n,
+            fluid_to_solid_power_w_m: n,
+            fluid_to_solid_over_flow_power: n,
+            energy_balance_error: n,
+            ..Default::default()
+        }
+    }
+
+    /// Whether the run reached its end (only such runs enter the fits).
+    pub fn finished(&self) -> bool {
+        self.outcome == RunStatus::FINISHED
+    }
+}
+
+/// A column of the table over runs: name, unit, and the cell of a row.
+type TableColumn = (&'static str, &'static str, fn(&RunRow) -> String);
+
+fn sci(v: f64) -> String {
+    format!("{v:.6e}")
+}
+
+/// The columns of `runs.csv` and `runs.md`, each bound to its cell.
+#[rustfmt::skip]
+const TABLE: &[TableColumn] = &[
+    ("run", "-", |r| r.run.clone()),
+    ("outcome", "-", |r| r.outcome.clone()),
+    ("cohesion_n_over_d_n_m", "N/m", |r| sci(r.cohesion_n_over_d_n_m)),
+    ("pressure_drop_pa", "Pa", |r| sci(r.pressure_drop_pa)),
+    ("eroded", "-", |r| r.eroded.to_string()),
+    ("eroded_fraction", "-", |r| sci(r.eroded_fraction)),
+    ("window_start_s", "s", |r| sci(r.window_start_s)),
+    ("window_end_s", "s", |r| sci(r.window_end_s)),
+    ("erosion_rate_kg_m_s", "kg/(m·s)", |r| sci(r.erosion_rate_kg_m_s)),
+    ("erosion_rate_err_kg_m_s", "kg/(m·s)", |r| sci(r.erosion_rate_err_kg_m_s)),
+    ("erosion_rate_per_area_kg_m2_s", "kg/(m²·s)", |r| sci(r.erosion_rate_per_area_kg_m2_s)),
+    ("erosion_rate_per_area_err_kg_m2_s", "kg/(m²·s)", |r| sci(r.erosion_rate_per_area_err_kg_m2_s)),
+    ("shear_stress_lower_pa", "Pa", |r| sci(r.shear_stress_lower_pa)),
+    ("shear_stress_upper_pa", "Pa", |r| sci(r.shear_stress_upper_pa)),
+    ("shear_stress_pa", "Pa", |r| sci(r.shear_stress_pa)),
+    ("shear_stress_err_pa", "Pa", |r| sci(r.shear_stress_err_pa)),
+    ("flow_power_w_m", "W/m", |r| sci(r.flow_power_w_m)),
+    ("boundary_dissipation_w_m", "W/m", |r| sci(r.boundary_dissipation_w_m)),
+    ("fluid_to_solid_power_w_m", "W/m", |r| sci(r.fluid_to_solid_power_w_m)),
+    ("fluid_to_solid_over_flow_power", "-", |r| sci(r.fluid_to_solid_over_flow_power)),
+    ("energy_balance_error", "-", |r| sci(r.energy_balance_error)),
 ];
 
 fn cells(r: &RunRow) -> Vec<String> {
-    let f = |v: f64| format!("{v:.6e}");
-    vec![
-        r.run.clone(),
-        f(r.cohesion_n_over_d_n_m),
-        f(r.pressure_drop_pa),
-        r.eroded.to_string(),
-        f(r.eroded_fraction),
-        f(r.window_start_s),
-        f(r.window_end_s),
-        f(r.erosion_rate_kg_m_s),
-        f(r.erosion_rate_err_kg_m_s),
-        f(r.erosion_rate_per_area_kg_m2_s),
-        f(r.erosion_rate_per_area_err_kg_m2_s),
-        f(r.shear_stress_lower_pa),
-        f(r.shear_stress_upper_pa),
-        f(r.shear_stress_pa),
-        f(r.shear_stress_err_pa),
-        f(r.flow_power_w_m),
-        f(r.boundary_dissipation_w_m),
-        f(r.fluid_to_solid_power_w_m),
-        f(r.fluid_to_solid_over_flow_power),
-        f(r.energy_balance_error),
-    ]
+    TABLE.iter().map(|(_, _, cell)| cell(r)).collect()
 }
 
 /// Writes `runs.csv` and `runs.md` (the table), `laws.json` and `laws.md` (the fits) and the
@@ -269,20 +320,16 @@ fn cells(r: &RunRow) -> Vec<String> {
 pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut files = Vec::new();
-    let mut csv = TABLE_COLUMNS
-        .iter()
-        .map(|c| c.0)
-        .collect::<Vec<_>>()
-        .join(",");
+    let mut csv = TABLE.iter().map(|c| c.0).collect::<Vec<_>>().join(",");
     csv.push('\n');
     let mut md = format!(
         "| {} |\n|{}\n",
-        TABLE_COLUMNS
+        TABLE
             .iter()
-            .map(|(n, u)| format!("{n} ({u})"))
+            .map(|(n, u, _)| format!("{n} ({u})"))
             .collect::<Vec<_>>()
             .join(" | "),
-        "---|".repeat(TABLE_COLUMNS.len())
+        "---|".repeat(TABLE.len())
     );
     for r in rows {
         let c = cells(r);

@@ -17,6 +17,8 @@ pub const SCENARIO: &str = "scenario.toml";
 pub const DERIVED: &str = "derived.toml";
 /// `summary.json`: the end-of-run figures (written only by a finished run).
 pub const SUMMARY: &str = "summary.json";
+/// `status.json`: how the run ended ([`RunStatus`]).
+pub const STATUS: &str = "status.json";
 /// `checkpoint.bin`: the state to resume from.
 pub const CHECKPOINT: &str = "checkpoint.bin";
 /// `profiles.csv`: the hole-averaged velocity profiles (`erosion.save_profiles`).
@@ -104,11 +106,36 @@ pub fn is_run_output(name: &str) -> bool {
         ENERGY_PNG,
         EROSION_PNG,
         CHECKPOINT,
+        STATUS,
     ]
     .contains(&name)
         || STEP_FILES.iter().any(|(prefix, ext)| {
             name.starts_with(&format!("{prefix}_")) && name.ends_with(&format!(".{ext}"))
         })
+}
+
+/// How a run ended, as `status.json` records it: `outcome` is `finished`, `stopped` (by a
+/// signal or `--stop-at-step`, with a checkpoint to resume from), one of the early stops of
+/// the physics (`mach_limit`, `diverged`, `grain_displacement_limit`: the run cannot go on
+/// as set up), or `failed` (any other error); `message` says why, `step` and `time_s` where.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunStatus {
+    pub outcome: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    pub step: u64,
+    pub time_s: f64,
+}
+
+impl RunStatus {
+    pub const FINISHED: &'static str = "finished";
+    pub const STOPPED: &'static str = "stopped";
+    pub const FAILED: &'static str = "failed";
+
+    /// Whether the run reached its end.
+    pub fn finished(&self) -> bool {
+        self.outcome == Self::FINISHED
+    }
 }
 
 /// Where a run folder stands.
@@ -190,6 +217,20 @@ impl RunDir {
     /// Writes `value` as pretty JSON to `name`, atomically.
     pub fn write_json<S: serde::Serialize>(&self, name: &str, value: &S) -> anyhow::Result<()> {
         write_string_atomic(&self.file(name), &serde_json::to_string_pretty(value)?)
+    }
+
+    /// How the run ended (`status.json`); for a folder without one (written by an erosim
+    /// before status files), `finished` when `summary.json` exists, else None.
+    pub fn read_status(&self) -> Option<RunStatus> {
+        match std::fs::read_to_string(self.file(STATUS)) {
+            Ok(text) => serde_json::from_str(&text).ok(),
+            Err(_) => self.file(SUMMARY).exists().then(|| RunStatus {
+                outcome: RunStatus::FINISHED.into(),
+                message: None,
+                step: 0,
+                time_s: f64::NAN,
+            }),
+        }
     }
 
     /// `summary.json` as a JSON value, if the run wrote a readable one.

@@ -24,9 +24,9 @@ use crate::lbm::lattice::mach;
 use crate::lbm::Real;
 use crate::scenario::config::Precision;
 use crate::scenario::Resolved;
-use crate::simulation::Simulation;
+use crate::simulation::{EarlyStop, Simulation};
 use checkpoint::RunCheckpoint;
-use files::RunDir;
+use files::{RunDir, RunStatus};
 use outputs::{Outputs, Schedule};
 
 /// How progress is shown.
@@ -240,10 +240,21 @@ fn run_typed<T: Real>(
     let steps = sim.resolved.derived.steps;
     let lattice_nodes = sim.fluid.grid().interior_len() as f64;
     let mut progress = Progress::new(opts.progress, steps, sim.steps(), lattice_nodes);
-    let end = time_loop(&mut sim, &mut out, &schedule, opts, &mut progress)?;
+    let end = match time_loop(&mut sim, &mut out, &schedule, opts, &mut progress) {
+        Ok(end) => end,
+        Err(e) => {
+            let outcome = e
+                .downcast_ref::<EarlyStop>()
+                .map_or(RunStatus::FAILED, EarlyStop::kind);
+            // Best effort: the error itself is what the caller must see.
+            write_status(&dir, &sim, outcome, Some(format!("{e:#}"))).ok();
+            return Err(e);
+        }
+    };
     let (wall_s, mlups) = progress.finish(sim.steps());
     if let RunEnd::Stopped(at) = end {
         out.files.push(dir.file(files::CHECKPOINT));
+        write_status(&dir, &sim, RunStatus::STOPPED, None)?;
         return Ok(RunSummary {
             steps: at,
             simulated_s: sim.time_s(),
@@ -263,6 +274,8 @@ fn run_typed<T: Real>(
     );
     summary.time_breakdown_s = TimeBreakdown::new(sim.fluid.times(), sim.times, wall_s);
     out.finish(&sim, &mut summary)?;
+    write_status(&dir, &sim, RunStatus::FINISHED, None)?;
+    out.files.push(dir.file(files::STATUS));
     Ok(RunSummary {
         steps,
         simulated_s: sim.time_s(),
@@ -272,6 +285,24 @@ fn run_typed<T: Real>(
         summary,
         end,
     })
+}
+
+/// Writes `status.json`: how the run ended, at the simulation's present step.
+fn write_status<T: Real>(
+    dir: &RunDir,
+    sim: &Simulation<T>,
+    outcome: &str,
+    message: Option<String>,
+) -> anyhow::Result<()> {
+    dir.write_json(
+        files::STATUS,
+        &RunStatus {
+            outcome: outcome.into(),
+            message,
+            step: sim.steps(),
+            time_s: sim.time_s(),
+        },
+    )
 }
 
 /// Advances from event to event (the next output, checkpoint or progress report), so the
@@ -299,18 +330,22 @@ fn time_loop<T: Real>(
         if due.any() {
             let fields = sim.fluid.fields();
             if fields.rho.iter().any(|r| !r.is_finite()) {
-                anyhow::bail!("the fluid diverged (non-finite density) at step {step}, t = {:.4e} s: reduce the velocity (Mach number), move τ away from 0.5, or refine the resolution", sim.time_s());
+                return Err(EarlyStop::Diverged {
+                    step,
+                    time_s: sim.time_s(),
+                }
+                .into());
             }
             out.write(sim, due, &fields)?;
             let mach = mach(fields.max_speed());
             if mach > stop_mach {
-                anyhow::bail!(
-                    "the Mach number reached {mach:.3} at step {step}, t = {:.4e} s (limit \
-                     `numerics.stop_mach` = {stop_mach}): the flow is too fast for the lattice; \
-                     lower the pressure drop, lower τ or Δt (`numerics.tau`), or refine the \
-                     resolution; the outputs written so far are valid",
-                    sim.time_s()
-                );
+                return Err(EarlyStop::MachLimit {
+                    mach,
+                    limit: stop_mach,
+                    step,
+                    time_s: sim.time_s(),
+                }
+                .into());
             }
         }
         let stop = stop_requested() || opts.stop_at_step.is_some_and(|s| step >= s && !last);

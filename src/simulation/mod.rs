@@ -12,6 +12,55 @@ use crate::diagnostics::erosion::{self, ErosionTracker, Profile};
 use crate::lbm::{Real, Side, SideCondition, Solver};
 use crate::scenario::Resolved;
 
+/// Why a run stopped before its end, when the physics (not the user) stopped it: the
+/// messages say what to change. `run` records the kind in `status.json`, and the analysis
+/// of runs never counts such a run as eroded or as a bound.
+#[derive(Debug, thiserror::Error)]
+pub enum EarlyStop {
+    #[error(
+        "grain {id} moved {moved:.2} lattice spacings in one fluid step (limit \
+         `grains.max_step_displacement_h` = {limit}) at step {step}, t = {time_s:.4e} s, at \
+         ({:.4e}, {:.4e}) m with speed {speed:.3e} m/s: the moving boundary would skip nodes; \
+         lower the pressure drop or Δt (`numerics.tau`), or raise the cohesion",
+        position[0],
+        position[1]
+    )]
+    GrainDisplacement {
+        id: u32,
+        moved: f64,
+        limit: f64,
+        step: u64,
+        time_s: f64,
+        position: [f64; 2],
+        speed: f64,
+    },
+    #[error("the fluid diverged (non-finite density) at step {step}, t = {time_s:.4e} s: reduce the velocity (Mach number), move τ away from 0.5, or refine the resolution")]
+    Diverged { step: u64, time_s: f64 },
+    #[error(
+        "the Mach number reached {mach:.3} at step {step}, t = {time_s:.4e} s (limit \
+         `numerics.stop_mach` = {limit}): the flow is too fast for the lattice; lower the \
+         pressure drop, lower τ or Δt (`numerics.tau`), or refine the resolution; the \
+         outputs written so far are valid"
+    )]
+    MachLimit {
+        mach: f64,
+        limit: f64,
+        step: u64,
+        time_s: f64,
+    },
+}
+
+impl EarlyStop {
+    /// The kind, as `status.json` names it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            EarlyStop::GrainDisplacement { .. } => "grain_displacement_limit",
+            EarlyStop::Diverged { .. } => "diverged",
+            EarlyStop::MachLimit { .. } => "mach_limit",
+        }
+    }
+}
+
 /// What a checkpoint of a simulation holds (written with bincode).
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct SimState<G> {
@@ -275,19 +324,16 @@ impl<T: Real> Simulation<T> {
                     let limit = limits.max_step_displacement_h;
                     if moved > limit {
                         let g = &dem.grains;
-                        anyhow::bail!(
-                            "grain {} moved {moved:.2} lattice spacings in one fluid step (limit \
-                             `grains.max_step_displacement_h` = {limit}) at step {}, t = {:.4e} s, \
-                             at ({:.4e}, {:.4e}) m with speed {:.3e} m/s: the moving boundary would \
-                             skip nodes; lower the pressure drop or Δt (`numerics.tau`), or raise \
-                             the cohesion",
-                            g.id[k],
-                            self.fluid.steps(),
-                            self.fluid.steps() as f64 * self.resolved.units.dt,
-                            g.pos[k][0],
-                            g.pos[k][1],
-                            g.vel[k][0].hypot(g.vel[k][1]),
-                        );
+                        return Err(EarlyStop::GrainDisplacement {
+                            id: g.id[k],
+                            moved,
+                            limit,
+                            step: self.fluid.steps(),
+                            time_s: self.fluid.steps() as f64 * self.resolved.units.dt,
+                            position: g.pos[k],
+                            speed: g.vel[k][0].hypot(g.vel[k][1]),
+                        }
+                        .into());
                     }
                 }
                 let t = std::time::Instant::now();

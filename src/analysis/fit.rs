@@ -27,6 +27,39 @@ pub struct LinearThresholdFit {
     pub threshold_lower_bound: Option<f64>,
     /// Whether the fitted threshold respects that bound (within one standard error).
     pub consistent_with_censored: bool,
+    /// Why the fit is not a law, if it is not (empty: it is): a threshold below 0, a slope
+    /// not above 0, a threshold below the censored bound, or only two points (a line
+    /// through them, with no error estimate).
+    pub flags: Vec<String>,
+}
+
+impl LinearThresholdFit {
+    /// Whether the fit is a law (`flags` empty), to be reported and drawn as one.
+    pub fn is_law(&self) -> bool {
+        self.flags.is_empty()
+    }
+
+    fn flagged(mut self) -> Self {
+        let mut flag = |on: bool, why: &str| {
+            if on {
+                self.flags.push(why.to_string());
+            }
+        };
+        flag(
+            self.threshold.is_nan() || self.threshold < 0.0,
+            "threshold below 0",
+        );
+        flag(
+            self.slope.is_nan() || self.slope <= 0.0,
+            "slope not above 0",
+        );
+        flag(
+            !self.consistent_with_censored,
+            "threshold below the censored bound",
+        );
+        flag(self.n < 3, "two points: no error estimate");
+        self
+    }
 }
 
 /// Fits y = k (x − x_c) to the points with y > 0 (at least two with distinct x); the points
@@ -59,16 +92,20 @@ pub fn linear_threshold(points: &[(f64, f64)]) -> Option<LinearThresholdFit> {
     let vxc = va / (b * b) + a * a * vb / b.powi(4) - 2.0 * a * cab / b.powi(3);
     let bound = censored_bound(points);
     let err = vxc.max(0.0).sqrt();
-    Some(LinearThresholdFit {
-        slope: b,
-        slope_err: vb.sqrt(),
-        threshold: xc,
-        threshold_err: err,
-        n,
-        r2: if sst > 0.0 { 1.0 - ssr / sst } else { 1.0 },
-        threshold_lower_bound: bound,
-        consistent_with_censored: bound.is_none_or(|lb| xc + err >= lb),
-    })
+    Some(
+        LinearThresholdFit {
+            slope: b,
+            slope_err: vb.sqrt(),
+            threshold: xc,
+            threshold_err: err,
+            n,
+            r2: if sst > 0.0 { 1.0 - ssr / sst } else { 1.0 },
+            threshold_lower_bound: bound,
+            consistent_with_censored: bound.is_none_or(|lb| xc + err >= lb),
+            flags: Vec::new(),
+        }
+        .flagged(),
+    )
 }
 
 /// The largest x among the points with y ≤ 0 (no erosion): the threshold lies above it.
@@ -94,9 +131,39 @@ pub struct PowerLawFit {
     pub r2: f64,
     /// Root-mean-square residual, in the unit of y.
     pub rms: f64,
+    /// Why the fit is not a law, if it is not (empty: it is): a threshold below 0, an
+    /// exponent or coefficient not above 0, or no more points than parameters.
+    pub flags: Vec<String>,
 }
 
 impl PowerLawFit {
+    /// Whether the fit is a law (`flags` empty), to be reported and drawn as one.
+    pub fn is_law(&self) -> bool {
+        self.flags.is_empty()
+    }
+
+    fn flagged(mut self) -> Self {
+        let mut flag = |on: bool, why: &str| {
+            if on {
+                self.flags.push(why.to_string());
+            }
+        };
+        flag(
+            self.threshold.is_nan() || self.threshold < 0.0,
+            "threshold below 0",
+        );
+        flag(
+            self.exponent.is_nan() || self.exponent <= 0.0,
+            "exponent not above 0",
+        );
+        flag(
+            self.coefficient.is_nan() || self.coefficient <= 0.0,
+            "coefficient not above 0",
+        );
+        flag(self.n <= 3, "no more points than parameters");
+        self
+    }
+
     pub fn eval(&self, x: f64) -> f64 {
         power_law([self.coefficient, self.threshold, self.exponent], x)
     }
@@ -224,18 +291,22 @@ pub fn power_law_threshold(points: &[(f64, f64)]) -> Option<PowerLawFit> {
     // Back to the units of the data: y = ys a' ((x − xs x*')/xs)^α = ys xs^−α a' (x − x*)^α.
     let alpha = p[2];
     let unscale = ys * xs.powf(-alpha);
-    Some(PowerLawFit {
-        coefficient: p[0] * unscale,
-        // The scaling factor depends on α too; its share of the error is neglected.
-        coefficient_err: err(0) * unscale,
-        threshold: p[1] * xs,
-        threshold_err: err(1) * xs,
-        exponent: alpha,
-        exponent_err: err(2),
-        n,
-        r2: if sst > 0.0 { 1.0 - ssr / sst } else { 1.0 },
-        rms: (ssr / n as f64).sqrt() * ys,
-    })
+    Some(
+        PowerLawFit {
+            coefficient: p[0] * unscale,
+            // The scaling factor depends on α too; its share of the error is neglected.
+            coefficient_err: err(0) * unscale,
+            threshold: p[1] * xs,
+            threshold_err: err(1) * xs,
+            exponent: alpha,
+            exponent_err: err(2),
+            n,
+            r2: if sst > 0.0 { 1.0 - ssr / sst } else { 1.0 },
+            rms: (ssr / n as f64).sqrt() * ys,
+            flags: Vec::new(),
+        }
+        .flagged(),
+    )
 }
 
 #[cfg(test)]
@@ -266,6 +337,35 @@ mod tests {
         assert_eq!(f.threshold_lower_bound, Some(0.4));
         assert!(f.consistent_with_censored);
         assert!(f.r2 > 0.99);
+        assert!(f.is_law(), "{:?}", f.flags);
+    }
+
+    /// A fit outside its physical range is flagged, not a law: a line whose threshold falls
+    /// below 0 (ε̇ = 1 + x), one below the bound of runs that did not erode (eroding at
+    /// τ = 1, 2, 3 on ε̇ = τ − 0.5 but not eroding at τ = 2.5), a falling line, and a line
+    /// through only two points.
+    #[test]
+    fn unphysical_linear_fits_are_flagged() {
+        let line = |f: &dyn Fn(f64) -> f64| -> Vec<(f64, f64)> {
+            (1..=5).map(|k| (k as f64, f(k as f64))).collect()
+        };
+        let negative = linear_threshold(&line(&|x| 1.0 + x)).unwrap();
+        assert_eq!(negative.flags, ["threshold below 0"]);
+        assert!(!negative.is_law());
+        let below_bound =
+            linear_threshold(&[(1.0, 0.5), (2.0, 1.5), (3.0, 2.5), (2.5, 0.0)]).unwrap();
+        assert_eq!(below_bound.flags, ["threshold below the censored bound"]);
+        let falling = linear_threshold(&line(&|x| 10.0 - x)).unwrap();
+        assert!(
+            falling.flags.contains(&"slope not above 0".to_string()),
+            "{:?}",
+            falling.flags
+        );
+        let two = linear_threshold(&[(1.0, 1.0), (2.0, 3.0)]).unwrap();
+        assert_eq!(two.flags, ["two points: no error estimate"]);
+        assert!(linear_threshold(&line(&|x| 2.0 * (x - 0.5)))
+            .unwrap()
+            .is_law());
     }
 
     /// Exact data give the exact line and zero errors; censored points alone give no fit
@@ -304,6 +404,7 @@ mod tests {
         assert!((f.exponent - al).abs() < 3.0 * f.exponent_err, "{f:?}");
         assert!((f.threshold - ps).abs() < 3.0 * f.threshold_err, "{f:?}");
         assert!(f.r2 > 0.99);
+        assert!(f.is_law(), "{:?}", f.flags);
         // The fitted law reproduces the data within the noise.
         for &(p, m) in &pts[..12] {
             assert!((f.eval(p) / m - 1.0).abs() < 0.03);

@@ -225,7 +225,15 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
         points: vec![("tests".into(), pts.clone())],
         ..Default::default()
     };
-    if let Some(f) = &linear {
+    for (name, flags) in [
+        ("linear with threshold", linear.as_ref().map(|f| &f.flags)),
+        ("power law", power.as_ref().map(|f| &f.flags)),
+    ] {
+        if let Some(flags) = flags.filter(|f| !f.is_empty()) {
+            println!("{name}: not a law ({})", flags.join(", "));
+        }
+    }
+    if let Some(f) = linear.as_ref().filter(|f| f.is_law()) {
         println!(
             "linear with threshold: q_s = {:.4e} (P_F − {:.4e} W), R² = {:.4}",
             f.slope, f.threshold, f.r2
@@ -238,7 +246,7 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
             ),
         ));
     }
-    if let Some(f) = &power {
+    if let Some(f) = power.as_ref().filter(|f| f.is_law()) {
         println!(
             "power law: q_s = {:.4e} (P_F − {:.4e} W)^{:.3} (± {:.2}), R² = {:.4}",
             f.coefficient, f.threshold, f.exponent, f.exponent_err, f.r2

@@ -360,25 +360,25 @@ fn laws_markdown(laws: &Laws) -> String {
     let mut s = String::from("# Erosion laws\n\nPer cohesion C/d (N/m). Shear-stress law ε̇ = k_d (τ_s − τ_c) over the eroding runs (ε̇ in kg/(m²·s), τ in Pa); runs that did not erode bound τ_c from below. Power laws ṁ = a (P − P*)^α (ṁ in kg/(m·s), P in W/m). ± one standard error.\n\n| C/d | runs | eroding | k_d | τ_c | τ_c > | R² | P_F* | α_F | R² | P_V^FB* | α_V | R² |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let pm = |v: f64, e: f64| format!("{v:.3e} ± {e:.1e}");
     for c in &laws.per_cohesion {
-        let (kd, tc, r2) =
-            c.shear_law
-                .as_ref()
-                .map_or(("–".into(), "–".into(), "–".into()), |f| {
-                    (
-                        pm(f.slope, f.slope_err),
-                        pm(f.threshold, f.threshold_err),
-                        format!("{:.3}", f.r2),
-                    )
-                });
-        let power = |f: &Option<PowerLawFit>| {
-            f.as_ref()
-                .map_or(("–".into(), "–".into(), "–".into()), |f| {
-                    (
-                        pm(f.threshold, f.threshold_err),
-                        format!("{:.3} ± {:.2}", f.exponent, f.exponent_err),
-                        format!("{:.3}", f.r2),
-                    )
-                })
+        // A fit outside its physical range is flagged, not printed as a law.
+        let not_a_law = |flags: &[String]| format!("not a law ({})", flags.join(", "));
+        let (kd, tc, r2) = match &c.shear_law {
+            None => ("–".into(), "–".into(), "–".into()),
+            Some(f) if !f.is_law() => ("–".into(), not_a_law(&f.flags), format!("{:.3}", f.r2)),
+            Some(f) => (
+                pm(f.slope, f.slope_err),
+                pm(f.threshold, f.threshold_err),
+                format!("{:.3}", f.r2),
+            ),
+        };
+        let power = |f: &Option<PowerLawFit>| match f {
+            None => ("–".into(), "–".into(), "–".into()),
+            Some(f) if !f.is_law() => (not_a_law(&f.flags), "–".into(), format!("{:.3}", f.r2)),
+            Some(f) => (
+                pm(f.threshold, f.threshold_err),
+                format!("{:.3} ± {:.2}", f.exponent, f.exponent_err),
+                format!("{:.3}", f.r2),
+            ),
         };
         let (pf, af, rf) = power(&c.flow_power_law);
         let (pv, av, rv) = power(&c.boundary_dissipation_law);
@@ -457,7 +457,7 @@ fn shear_panel(rows: &[RunRow], laws: &Laws) -> Panel {
                 .collect(),
         ));
         let xmax = g.iter().map(|r| r.shear_stress_pa).fold(0.0, f64::max);
-        if let Some(f) = &c.shear_law {
+        if let Some(f) = c.shear_law.as_ref().filter(|f| f.is_law()) {
             shear.series.push((
                 format!("fit {}", cohesion_label(c.cohesion_n_over_d_n_m)),
                 fit_line(f.threshold, xmax.max(f.threshold), &|x| {
@@ -500,7 +500,7 @@ fn power_panels(rows: &[RunRow], laws: &Laws) -> [Panel; 2] {
                     .map(|(&x, r)| (x, if r.eroded { r.erosion_rate_kg_m_s } else { 0.0 }))
                     .collect(),
             ));
-            if let Some(f) = law {
+            if let Some(f) = law.as_ref().filter(|f| f.is_law()) {
                 let x1 = x.iter().copied().fold(0.0, f64::max);
                 p.series.push((
                     format!("fit {}", cohesion_label(c.cohesion_n_over_d_n_m)),
@@ -518,6 +518,7 @@ fn cohesion_panels(laws: &Laws) -> Vec<Panel> {
         .per_cohesion
         .iter()
         .filter_map(|c| Some((c.cohesion_n_over_d_n_m, c.shear_law.as_ref()?)))
+        .filter(|(_, f)| f.is_law())
         .collect();
     let panel =
         |title: &str, y_label: &str, name: &str, value: fn(&LinearThresholdFit) -> f64| Panel {

@@ -125,6 +125,8 @@ fn shear_stress_procedure_recovers_the_poiseuille_wall_stress() {
     assert!(lo.abs() < 0.02 && up.abs() < 0.02, "τ_s within 2 %");
     // The error is the predicted −h/(2H) (the gradient read inside the wall layer).
     assert!((lo + 0.5 / ny as f64).abs() < 2e-3, "error {lo} vs −h/(2H)");
+    // No hole: the points sit at the channel walls, which the flag says.
+    assert!(shear.at_channel_wall, "a plain channel is flagged");
 }
 
 /// The default small hole erosion test, shortened to 0.5 s with a stronger pressure drop
@@ -231,6 +233,10 @@ fn shear_stress_procedure_balances_the_body_force_between_rows_of_grains() {
     assert!(
         (shear.lower_pa / shear.upper_pa - 1.0).abs() < 0.02,
         "symmetric"
+    );
+    assert!(
+        !shear.at_channel_wall,
+        "a hole between grain rows is a hole"
     );
 }
 

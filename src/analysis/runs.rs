@@ -38,6 +38,13 @@ pub struct RunRow {
     pub eroded_fraction: f64,
     pub window_start_s: f64,
     pub window_end_s: f64,
+    /// Grains removed within the window: a rate made of fewer than [`MIN_REMOVALS`] is not
+    /// fitted.
+    pub removals: u64,
+    /// Share of the window's samples whose hole boundary lies inside the channel
+    /// (`hole_boundary_valid`); τ_s is averaged over those only, and a run with less than
+    /// half enters no shear-stress fit.
+    pub valid_shear_fraction: f64,
     /// ṁ over the window, kg/(m·s), and its standard error.
     pub erosion_rate_kg_m_s: f64,
     pub erosion_rate_err_kg_m_s: f64,
@@ -141,6 +148,10 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
             .unwrap_or(f64::NAN),
         ..Default::default()
     };
+    let removed = col("eroded_grains");
+    if !removed.is_empty() {
+        row.removals = (removed[b] - removed[a]).max(0.0) as u64;
+    }
     if window.is_some() {
         row.erosion_rate_kg_m_s = (me[b] - me[a]) / (t[b] - t[a]);
         row.erosion_rate_err_kg_m_s = block_stat(a, b, |i, j| (me[j] - me[i]) / (t[j] - t[i]));
@@ -150,10 +161,24 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
     row.erosion_rate_per_area_kg_m2_s = row.erosion_rate_kg_m_s / area;
     row.erosion_rate_per_area_err_kg_m2_s = row.erosion_rate_err_kg_m_s / area;
     let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
+    // Samples whose hole boundary lies inside the channel (all, in a time series written
+    // before the flag existed).
+    let valid: Vec<bool> = match col("hole_boundary_valid") {
+        v if v.len() == rows.len() => v.iter().map(|&x| x == 1.0).collect(),
+        _ => vec![true; rows.len()],
+    };
+    row.valid_shear_fraction =
+        valid[a..=b].iter().filter(|&&v| v).count() as f64 / (b - a + 1) as f64;
     if !lower.is_empty() {
         let mean = |v: &[f64], i: usize, j: usize| {
-            let s: Vec<f64> = v[i..=j].iter().copied().filter(|x| x.is_finite()).collect();
-            s.iter().sum::<f64>() / s.len().max(1) as f64
+            let s: Vec<f64> = (i..=j)
+                .filter(|&k| valid[k] && v[k].is_finite())
+                .map(|k| v[k])
+                .collect();
+            if s.is_empty() {
+                return f64::NAN;
+            }
+            s.iter().sum::<f64>() / s.len() as f64
         };
         let both = |i: usize, j: usize| 0.5 * (mean(&lower, i, j) + mean(&upper, i, j));
         row.shear_stress_lower_pa = mean(&lower, a, b);
@@ -205,8 +230,9 @@ pub struct CohesionLaws {
 pub fn fit_laws(rows: &[RunRow]) -> Laws {
     let mut groups: Vec<(f64, Vec<&RunRow>)> = Vec::new();
     // A run that did not reach its end (stopped by the physics or by the user) says
-    // nothing reliable about its rate: it is neither an eroding point nor a bound.
-    for r in rows.iter().filter(|r| r.finished()) {
+    // nothing reliable about its rate: it is neither an eroding point nor a bound; nor does
+    // a rate made of fewer than MIN_REMOVALS removals.
+    for r in rows.iter().filter(|r| r.fittable()) {
         match groups
             .iter_mut()
             .find(|(c, _)| (c - r.cohesion_n_over_d_n_m).abs() <= 1e-9 * c.abs().max(1e-300))
@@ -226,7 +252,13 @@ pub fn fit_laws(rows: &[RunRow]) -> Laws {
                     0.0
                 }
             };
-            let shear: Vec<(f64, f64)> = rs.iter().map(|r| (r.shear_stress_pa, rate(r))).collect();
+            // τ_s only where the hole boundary stayed inside the channel for most of the
+            // window.
+            let shear: Vec<(f64, f64)> = rs
+                .iter()
+                .filter(|r| r.valid_shear_fraction >= 0.5 && r.shear_stress_pa.is_finite())
+                .map(|r| (r.shear_stress_pa, rate(r)))
+                .collect();
             let mdot = |r: &RunRow| if r.eroded { r.erosion_rate_kg_m_s } else { 0.0 };
             let pf: Vec<(f64, f64)> = rs.iter().map(|r| (r.flow_power_w_m, mdot(r))).collect();
             let pv: Vec<(f64, f64)> = rs
@@ -246,6 +278,11 @@ pub fn fit_laws(rows: &[RunRow]) -> Laws {
         .collect();
     Laws { per_cohesion }
 }
+
+/// Fewest removals in an active window for its rate to enter a fit: a rate made of one or
+/// two removals is one random draw (a window with a single removal gave ε̇ = 2.45
+/// kg/(m²·s), ten times its neighbours).
+pub const MIN_REMOVALS: u64 = 5;
 
 impl RunRow {
     /// A row whose figures are all unknown (NaN).
@@ -268,11 +305,18 @@ impl RunRow {
             fluid_to_solid_power_w_m: n,
             fluid_to_solid_over_flow_power: n,
             energy_balance_error: n,
+            valid_shear_fraction: n,
             ..Default::default()
         }
     }
 
-    /// Whether the run reached its end (only such runs enter the fits).
+    /// Whether the run enters the fits: it finished, and it either did not erode (a bound)
+    /// or its rate is made of at least [`MIN_REMOVALS`] removals.
+    pub fn fittable(&self) -> bool {
+        self.finished() && (!self.eroded || self.removals >= MIN_REMOVALS)
+    }
+
+    /// Whether the run reached its end.
     pub fn finished(&self) -> bool {
         self.outcome == RunStatus::FINISHED
     }
@@ -296,6 +340,8 @@ const TABLE: &[TableColumn] = &[
     ("eroded_fraction", "-", |r| sci(r.eroded_fraction)),
     ("window_start_s", "s", |r| sci(r.window_start_s)),
     ("window_end_s", "s", |r| sci(r.window_end_s)),
+    ("removals", "-", |r| r.removals.to_string()),
+    ("valid_shear_fraction", "-", |r| sci(r.valid_shear_fraction)),
     ("erosion_rate_kg_m_s", "kg/(m·s)", |r| sci(r.erosion_rate_kg_m_s)),
     ("erosion_rate_err_kg_m_s", "kg/(m·s)", |r| sci(r.erosion_rate_err_kg_m_s)),
     ("erosion_rate_per_area_kg_m2_s", "kg/(m²·s)", |r| sci(r.erosion_rate_per_area_kg_m2_s)),
@@ -545,4 +591,65 @@ fn cohesion_panels(laws: &Laws) -> Vec<Panel> {
             |f| f.slope,
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A finished eroding run on ε̇ = 2 (τ − 0.5), made of `removals` removals, with the
+    /// hole boundary inside the channel for `valid` of its window.
+    fn row(tau: f64, removals: u64, valid: f64, outcome: &str) -> RunRow {
+        RunRow {
+            run: format!("τ = {tau}"),
+            outcome: outcome.into(),
+            cohesion_n_over_d_n_m: 0.506,
+            eroded: true,
+            removals,
+            valid_shear_fraction: valid,
+            shear_stress_pa: tau,
+            erosion_rate_per_area_kg_m2_s: 2.0 * (tau - 0.5),
+            erosion_rate_kg_m_s: 2.0 * (tau - 0.5),
+            flow_power_w_m: tau,
+            ..Default::default()
+        }
+    }
+
+    /// Only finished runs with enough removals enter the fits, and the shear-stress fit
+    /// only those whose hole boundary stayed inside the channel: four good runs on the law,
+    /// plus a run stopped at the Mach limit, one made of two removals and one whose
+    /// boundary reached the walls, each far off the law. The fit is the law's exactly.
+    #[test]
+    fn fits_use_finished_runs_with_enough_removals_and_a_valid_hole() {
+        let mut rows: Vec<RunRow> = [0.6, 0.8, 1.0, 1.2]
+            .iter()
+            .map(|&t| row(t, MIN_REMOVALS, 1.0, RunStatus::FINISHED))
+            .collect();
+        let mut off = |mut r: RunRow| {
+            r.erosion_rate_per_area_kg_m2_s *= 10.0;
+            r.erosion_rate_kg_m_s *= 10.0;
+            rows.push(r);
+        };
+        off(row(0.7, 50, 1.0, "mach_limit"));
+        off(row(0.9, MIN_REMOVALS - 3, 1.0, RunStatus::FINISHED));
+        let mut walls = row(1.1, 50, 0.2, RunStatus::FINISHED);
+        walls.shear_stress_pa = 3.0;
+        rows.push(walls);
+        let laws = fit_laws(&rows);
+        let c = &laws.per_cohesion[0];
+        assert_eq!(
+            c.runs, 5,
+            "the Mach-stopped and the two-removal runs are left out"
+        );
+        let f = c.shear_law.as_ref().unwrap();
+        assert_eq!(
+            f.n, 4,
+            "the run whose boundary reached the walls is left out"
+        );
+        assert!(
+            (f.slope - 2.0).abs() < 1e-12 && (f.threshold - 0.5).abs() < 1e-12,
+            "{f:?}"
+        );
+        assert!(!rows[4].fittable() && !rows[5].fittable() && rows[6].fittable());
+    }
 }

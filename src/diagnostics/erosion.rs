@@ -123,6 +123,10 @@ pub struct WallShear {
     /// Heights of the two points, m.
     pub lower_y_m: f64,
     pub upper_y_m: f64,
+    /// Whether a point sits on the first or last interval of the profile, next to the
+    /// channel wall (or the domain's edge): the hole's boundary has reached the wall, or
+    /// the profile has no hole; τ_s then measures the channel wall, not the hole.
+    pub at_channel_wall: bool,
 }
 
 impl WallShear {
@@ -145,6 +149,7 @@ pub fn wall_shear(profile: &Profile, rho0: f64, nu: f64) -> WallShear {
             upper_pa: 0.0,
             lower_y_m: f64::NAN,
             upper_y_m: f64::NAN,
+            at_channel_wall: true,
         };
     }
     let peak = (0..n)
@@ -154,13 +159,14 @@ pub fn wall_shear(profile: &Profile, rho0: f64, nu: f64) -> WallShear {
         (
             (u[k + 1] - u[k]) / (y[k + 1] - y[k]),
             0.5 * (y[k] + y[k + 1]),
+            k,
         )
     };
     let best = |range: std::ops::Range<usize>| {
         range
             .map(gradient)
             .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
-            .unwrap_or((0.0, f64::NAN))
+            .unwrap_or((0.0, f64::NAN, usize::MAX))
     };
     let lower = best(0..peak);
     let upper = best(peak..n - 1);
@@ -169,5 +175,6 @@ pub fn wall_shear(profile: &Profile, rho0: f64, nu: f64) -> WallShear {
         upper_pa: rho0 * nu * upper.0.abs(),
         lower_y_m: lower.1,
         upper_y_m: upper.1,
+        at_channel_wall: lower.2 == 0 || upper.2 == n - 2 || lower.2 == usize::MAX,
     }
 }

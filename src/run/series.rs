@@ -144,6 +144,7 @@ pub const EROSION_COLUMNS: &[Column<ErosionSample>] = &[
     Column { name: "hole_lower_y_m", unit: "m", meaning: "height of the lower point (the mean lower hole boundary)", value: |s| s.shear.lower_y_m },
     Column { name: "hole_upper_y_m", unit: "m", meaning: "height of the upper point", value: |s| s.shear.upper_y_m },
     Column { name: "hole_width_m", unit: "m", meaning: "distance between the two points", value: |s| s.shear.width_m() },
+    Column { name: "hole_boundary_valid", unit: "-", meaning: "1 when both points lie inside the channel, 0 when one sits next to a channel wall (the hole has reached the wall, or the profile has no hole: τ_s then measures the channel wall; such samples are left out of the analysis)", value: |s| if s.shear.at_channel_wall { 0.0 } else { 1.0 } },
 ];
 
 /// The names of `columns`.

@@ -175,6 +175,10 @@ pub fn wall_shear(profile: &Profile, rho0: f64, nu: f64) -> WallShear {
         upper_pa: rho0 * nu * upper.0.abs(),
         lower_y_m: lower.1,
         upper_y_m: upper.1,
-        at_channel_wall: lower.2 == 0 || upper.2 == n - 2 || lower.2 == usize::MAX,
+        // A side without an interval (a profile without a peak inside) counts as none.
+        at_channel_wall: lower.2 == 0
+            || upper.2 == n - 2
+            || lower.2 == usize::MAX
+            || upper.2 == usize::MAX,
     }
 }

@@ -511,3 +511,39 @@ fn moving_wall_drags_a_grain_by_sliding_friction() {
         "rolling speed {v}"
     );
 }
+
+/// Broken bonds are counted by kind: grain A bonded to a wall (y = 0) and grain B bonded
+/// on top of A. A pull on A away from the wall at 2 C_n breaks the grain–wall bond only
+/// (A pushes B: the A–B bond is compressed); a sideways pull on B at 2 C_s then breaks the
+/// grain–grain bond. `broken_wall_bonds` and `wall_bonded` follow each break.
+#[test]
+fn broken_bonds_are_counted_by_kind() {
+    let mut g = Grains::new();
+    g.push([0.0, R + 1e-8], R, RHO, false);
+    g.push([0.0, 3.0 * R + 3e-8], R, RHO, false);
+    let mut l = law(20f64.to_radians().tan(), 1.0);
+    l.cohesion_n_per_d = 1.27;
+    l.cohesion_s_per_d = 1.27;
+    l.damping_ratio = 1.0;
+    let mut dem = Dem::new(g, vec![Wall::new([0.0, 0.0], [0.0, 1.0])], l);
+    assert_eq!(dem.bond_all(1e-7), 2);
+    let c = dem.contact_counts();
+    assert_eq!((c.bonded, c.wall_bonded), (2, 1));
+    let cn = 1.27 * 2.0 * R;
+    dem.grains.ext_force[0] = [0.0, 2.0 * cn];
+    while dem.broken_bonds == 0 {
+        dem.run(100);
+        assert!(dem.steps < 200_000, "the wall bond should break");
+    }
+    assert_eq!((dem.broken_bonds, dem.broken_wall_bonds), (1, 1));
+    let c = dem.contact_counts();
+    assert_eq!((c.bonded, c.wall_bonded), (1, 0));
+    dem.grains.ext_force[0] = [0.0; 2];
+    dem.grains.ext_force[1] = [2.0 * cn, 0.0];
+    while dem.broken_bonds == 1 {
+        dem.run(100);
+        assert!(dem.steps < 400_000, "the grain–grain bond should break");
+    }
+    assert_eq!((dem.broken_bonds, dem.broken_wall_bonds), (2, 1));
+    assert_eq!(dem.contact_counts().bonded, 0);
+}

@@ -32,7 +32,9 @@ pub struct Dissipation {
 pub struct ContactCounts {
     pub contacts: usize,
     pub frictional: usize,
+    /// Intact bonds, and of those the grain–wall ones.
     pub bonded: usize,
+    pub wall_bonded: usize,
 }
 
 /// The DEM system (serialisable for checkpoints; the scratch buffers are not saved).
@@ -50,8 +52,10 @@ pub struct Dem {
     /// Verlet skin, m.
     pub skin: f64,
     pub dissipation: Dissipation,
-    /// Bonds broken since the start.
+    /// Bonds broken since the start (grain–grain and grain–wall).
     pub broken_bonds: u64,
+    /// Of those, the grain–wall bonds.
+    pub broken_wall_bonds: u64,
     pub time: f64,
     pub steps: u64,
     pairs: PairTable,
@@ -78,6 +82,7 @@ impl Dem {
             skin: if r_min.is_finite() { 0.1 * r_min } else { 0.0 },
             dissipation: Dissipation::default(),
             broken_bonds: 0,
+            broken_wall_bonds: 0,
             time: 0.0,
             steps: 0,
             pairs: PairTable::default(),
@@ -294,7 +299,8 @@ impl Dem {
         let (friction, viscous, broke) = self.pairs.add_forces(&mut force, &mut torque);
         self.dissipation.friction += friction;
         self.dissipation.viscous += viscous;
-        self.broken_bonds += broke;
+        self.broken_bonds += broke[0] + broke[1];
+        self.broken_wall_bonds += broke[1];
         self.grains.force = force;
         self.grains.torque = torque;
         let g = &mut self.grains;
@@ -391,6 +397,7 @@ impl Dem {
                 c.contacts += 1;
                 if self.pairs.is_bonded(k) {
                     c.bonded += 1;
+                    c.wall_bonded += usize::from(self.pairs.ends()[k].wall);
                 } else {
                     c.frictional += 1;
                 }

@@ -16,8 +16,9 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// 1: the first versioned format (pairs as a list of `Pair`, stamps with edge nodes,
 /// `RigidMotion::prescribed`); 2: the coupling keeps the grains' last two step means
 /// (`Coupling::step_means`, for `FluidVelocity::OddEvenFiltered`); 3: the coupling without
-/// a fixed-obstacle map (owner k = grain k), the simulation with its pending removal.
-pub const CHECKPOINT_FORMAT: u32 = 3;
+/// a fixed-obstacle map (owner k = grain k), the simulation with its pending removal; 4: the
+/// DEM counts its broken grain–wall bonds.
+pub const CHECKPOINT_FORMAT: u32 = 4;
 
 /// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
 /// the summary and plots) and the VTK collections.

@@ -53,6 +53,7 @@ pub struct GrainSample {
     pub grains: usize,
     pub counts: ContactCounts,
     pub broken_bonds: u64,
+    pub broken_wall_bonds: u64,
     /// Σ ½ m v² + ½ I ω², J/m.
     pub kinetic_energy: f64,
     /// Sliding dissipation since the start, J/m.
@@ -129,6 +130,8 @@ pub const GRAIN_COLUMNS: &[Column<GrainSample>] = &[
     Column { name: "hydro_force_x_n_m", unit: "N/m", meaning: "total hydrodynamic force on the grains, x (coupled grains; 0 otherwise)", value: |s| s.hydro_force[0] },
     Column { name: "hydro_force_y_n_m", unit: "N/m", meaning: "total hydrodynamic force on the grains, y", value: |s| s.hydro_force[1] },
     Column { name: "fluid_to_solid_power_w_m", unit: "W/m", meaning: "I_G = Σ (F·V + T ω) over the grains, hydrodynamic force and torque (the paper's Eq 7 term)", value: |s| s.fluid_to_solid_power },
+    Column { name: "wall_bonds", unit: "-", meaning: "intact grain–wall bonds (part of `bonds`)", value: |s| s.counts.wall_bonded as f64 },
+    Column { name: "broken_wall_bonds", unit: "-", meaning: "grain–wall bonds broken since the start (part of `broken_bonds`; the grain–grain ones are the difference)", value: |s| s.broken_wall_bonds as f64 },
 ];
 
 /// Columns of the erosion diagnostics (`[erosion]`), after the grain columns.
@@ -265,6 +268,7 @@ fn grain_sample<T: Real>(sim: &Simulation<T>) -> Option<GrainSample> {
         grains: dem.grains.len(),
         counts: dem.contact_counts(),
         broken_bonds: dem.broken_bonds,
+        broken_wall_bonds: dem.broken_wall_bonds,
         kinetic_energy: dem.grains.kinetic_energy(),
         friction_dissipation: dem.dissipation.friction,
         hydro_force,

@@ -169,12 +169,13 @@ impl PairTable {
     /// grains, −F on a and +F on b. Each grain receives its terms in key order, as a loop
     /// over the pairs in key order would add them (the same sums, bit for bit), but grain
     /// by grain: the sums of different grains no longer wait on one another through
-    /// memory. Returns the works of friction and of the dashpots and the bonds broken.
+    /// memory. Returns the works of friction and of the dashpots and the bonds broken, as
+    /// (grain–grain, grain–wall).
     pub(in crate::dem) fn add_forces(
         &mut self,
         force: &mut [[f64; 2]],
         torque: &mut [f64],
-    ) -> (f64, f64, u64) {
+    ) -> (f64, f64, [u64; 2]) {
         let n = force.len();
         assert!(torque.len() == n && self.grains_needed <= n);
         if self.incidence_start.len() != n + 1 {
@@ -199,11 +200,11 @@ impl PairTable {
             force[i] = f;
             torque[i] = t;
         }
-        let (mut friction, mut viscous, mut broke) = (0.0, 0.0, 0);
+        let (mut friction, mut viscous, mut broke) = (0.0, 0.0, [0u64; 2]);
         for k in 0..m {
             friction += o.friction_work[k];
             viscous += o.damping_work[k];
-            broke += o.slow[k] as u64;
+            broke[self.ends[k].wall as usize] += o.slow[k] as u64;
         }
         (friction, viscous, broke)
     }

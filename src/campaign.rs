@@ -52,6 +52,10 @@ pub struct CampaignSpec {
     /// What to vary: every combination of the lists is run.
     #[serde(default)]
     pub vary: Vec<Vary>,
+    /// Runs of each combination, with assembly seeds `grains.assembly.seed` + 0, 1, …
+    /// (replicates of one random assembly draw); 1: the combination once, as given.
+    #[serde(default = "one")]
+    pub replicates: usize,
 }
 
 fn one() -> usize {
@@ -70,6 +74,10 @@ pub struct Vary {
 /// One combination: its folder and its resolved scenario.
 pub struct CampaignRun {
     pub index: usize,
+    /// Which replicate of its combination (0 … replicates − 1) and its assembly seed (None
+    /// when the campaign has no replicates).
+    pub replicate: usize,
+    pub seed: Option<u64>,
     pub dir: PathBuf,
     /// The varied values, in the order of `vary`.
     pub values: Vec<toml::Value>,
@@ -172,29 +180,48 @@ impl Campaign {
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+        if spec.replicates == 0 {
+            anyhow::bail!("campaign `replicates` = 0: must be ≥ 1");
+        }
+        const SEED: &str = "grains.assembly.seed";
+        if spec.replicates > 1 && spec.vary.iter().any(|v| v.keys.iter().any(|k| k == SEED)) {
+            anyhow::bail!("campaign `replicates` = {} with `{SEED}` varied: the replicates set the seeds; vary one or the other", spec.replicates);
+        }
         let mut runs = Vec::new();
-        for (index, values) in combinations(&spec.vary).into_iter().enumerate() {
-            let mut table = base.clone();
-            for (k, v) in &spec.set {
-                set_key(&mut table, k, v.clone())?;
-            }
-            for (vary, value) in spec.vary.iter().zip(&values) {
-                for key in &vary.keys {
-                    set_key(&mut table, key, value.clone())?;
+        for values in combinations(&spec.vary) {
+            for replicate in 0..spec.replicates {
+                let index = runs.len();
+                let mut table = base.clone();
+                for (k, v) in &spec.set {
+                    set_key(&mut table, k, v.clone())?;
                 }
+                for (vary, value) in spec.vary.iter().zip(&values) {
+                    for key in &vary.keys {
+                        set_key(&mut table, key, value.clone())?;
+                    }
+                }
+                let seed = if spec.replicates > 1 {
+                    let seed = replicate_seed(&table, replicate)?;
+                    set_key(&mut table, SEED, toml::Value::Integer(seed as i64))?;
+                    Some(seed)
+                } else {
+                    None
+                };
+                let text = toml::to_string(&table)?;
+                let label = format!("campaign run {index} ({})", describe(&spec.vary, &values));
+                let sc = Scenario::from_toml_str(&text, &label)?;
+                let resolved = resolve(&sc, &base_dir, Some(spec.threads_per_run))
+                    .with_context(|| label.clone())?;
+                runs.push(CampaignRun {
+                    index,
+                    replicate,
+                    seed,
+                    dir: out.join(format!("run_{index:03}")),
+                    values: values.clone(),
+                    text,
+                    resolved,
+                });
             }
-            let text = toml::to_string(&table)?;
-            let label = format!("campaign run {index} ({})", describe(&spec.vary, &values));
-            let sc = Scenario::from_toml_str(&text, &label)?;
-            let resolved = resolve(&sc, &base_dir, Some(spec.threads_per_run))
-                .with_context(|| label.clone())?;
-            runs.push(CampaignRun {
-                index,
-                dir: out.join(format!("run_{index:03}")),
-                values,
-                text,
-                resolved,
-            });
         }
         Ok(Campaign {
             spec,
@@ -211,6 +238,10 @@ impl Campaign {
             s.push(',');
             s.push_str(&v.keys.join("|"));
         }
+        let replicated = self.spec.replicates > 1;
+        if replicated {
+            s.push_str(",replicate,grains.assembly.seed");
+        }
         s.push('\n');
         for r in &self.runs {
             s.push_str(&format!("run_{:03}", r.index));
@@ -218,10 +249,34 @@ impl Campaign {
                 s.push(',');
                 s.push_str(&v.to_string());
             }
+            if let (true, Some(seed)) = (replicated, r.seed) {
+                s.push_str(&format!(",{},{seed}", r.replicate));
+            }
             s.push('\n');
         }
         s
     }
+}
+
+/// The assembly seed of replicate `r` of a run whose scenario is `table`: its
+/// `grains.assembly.seed` (default 1) + r; replicates need a generated assembly.
+fn replicate_seed(table: &toml::Table, r: usize) -> anyhow::Result<u64> {
+    let assembly = table
+        .get("grains")
+        .and_then(|g| g.get("assembly"))
+        .and_then(|a| a.as_table())
+        .filter(|a| a.contains_key("d_mean_m"))
+        .ok_or_else(|| {
+            anyhow::anyhow!("campaign `replicates`: the scenario needs a generated assembly (`grains.assembly.d_mean_m`), whose seed the replicates vary")
+        })?;
+    let base = match assembly.get("seed") {
+        None => 1,
+        Some(v) => v
+            .as_integer()
+            .filter(|&s| s >= 0)
+            .ok_or_else(|| anyhow::anyhow!("campaign `replicates`: `grains.assembly.seed` = {v} is not a seed (an integer ≥ 0)"))? as u64,
+    };
+    Ok(base + r as u64)
 }
 
 fn describe(vary: &[Vary], values: &[toml::Value]) -> String {
@@ -454,6 +509,7 @@ fn absolutize(table: &mut toml::Table, key: &str, base: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::CHANNEL_SCENARIO;
 
     #[test]
     fn combinations_are_the_cartesian_product_first_slowest() {
@@ -482,5 +538,53 @@ mod tests {
         assert_eq!(t["x"]["y"]["z"].as_integer(), Some(7));
         let e = set_key(&mut t, "a.c.d", toml::Value::Integer(1)).unwrap_err();
         assert!(e.to_string().contains("`a.c` is not a table"), "{e}");
+    }
+
+    /// `replicates = 3` runs each of two cohesions with the assembly seeds 7, 8, 9 (the base
+    /// seed 7 + 0, 1, 2), indexed combination by combination, and lists replicate and seed
+    /// in `campaign.csv`; replicates with the seed varied, or of a loaded assembly, are
+    /// refused.
+    #[test]
+    fn replicates_run_each_combination_with_successive_seeds() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = DEFAULT_SCENARIO.replace("seed = 1", "seed = 7");
+        std::fs::write(dir.path().join("base.toml"), base).unwrap();
+        let write = |extra: &str| {
+            let path = dir.path().join("c.toml");
+            std::fs::write(
+                &path,
+                format!(
+                    "name = \"r\"\nbase = \"base.toml\"\nreplicates = 3\n{extra}\n[[vary]]\nkeys = [\"grains.contact.cohesion_n_over_d_n_m\"]\nvalues = [0.253, 0.506]\n"
+                ),
+            )
+            .unwrap();
+            path
+        };
+        let c = Campaign::load(&write("")).unwrap();
+        assert_eq!(c.runs.len(), 6);
+        let seeds: Vec<u64> = c.runs.iter().map(|r| r.seed.unwrap()).collect();
+        assert_eq!(seeds, [7, 8, 9, 7, 8, 9]);
+        for r in &c.runs {
+            let a = &r.resolved.scenario.grains.as_ref().unwrap().assembly;
+            assert_eq!(Some(a.seed), r.seed);
+        }
+        let csv = c.index_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert!(
+            lines[0].ends_with(",replicate,grains.assembly.seed"),
+            "{csv}"
+        );
+        assert_eq!(lines[5], "run_004,0.506,1,8");
+        let varied = dir.path().join("varied.toml");
+        std::fs::write(
+            &varied,
+            "name = \"r\"\nbase = \"base.toml\"\nreplicates = 2\n[[vary]]\nkeys = [\"grains.assembly.seed\"]\nvalues = [1, 2]\n",
+        )
+        .unwrap();
+        let e = Campaign::load(&varied).err().unwrap().to_string();
+        assert!(e.contains("vary one or the other"), "{e}");
+        std::fs::write(dir.path().join("base.toml"), CHANNEL_SCENARIO).unwrap();
+        let e = Campaign::load(&write("")).err().unwrap().to_string();
+        assert!(e.contains("generated assembly"), "{e}");
     }
 }

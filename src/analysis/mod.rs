@@ -1,7 +1,9 @@
 //! Turning runs into erosion laws (docs/science.md §4–6): fits of the shear-stress and power
-//! laws ([`fit`]), the per-run figures and the table over runs ([`runs`]), and laboratory
-//! tests read with the same energy terms ([`lab`]).
+//! laws ([`fit`]), the per-run figures and the table over runs ([`runs`]), replicate
+//! ensembles with confidence intervals ([`ensemble`]), and laboratory tests read with the
+//! same energy terms ([`lab`]).
 
+pub mod ensemble;
 pub mod fit;
 pub mod lab;
 pub mod runs;

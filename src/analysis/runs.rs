@@ -387,9 +387,11 @@ pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<
         write_string_atomic(&out.join(name), &text)?;
         files.push(out.join(name));
     }
+    let ensembles = super::ensemble::ensembles(rows);
     for (name, text) in [
         ("laws.json", serde_json::to_string_pretty(laws)?),
         ("laws.md", laws_markdown(laws)),
+        ("ensembles.csv", super::ensemble::ensembles_csv(&ensembles)),
     ] {
         write_string_atomic(&out.join(name), &text)?;
         files.push(out.join(name));

@@ -15,6 +15,7 @@ fn law(tan_phi: f64, restitution: f64) -> ContactLaw {
         cohesion_s_per_d: 0.0,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(restitution),
         bond_rolling_ratio: 0.0,
+        wall_cohesion_per_d: None,
     }
 }
 
@@ -546,4 +547,27 @@ fn broken_bonds_are_counted_by_kind() {
     }
     assert_eq!((dem.broken_bonds, dem.broken_wall_bonds), (2, 1));
     assert_eq!(dem.contact_counts().bonded, 0);
+}
+
+/// Grain–wall bonds take their own cohesion when set (`ContactLaw::wall_cohesion_per_d`):
+/// a grain bonded to a wall and pulled off at 0.5 C_n (grain–grain) holds with the default
+/// (the wall bond as strong as a grain bond) and breaks with a wall cohesion of 0.1 C/d.
+#[test]
+fn grain_wall_bonds_take_their_own_cohesion() {
+    let pulled = |wall: Option<[f64; 2]>| {
+        let mut g = Grains::new();
+        g.push([0.0, R + 1e-8], R, RHO, false);
+        let mut l = law(20f64.to_radians().tan(), 1.0);
+        l.cohesion_n_per_d = 1.27;
+        l.cohesion_s_per_d = 1.27;
+        l.damping_ratio = 1.0;
+        l.wall_cohesion_per_d = wall;
+        let mut dem = Dem::new(g, vec![Wall::new([0.0, 0.0], [0.0, 1.0])], l);
+        assert_eq!(dem.bond_all(1e-7), 1);
+        dem.grains.ext_force[0] = [0.0, 0.5 * 1.27 * 2.0 * R];
+        dem.run(60_000);
+        dem.broken_wall_bonds
+    };
+    assert_eq!(pulled(None), 0, "as strong as a grain bond: holds");
+    assert_eq!(pulled(Some([0.127, 0.127])), 1, "a weak wall bond breaks");
 }

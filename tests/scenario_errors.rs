@@ -570,3 +570,29 @@ fn ramp_time_must_not_be_negative() {
         "boundaries.ramp_s",
     );
 }
+
+/// Grain–wall cohesions: unset, the law has none of its own (the grain–grain values
+/// serve); one set, the other takes the grain–grain value; a negative one is refused with
+/// its key.
+#[test]
+fn wall_cohesion_keys() {
+    let law = |r: Resolved| r.grains.unwrap().law.wall_cohesion_per_d;
+    assert_eq!(law(with_grains(|_| {}).unwrap()), None);
+    let r = with_grains(|t| {
+        set(t, &["grains", "contact"], "cohesion_s_over_d_n_m", 0.3);
+        set(t, &["grains", "contact"], "wall_cohesion_n_over_d_n_m", 2.0);
+    })
+    .unwrap();
+    assert_eq!(law(r), Some([2.0, 0.3]));
+    expect_key(
+        with_grains(|t| {
+            set(
+                t,
+                &["grains", "contact"],
+                "wall_cohesion_s_over_d_n_m",
+                -1.0,
+            )
+        }),
+        "grains.contact.wall_cohesion_s_over_d_n_m",
+    );
+}

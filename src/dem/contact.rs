@@ -44,9 +44,25 @@ pub struct ContactLaw {
     /// bonded grains roll freely about each other).
     #[serde(default)]
     pub bond_rolling_ratio: f64,
+    /// [C_n/d, C_s/d] of grain–wall bonds, N/m; None: those of grain–grain bonds (the
+    /// paper's case).
+    #[serde(default)]
+    pub wall_cohesion_per_d: Option<[f64; 2]>,
 }
 
 impl ContactLaw {
+    /// The law of a grain–wall bond: this one with the wall cohesions, where set.
+    pub fn for_wall(&self) -> ContactLaw {
+        match self.wall_cohesion_per_d {
+            Some([cn, cs]) => ContactLaw {
+                cohesion_n_per_d: cn,
+                cohesion_s_per_d: cs,
+                ..*self
+            },
+            None => *self,
+        }
+    }
+
     /// The paper's Table 1 values with cohesion C/d (N/m), no damping.
     pub fn paper(cohesion_per_d: f64) -> Self {
         ContactLaw {
@@ -57,6 +73,7 @@ impl ContactLaw {
             cohesion_s_per_d: cohesion_per_d,
             damping_ratio: 0.0,
             bond_rolling_ratio: 0.0,
+            wall_cohesion_per_d: None,
         }
     }
 

@@ -133,6 +133,7 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
         cohesion_s_per_d: 0.0,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(0.3),
         bond_rolling_ratio: 0.0,
+        wall_cohesion_per_d: None,
     };
     let mut dem = Dem::new(grains, walls, law);
     dem.local_damping = 0.7;

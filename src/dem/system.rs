@@ -379,7 +379,9 @@ impl Dem {
         for k in 0..self.pairs.len() {
             let kin = self.pairs.kinematics(k, &self.grains);
             if -kin.overlap < gap_tolerance {
-                let bond = ContactState::bond(&law, kin.d_ij, kin.overlap);
+                let wall = self.pairs.ends()[k].wall;
+                let law_k = if wall { law.for_wall() } else { law };
+                let bond = ContactState::bond(&law_k, kin.d_ij, kin.overlap);
                 self.pairs.set_state(k, &bond);
                 bonds += 1;
             }

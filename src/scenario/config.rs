@@ -496,6 +496,13 @@ pub struct ContactSpec {
     /// grains roll freely about each other.
     #[serde(default)]
     pub bond_rolling_ratio: f64,
+    /// Tensile and shear cohesion of grain–wall bonds, C/d, N/m; unset: the grain–grain
+    /// values (the paper does not tell them apart). Set to study the grains left glued to
+    /// the walls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_cohesion_n_over_d_n_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_cohesion_s_over_d_n_m: Option<f64>,
 }
 
 impl ContactSpec {
@@ -519,6 +526,8 @@ impl Default for ContactSpec {
             cohesion_n_over_d_n_m: 0.0,
             cohesion_s_over_d_n_m: 0.0,
             bond_rolling_ratio: 0.0,
+            wall_cohesion_n_over_d_n_m: None,
+            wall_cohesion_s_over_d_n_m: None,
         }
     }
 }

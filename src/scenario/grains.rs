@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::config::{Disk, GrainsSpec};
+use super::config::{ContactSpec, Disk, GrainsSpec};
 use super::error::{invalid, ScenarioError};
 use crate::dem::packing::{Packing, PackingSpec};
 use crate::dem::{ContactLaw, Wall};
@@ -74,6 +74,7 @@ pub fn resolve_grains(
         cohesion_s_per_d: c.cohesion_s_over_d_n_m,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(spec.restitution),
         bond_rolling_ratio: c.bond_rolling_ratio,
+        wall_cohesion_per_d: wall_cohesion(c)?,
     };
     let (w, h) = assembly_size(spec, domain)?;
     let (source, d_mean, d_min, count, estimate) = assembly_source(spec, w, h, base_dir)?;
@@ -117,6 +118,33 @@ pub fn resolve_grains(
         check_fixed_overlaps(&resolved, p, disks)?;
     }
     Ok(resolved)
+}
+
+/// The cohesions of grain–wall bonds, [C_n/d, C_s/d] (N/m), where either key is set (the
+/// other then takes the grain–grain value); None: the grain–grain ones, as in the paper.
+fn wall_cohesion(c: &ContactSpec) -> Result<Option<[f64; 2]>, ScenarioError> {
+    if c.wall_cohesion_n_over_d_n_m.is_none() && c.wall_cohesion_s_over_d_n_m.is_none() {
+        return Ok(None);
+    }
+    let n = c
+        .wall_cohesion_n_over_d_n_m
+        .unwrap_or(c.cohesion_n_over_d_n_m);
+    let s = c
+        .wall_cohesion_s_over_d_n_m
+        .unwrap_or(c.cohesion_s_over_d_n_m);
+    check_range(
+        "grains.contact.wall_cohesion_n_over_d_n_m",
+        n,
+        n >= 0.0,
+        "must be ≥ 0 (N/m)",
+    )?;
+    check_range(
+        "grains.contact.wall_cohesion_s_over_d_n_m",
+        s,
+        s >= 0.0,
+        "must be ≥ 0 (N/m)",
+    )?;
+    Ok(Some([n, s]))
 }
 
 /// Every range rule of `[grains]`, in the order they are checked: key, value, rule, what

@@ -142,6 +142,25 @@ impl EnergyTotals {
             0.0
         }
     }
+
+    /// The complete balance: the same with the two terms the paper's steady-state balance
+    /// leaves out, the kinetic energy carried in through the open sides (supplied) and the
+    /// change of the compression energy of the weakly compressible fluid (stored):
+    /// (E_F + E_ext + E_R + E_kin,flux − E_G − E_V − ΔE_k − ΔE_c)/(E_F + E_ext + E_R +
+    /// E_kin,flux); 0 before anything was supplied.
+    pub fn complete_balance_error(&self) -> f64 {
+        let supplied = self.flow + self.external + self.removal + self.kinetic_flux;
+        if supplied.abs() > 0.0 {
+            (supplied
+                - self.grains
+                - self.dissipation
+                - self.kinetic_change
+                - self.compression_change)
+                / supplied
+        } else {
+            0.0
+        }
+    }
 }
 
 impl EnergyBudget {
@@ -472,6 +491,34 @@ mod tests {
             ..t
         };
         assert_relative_eq!(leaky.balance_error(), 0.01, max_relative = 1e-12);
+    }
+
+    /// The complete balance adds the kinetic energy carried in to what is supplied and the
+    /// compression energy to what is stored: a budget that closes only with both does, and
+    /// its paper form shows the missing terms.
+    #[test]
+    fn complete_balance_counts_kinetic_flux_and_compression() {
+        let t = EnergyTotals {
+            flow: 8.0,
+            kinetic_flux: 2.0,
+            grains: 4.0,
+            dissipation: 3.0,
+            kinetic_change: 1.0,
+            compression_change: 2.0,
+            ..Default::default()
+        };
+        assert_eq!(t.complete_balance_error(), 0.0);
+        assert_relative_eq!(t.balance_error(), 0.0, epsilon = 1e-15);
+        let stored = EnergyTotals {
+            kinetic_flux: 0.0,
+            ..t
+        };
+        assert_relative_eq!(
+            stored.complete_balance_error(),
+            -2.0 / 8.0,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(stored.balance_error(), 0.0, epsilon = 1e-15);
     }
 
     /// The near-grain fraction at d_mean/3 interpolates linearly between the levels 0.30

@@ -35,8 +35,12 @@ pub struct EnergySummary {
     pub viscous_energy_j_m: f64,
     pub boundary_viscous_energy_j_m: f64,
     pub kinetic_energy_change_j_m: f64,
-    /// (E_F + E_ext − E_G − E_V − ΔE_k)/(E_F + E_ext) at the end.
+    /// (E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R) at the end (the paper's
+    /// balance, with the energy E_R left by removed grains).
     pub balance_error: f64,
+    /// The complete balance at the end, with the kinetic energy carried in through the open
+    /// sides and the compression energy (`complete_energy_balance_error`).
+    pub complete_balance_error: f64,
     /// Time averages over the averaging window (the active erosion window, else the whole
     /// run) from the cumulative energies, W/m: P_F, P_V, P_V^FB, I_G; and I_G/P_F.
     pub averaging_window_s: [f64; 2],
@@ -178,6 +182,7 @@ fn energy_summary(
         boundary_viscous_energy_j_m: last("boundary_viscous_energy_j_m"),
         kinetic_energy_change_j_m: last("kinetic_energy_change_j_m"),
         balance_error: last("energy_balance_error"),
+        complete_balance_error: last("complete_energy_balance_error"),
         ..Default::default()
     };
     if t.len() < 2 {
@@ -212,12 +217,13 @@ impl Summary {
         );
         let g = &self.energy;
         s.push_str(&format!(
-            "\n  energy: E_F = {:.3e} J/m, E_V = {:.3e} J/m, E_G = {:.3e} J/m, ΔE_k = {:.3e} J/m, balance error {:.2e}; over [{:.3}, {:.3}] s: P_F = {:.3e} W/m, P_V^FB = {:.3e} W/m, I_G/P_F = {:.2e}",
+            "\n  energy: E_F = {:.3e} J/m, E_V = {:.3e} J/m, E_G = {:.3e} J/m, ΔE_k = {:.3e} J/m, balance error {:.2e} (complete {:.2e}); over [{:.3}, {:.3}] s: P_F = {:.3e} W/m, P_V^FB = {:.3e} W/m, I_G/P_F = {:.2e}",
             g.flow_energy_j_m,
             g.viscous_energy_j_m,
             g.fluid_to_solid_energy_j_m,
             g.kinetic_energy_change_j_m,
             g.balance_error,
+            g.complete_balance_error,
             g.averaging_window_s[0],
             g.averaging_window_s[1],
             g.mean_flow_power_w_m,

@@ -41,6 +41,9 @@ pub struct RunRow {
     /// Grains removed within the window: a rate made of fewer than [`MIN_REMOVALS`] is not
     /// fitted.
     pub removals: u64,
+    /// The time-resolved (τ_s, ε̇) pairs of the window (`shear_rate_pairs.csv`).
+    #[serde(skip)]
+    pub pairs: Vec<ShearRatePair>,
     /// Share of the window's samples whose hole boundary lies inside the channel
     /// (`hole_boundary_valid`); τ_s is averaged over those only, and a run with less than
     /// half enters no shear-stress fit.
@@ -185,6 +188,18 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
         row.shear_stress_upper_pa = mean(&upper, a, b);
         row.shear_stress_pa = both(a, b);
         row.shear_stress_err_pa = block_stat(a, b, both);
+        let (rate, removed) = (col("erosion_rate_per_area_kg_m2_s"), col("eroded_grains"));
+        if let (Some(e), false, false) = (&sc.erosion, rate.is_empty(), removed.is_empty()) {
+            row.pairs = time_resolved_pairs(
+                &t,
+                (&lower, &upper),
+                &rate,
+                &removed,
+                &valid,
+                e.rate_window_s,
+                a..=b,
+            );
+        }
     }
     if dt > 0.0 {
         let rate = |name: &str| {
@@ -277,6 +292,51 @@ pub fn fit_laws(rows: &[RunRow]) -> Laws {
         })
         .collect();
     Laws { per_cohesion }
+}
+
+/// One time-resolved point: at `time_s`, the mean τ_s of the two hole boundaries and ε̇ over
+/// the rate window ending there, made of `removals` removals.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ShearRatePair {
+    pub time_s: f64,
+    pub shear_stress_pa: f64,
+    pub erosion_rate_per_area_kg_m2_s: f64,
+    pub removals: u64,
+}
+
+/// The samples of `range` (indices into the time series `t`) whose hole boundary is valid
+/// and whose rate window (`window` s, ending at the sample) holds at least
+/// [`MIN_REMOVALS`] removals (`removed`: cumulative eroded grains), as (τ_s, ε̇) pairs;
+/// `lower`, `upper` the two τ_s, `rate` ε̇.
+pub fn time_resolved_pairs(
+    t: &[f64],
+    (lower, upper): (&[f64], &[f64]),
+    rate: &[f64],
+    removed: &[f64],
+    valid: &[bool],
+    window: f64,
+    range: std::ops::RangeInclusive<usize>,
+) -> Vec<ShearRatePair> {
+    range
+        .filter(|&k| valid[k])
+        .filter_map(|k| {
+            // The last sample at or before the window's start (the first sample if none).
+            let start = t[..=k]
+                .iter()
+                .rposition(|&s| s <= t[k] - window)
+                .unwrap_or(0);
+            let removals = (removed[k] - removed[start]).max(0.0) as u64;
+            let tau = 0.5 * (lower[k] + upper[k]);
+            (removals >= MIN_REMOVALS && tau.is_finite() && rate[k].is_finite()).then_some(
+                ShearRatePair {
+                    time_s: t[k],
+                    shear_stress_pa: tau,
+                    erosion_rate_per_area_kg_m2_s: rate[k],
+                    removals,
+                },
+            )
+        })
+        .collect()
 }
 
 /// Fewest removals in an active window for its rate to enter a fit: a rate made of one or
@@ -388,10 +448,21 @@ pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<
         files.push(out.join(name));
     }
     let ensembles = super::ensemble::ensembles(rows);
+    let mut pairs =
+        String::from("run,time_s,shear_stress_pa,erosion_rate_per_area_kg_m2_s,removals\n");
+    for r in rows.iter().filter(|r| r.fittable()) {
+        for p in &r.pairs {
+            pairs.push_str(&format!(
+                "{},{:e},{:e},{:e},{}\n",
+                r.run, p.time_s, p.shear_stress_pa, p.erosion_rate_per_area_kg_m2_s, p.removals
+            ));
+        }
+    }
     for (name, text) in [
         ("laws.json", serde_json::to_string_pretty(laws)?),
         ("laws.md", laws_markdown(laws)),
         ("ensembles.csv", super::ensemble::ensembles_csv(&ensembles)),
+        ("shear_rate_pairs.csv", pairs),
     ] {
         write_string_atomic(&out.join(name), &text)?;
         files.push(out.join(name));
@@ -653,5 +724,27 @@ mod tests {
             "{f:?}"
         );
         assert!(!rows[4].fittable() && !rows[5].fittable() && rows[6].fittable());
+    }
+
+    /// Time-resolved pairs: samples every 0.1 s, one removal per 0.1 s; a rate window of
+    /// 0.35 s reaches back to the sample 4 before (4 removals: too few), one of 0.45 s to the
+    /// sample 5 before (5); only valid samples count.
+    #[test]
+    fn time_resolved_pairs_need_a_valid_boundary_and_enough_removals() {
+        let t: Vec<f64> = (0..20).map(|k| 0.1 * k as f64).collect();
+        let removed: Vec<f64> = (0..20).map(|k| k as f64).collect();
+        let tau = vec![1.0; 20];
+        let rate = vec![2.0; 20];
+        let mut valid = vec![true; 20];
+        valid[10] = false;
+        let short = time_resolved_pairs(&t, (&tau, &tau), &rate, &removed, &valid, 0.35, 0..=19);
+        assert!(short.is_empty(), "4 removals per window are too few");
+        let long = time_resolved_pairs(&t, (&tau, &tau), &rate, &removed, &valid, 0.45, 0..=19);
+        // Samples 5 … 19 have 5 removals in their window, less the invalid one.
+        assert_eq!(long.len(), 14, "{long:?}");
+        assert!(long
+            .iter()
+            .all(|p| p.removals >= MIN_REMOVALS && p.time_s != t[10]));
+        assert_eq!(long[0].shear_stress_pa, 1.0);
     }
 }

@@ -40,26 +40,31 @@ impl LinearThresholdFit {
     }
 
     fn flagged(mut self) -> Self {
-        let mut flag = |on: bool, why: &str| {
-            if on {
-                self.flags.push(why.to_string());
-            }
-        };
-        flag(
-            self.threshold.is_nan() || self.threshold < 0.0,
-            "threshold below 0",
-        );
-        flag(
-            self.slope.is_nan() || self.slope <= 0.0,
-            "slope not above 0",
-        );
-        flag(
-            !self.consistent_with_censored,
-            "threshold below the censored bound",
-        );
-        flag(self.n < 3, "two points: no error estimate");
+        self.flags = flags(&[
+            (not_positive(self.threshold, true), "threshold below 0"),
+            (not_positive(self.slope, false), "slope not above 0"),
+            (
+                !self.consistent_with_censored,
+                "threshold below the censored bound",
+            ),
+            (self.n < 3, "two points: no error estimate"),
+        ]);
         self
     }
+}
+
+/// The reasons among `checks` ((failed, why) pairs) that failed.
+fn flags(checks: &[(bool, &str)]) -> Vec<String> {
+    checks
+        .iter()
+        .filter(|(failed, _)| *failed)
+        .map(|(_, why)| why.to_string())
+        .collect()
+}
+
+/// Whether `x` is NaN, below 0, or (unless `zero_ok`) 0.
+fn not_positive(x: f64, zero_ok: bool) -> bool {
+    x.is_nan() || x < 0.0 || (x == 0.0 && !zero_ok)
 }
 
 /// Fits y = k (x − x_c) to the points with y > 0 (at least two with distinct x); the points
@@ -143,24 +148,15 @@ impl PowerLawFit {
     }
 
     fn flagged(mut self) -> Self {
-        let mut flag = |on: bool, why: &str| {
-            if on {
-                self.flags.push(why.to_string());
-            }
-        };
-        flag(
-            self.threshold.is_nan() || self.threshold < 0.0,
-            "threshold below 0",
-        );
-        flag(
-            self.exponent.is_nan() || self.exponent <= 0.0,
-            "exponent not above 0",
-        );
-        flag(
-            self.coefficient.is_nan() || self.coefficient <= 0.0,
-            "coefficient not above 0",
-        );
-        flag(self.n <= 3, "no more points than parameters");
+        self.flags = flags(&[
+            (not_positive(self.threshold, true), "threshold below 0"),
+            (not_positive(self.exponent, false), "exponent not above 0"),
+            (
+                not_positive(self.coefficient, false),
+                "coefficient not above 0",
+            ),
+            (self.n <= 3, "no more points than parameters"),
+        ]);
         self
     }
 

@@ -209,6 +209,7 @@ fn no_arguments_runs_the_builtin_default() {
         "time_series.csv",
         "summary.json",
         "profiles.csv",
+        "bond_breaks.csv",
         "erosion.png",
         "energy.png",
         "near_grain_dissipation.csv",
@@ -434,6 +435,7 @@ fn same_outputs(a: &Path, b: &Path, what: &str) {
     for f in [
         "time_series.csv",
         "profiles.csv",
+        "bond_breaks.csv",
         "fields.pvd",
         "grains.pvd",
     ] {

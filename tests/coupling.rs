@@ -1,7 +1,7 @@
 //! The grain–fluid coupling (momentum exchange with moving grains, cover/refill impulses,
 //! SI conversion of forces), checked by conservation laws.
 
-use erosim::coupling::Coupling;
+use erosim::coupling::{Coupling, HydroForce};
 use erosim::dem::{ContactLaw, Dem, Grains};
 use erosim::lbm::{Collision, Solver, SolverConfig, FLUID};
 use erosim::units::Units;
@@ -102,6 +102,79 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
         dem.grains.vel[0][1].abs() < 1e-3 * u0,
         "no transverse motion by symmetry"
     );
+}
+
+/// `HydroForce::TwoStepMean` (the paper's engine) hands each grain the mean of this fluid
+/// step's force and torque and the last step's, `Step` this step's alone. Two fixed disks
+/// (no self-damping: the handed force is the fluid's, with the remap impulse of the first
+/// stamping) in a decaying
+/// periodic flow, whose force changes every step; the first disk is removed after 20 steps,
+/// and the second keeps its own history across the renumbering.
+#[test]
+fn two_step_mean_hands_the_mean_of_the_last_two_forces() {
+    let n = 40usize;
+    let units = water_units();
+    for scheme in [HydroForce::Step, HydroForce::TwoStepMean] {
+        let mut fluid = periodic_fluid_at_rest(n, n);
+        fluid.initialize(|x, y| {
+            (
+                1.0,
+                [
+                    0.02 + 0.005 * (0.3 * y as f64).sin(),
+                    0.002 * (0.2 * x as f64).cos(),
+                ],
+            )
+        });
+        let mut g = Grains::new();
+        for x in [10.0, 28.0] {
+            g.push([x * units.h, 20.0 * units.h], 4.5 * units.h, 2600.0, true);
+        }
+        let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
+        dem.dt = units.dt;
+        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+        coupling.hydro_force = scheme;
+        let mut last: Option<([f64; 2], f64)> = None;
+        for step in 0..40 {
+            if step == 20 {
+                let mapping = dem.remove_grains(&[0]);
+                coupling.remove(&mapping, &mut fluid).unwrap();
+            }
+            let impulse = coupling
+                .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
+                .unwrap();
+            fluid.step();
+            coupling.transfer_forces(&fluid, &mut dem, &impulse);
+            let k = dem.grains.index(1).unwrap();
+            let (f, j) = (fluid.obstacle_force(k), impulse[k]);
+            let own = (
+                [
+                    units.force_to_si(f[0] + j[0]),
+                    units.force_to_si(f[1] + j[1]),
+                ],
+                units.torque_to_si(fluid.obstacle_torque(k)),
+            );
+            let expected = match (scheme, last) {
+                (HydroForce::TwoStepMean, Some((pf, pt))) => (
+                    [0.5 * (own.0[0] + pf[0]), 0.5 * (own.0[1] + pf[1])],
+                    0.5 * (own.1 + pt),
+                ),
+                _ => own,
+            };
+            let (got_f, got_t) = (dem.grains.ext_force[k], dem.grains.ext_torque[k]);
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-30);
+            assert!(
+                close(got_f[0], expected.0[0])
+                    && close(got_f[1], expected.0[1])
+                    && close(got_t, expected.1),
+                "{scheme:?}, step {step}: handed {got_f:?}, {got_t:e}; expected {expected:?}"
+            );
+            if step > 0 && scheme == HydroForce::TwoStepMean {
+                assert!(got_f[0] != own.0[0], "the force changes from step to step");
+            }
+            last = Some(own);
+            dem.step();
+        }
+    }
 }
 
 /// The local remap (only moved grains unstamped and restamped, only changed nodes sent to

@@ -516,7 +516,9 @@ fn moving_wall_drags_a_grain_by_sliding_friction() {
 /// Broken bonds are counted by kind: grain A bonded to a wall (y = 0) and grain B bonded
 /// on top of A. A pull on A away from the wall at 2 C_n breaks the grain–wall bond only
 /// (A pushes B: the A–B bond is compressed); a sideways pull on B at 2 C_s then breaks the
-/// grain–grain bond. `broken_wall_bonds` and `wall_bonded` follow each break.
+/// grain–grain bond. `broken_wall_bonds` and `wall_bonded` follow each break, and each
+/// break is reported once (`Dem::take_bond_breaks`) with its kind, grains and contact point
+/// (on the wall below A; between A and B, equal radii: midway).
 #[test]
 fn broken_bonds_are_counted_by_kind() {
     let mut g = Grains::new();
@@ -539,6 +541,23 @@ fn broken_bonds_are_counted_by_kind() {
     assert_eq!((dem.broken_bonds, dem.broken_wall_bonds), (1, 1));
     let c = dem.contact_counts();
     assert_eq!((c.bonded, c.wall_bonded), (1, 0));
+    let breaks = dem.take_bond_breaks();
+    assert_eq!(breaks.len(), 1);
+    let (b, a_pos) = (breaks[0], dem.grains.pos[0]);
+    assert!(b.wall && b.ids == [0, 0], "{b:?}");
+    assert!(b.time_s > 0.0 && b.time_s <= dem.time, "{b:?}");
+    // Broken at the substep it failed in; A has moved on since, along y only.
+    assert!(
+        b.point[0].abs() < 1e-12 && b.point[1].abs() < 0.5 * R,
+        "{b:?}"
+    );
+    assert!(a_pos[0].abs() < 1e-12);
+    assert!(dem.take_bond_breaks().is_empty(), "reported once");
+    // Counting by region: the one contact left (A–B, midway at y ≈ 2R above A's centre).
+    let mid = 0.5 * (dem.grains.pos[0][1] + dem.grains.pos[1][1]);
+    let above = dem.contact_counts_where(|p| p[1] > mid - 0.1 * R);
+    let below = dem.contact_counts_where(|p| p[1] < mid - 0.1 * R);
+    assert_eq!((above.contacts, above.bonded, below.contacts), (1, 1, 0));
     dem.grains.ext_force[0] = [0.0; 2];
     dem.grains.ext_force[1] = [2.0 * cn, 0.0];
     while dem.broken_bonds == 1 {
@@ -547,6 +566,18 @@ fn broken_bonds_are_counted_by_kind() {
     }
     assert_eq!((dem.broken_bonds, dem.broken_wall_bonds), (2, 1));
     assert_eq!(dem.contact_counts().bonded, 0);
+    let breaks = dem.take_bond_breaks();
+    assert_eq!(breaks.len(), 1);
+    assert!(
+        !breaks[0].wall && breaks[0].ids == [0, 1],
+        "{:?}",
+        breaks[0]
+    );
+    let p = breaks[0].point;
+    assert!(
+        p[1] > dem.grains.pos[0][1] && p[1] < dem.grains.pos[1][1],
+        "{p:?}"
+    );
 }
 
 /// Grain–wall bonds take their own cohesion when set (`ContactLaw::wall_cohesion_per_d`):

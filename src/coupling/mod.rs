@@ -24,7 +24,7 @@ mod motion;
 mod removal;
 mod stamp;
 
-pub use motion::FluidVelocity;
+pub use motion::{FluidVelocity, HydroForce};
 
 use crate::dem::{Dem, Grains, PairEnds};
 use crate::lbm::{Real, RigidMotion, Solver, SolverError, FLUID};
@@ -73,6 +73,11 @@ pub struct Coupling {
     pub velocity_filter: f64,
     /// Which grain motion the fluid sees (see [`FluidVelocity`]).
     pub fluid_velocity: FluidVelocity,
+    /// Which force the grains receive (see [`HydroForce`]).
+    pub hydro_force: HydroForce,
+    /// Grain ids, forces (N/m) and torques (N) handed over at the last step, for
+    /// [`HydroForce::TwoStepMean`]; empty before the first step.
+    last_force: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
     /// The first `full_radius_grains` grains (the scenario's fixed disks, which a coupled
     /// run turns into fixed grains) are seen at their full radius, not at r_h.
     pub full_radius_grains: usize,
@@ -105,6 +110,8 @@ impl Coupling {
             removal_energy_j_m: 0.0,
             velocity_filter: 1.0,
             fluid_velocity: FluidVelocity::default(),
+            hydro_force: HydroForce::default(),
+            last_force: Default::default(),
         }
     }
 
@@ -238,11 +245,21 @@ impl Coupling {
     /// and torque for the DEM substeps that follow, except its self-damping part (Ladd's
     /// term −β V, −β_r ω from [`Solver::obstacle_link_damping`]), which the DEM applies at
     /// the current velocity in every substep.
-    pub fn transfer_forces<T: Real>(&self, fluid: &Solver<T>, dem: &mut Dem, impulse: &[[f64; 2]]) {
-        let u = &self.units;
+    /// With [`HydroForce::TwoStepMean`] each grain gets the mean of this step's and the last
+    /// step's (the last step's is taken as this one's for a grain that had none).
+    pub fn transfer_forces<T: Real>(
+        &mut self,
+        fluid: &Solver<T>,
+        dem: &mut Dem,
+        impulse: &[[f64; 2]],
+    ) {
+        let u = self.units;
         let damping = fluid.obstacle_link_damping();
         let (v_seen, w_seen) = (&self.motion.0, &self.motion.1);
-        for k in 0..dem.grains.len() {
+        let n = dem.grains.len();
+        let (mut forces, mut torques) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut dampings = Vec::with_capacity(n);
+        for k in 0..n {
             let f = fluid.obstacle_force(k);
             let j = impulse.get(k).copied().unwrap_or([0.0; 2]);
             let mut force = [u.force_to_si(f[0] + j[0]), u.force_to_si(f[1] + j[1])];
@@ -269,8 +286,43 @@ impl Coupling {
                 force[1] += b_si[1] * v[0] + b_si[2] * v[1];
                 torque += b_si[3] * w;
             }
-            dem.set_external(k, force, torque);
-            dem.set_damping(k, b_si);
+            forces.push(force);
+            torques.push(torque);
+            dampings.push(b_si);
+        }
+        let ids = dem.grains.id.clone();
+        let averaged = self.hydro_force == HydroForce::TwoStepMean;
+        // The last step's entry of each grain: the same index unless grains were removed.
+        let same = averaged && self.last_force.0 == ids;
+        let last: std::collections::HashMap<u32, usize> = if averaged && !same {
+            self.last_force
+                .0
+                .iter()
+                .enumerate()
+                .map(|(k, &id)| (id, k))
+                .collect()
+        } else {
+            Default::default()
+        };
+        for k in 0..ids.len() {
+            let (mut f, mut t) = (forces[k], torques[k]);
+            let j = if same {
+                Some(k)
+            } else {
+                last.get(&ids[k]).copied()
+            };
+            if let Some(j) = j {
+                let (pf, pt) = (self.last_force.1[j], self.last_force.2[j]);
+                f = [0.5 * (f[0] + pf[0]), 0.5 * (f[1] + pf[1])];
+                t = 0.5 * (t + pt);
+            }
+            // External force first, then damping (the DEM's running force sums are
+            // updated in that order).
+            dem.set_external(k, f, t);
+            dem.set_damping(k, dampings[k]);
+        }
+        if averaged {
+            self.last_force = (ids, forces, torques);
         }
     }
 }

@@ -49,6 +49,20 @@ pub enum FluidVelocity {
     OddEvenFiltered,
 }
 
+/// Which hydrodynamic force the grains receive for the DEM substeps of a fluid step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HydroForce {
+    /// The momentum exchanged in the last fluid step.
+    #[default]
+    Step,
+    /// The mean of the last two fluid steps' forces and torques, as the paper's engine
+    /// (YADE `HydrodynamicsLawLBM`) hands them to its grains: no component at the odd–even
+    /// frequency, half a step of lag. Momentum is still handed over in full, half a step
+    /// late (the sum over the steps telescopes).
+    TwoStepMean,
+}
+
 impl Coupling {
     /// The motion the fluid sees for each grain: its mean velocity and angular velocity over
     /// the last fluid step, (X − X_prev)/Δt and (θ − θ_prev)/Δt, when the grains are the

@@ -37,6 +37,20 @@ pub struct ContactCounts {
     pub wall_bonded: usize,
 }
 
+/// A bond that broke: when, where (the contact point) and between what.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BondBreak {
+    /// Time of the substep in which it broke, s.
+    pub time_s: f64,
+    /// The contact point, m: on the line of centres at r_a/(r_a + r_b) from grain a, or the
+    /// grain's foot on the wall.
+    pub point: [f64; 2],
+    /// A grain–wall bond.
+    pub wall: bool,
+    /// Ids of grain a and of grain b (b = a for a wall bond).
+    pub ids: [u32; 2],
+}
+
 /// The DEM system (serialisable for checkpoints; the scratch buffers are not saved).
 #[derive(serde::Serialize, serde::Deserialize)]
 pub struct Dem {
@@ -56,6 +70,8 @@ pub struct Dem {
     pub broken_bonds: u64,
     /// Of those, the grain–wall bonds.
     pub broken_wall_bonds: u64,
+    /// Bonds broken since the last [`Dem::take_bond_breaks`], in the order they broke.
+    bond_breaks: Vec<BondBreak>,
     pub time: f64,
     pub steps: u64,
     pairs: PairTable,
@@ -83,6 +99,7 @@ impl Dem {
             dissipation: Dissipation::default(),
             broken_bonds: 0,
             broken_wall_bonds: 0,
+            bond_breaks: Vec::new(),
             time: 0.0,
             steps: 0,
             pairs: PairTable::default(),
@@ -296,7 +313,21 @@ impl Dem {
         self.pairs
             .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
         self.pairs.update_contacts(&law, &self.grains, dt);
-        let (friction, viscous, broke) = self.pairs.add_forces(&mut force, &mut torque);
+        let mut broken = Vec::new();
+        let (friction, viscous, broke) =
+            self.pairs.add_forces(&mut force, &mut torque, &mut broken);
+        for k in broken {
+            let ends = self.pairs.ends()[k];
+            let g = &self.grains;
+            let a = ends.a as usize;
+            let b = if ends.wall { a } else { ends.b as usize };
+            self.bond_breaks.push(BondBreak {
+                time_s: self.time,
+                point: self.contact_point(k),
+                wall: ends.wall,
+                ids: [g.id[a], g.id[b]],
+            });
+        }
         self.dissipation.friction += friction;
         self.dissipation.viscous += viscous;
         self.broken_bonds += broke[0] + broke[1];
@@ -391,11 +422,38 @@ impl Dem {
         bonds
     }
 
+    /// The bonds broken since the last call, in the order they broke.
+    pub fn take_bond_breaks(&mut self) -> Vec<BondBreak> {
+        std::mem::take(&mut self.bond_breaks)
+    }
+
+    /// The contact point of pair `k`, m: on the line of centres at r_a/(r_a + r_b) from
+    /// grain a; for a wall, the grain's centre moved r_a towards the wall.
+    fn contact_point(&self, k: usize) -> [f64; 2] {
+        let e = self.pairs.ends()[k];
+        let g = &self.grains;
+        let (a, ra) = (g.pos[e.a as usize], g.radius[e.a as usize]);
+        if e.wall {
+            let n = self.walls[e.b as usize].normal;
+            [a[0] - ra * n[0], a[1] - ra * n[1]]
+        } else {
+            let (b, rb) = (g.pos[e.b as usize], g.radius[e.b as usize]);
+            let s = ra / (ra + rb);
+            [a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]
+        }
+    }
+
     /// N_c, N_cφ and bonded contacts.
     pub fn contact_counts(&self) -> ContactCounts {
+        self.contact_counts_where(|_| true)
+    }
+
+    /// N_c, N_cφ and bonded contacts among the contacts whose point (see
+    /// [`BondBreak::point`]) satisfies `inside`.
+    pub fn contact_counts_where(&self, inside: impl Fn([f64; 2]) -> bool) -> ContactCounts {
         let mut c = ContactCounts::default();
         for k in 0..self.pairs.len() {
-            if self.pairs.is_active(k) {
+            if self.pairs.is_active(k) && inside(self.contact_point(k)) {
                 c.contacts += 1;
                 if self.pairs.is_bonded(k) {
                     c.bonded += 1;

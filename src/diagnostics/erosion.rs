@@ -15,6 +15,8 @@ pub struct ErosionTracker {
     pub eroded_grains: u64,
     /// (time s, M_e after the removal) for every removal, in time order.
     events: Vec<(f64, f64)>,
+    /// Bonds broken near the hole and in the bulk.
+    pub breakage: super::breakage::BreakageTracker,
 }
 
 impl ErosionTracker {

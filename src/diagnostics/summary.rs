@@ -77,6 +77,17 @@ pub struct ErosionSummary {
     pub mean_shear_stress_upper_pa: f64,
     /// A, the eroded surface of ε̇ = ṁ/A (both hole walls × hole length × 1 m), m².
     pub hole_surface_m2: f64,
+    /// Bonds broken by the end near the hole and in the bulk (`broken_bonds_near_hole`,
+    /// `broken_bonds_bulk`).
+    pub broken_bonds_near_hole: u64,
+    pub broken_bonds_bulk: u64,
+    /// N_cφ/N_c at the first sample at or after 1 s (the paper's Fig 8 reads it over the
+    /// first second), overall, near the hole and in the bulk; absent for shorter runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frictional_ratio_at_1s: Option<[f64; 3]>,
+    /// Time of the first bond broken in the bulk, s; absent when none broke there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub first_bulk_failure_s: Option<f64>,
 }
 
 /// The active erosion window as rows (first, last) of a time series with times `t` and
@@ -128,10 +139,22 @@ pub fn summarize(
         let frac = col("eroded_fraction");
         let grains = col("eroded_grains");
         let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
+        let last = |name: &str| col(name).last().copied().unwrap_or(0.0);
+        let at_1s = t.iter().position(|&x| x >= 1.0 - 1e-9).and_then(|k| {
+            let at = |name: &str| col(name).get(k).copied();
+            Some([
+                at("frictional_ratio")?,
+                at("frictional_ratio_near_hole")?,
+                at("frictional_ratio_bulk")?,
+            ])
+        });
         let mut s = ErosionSummary {
             eroded_fraction: frac.last().copied().unwrap_or(0.0),
             eroded_grains: grains.last().copied().unwrap_or(0.0) as u64,
             hole_surface_m2: area,
+            broken_bonds_near_hole: last("broken_bonds_near_hole") as u64,
+            broken_bonds_bulk: last("broken_bonds_bulk") as u64,
+            frictional_ratio_at_1s: at_1s,
             ..Default::default()
         };
         match active_window(&t, &me) {
@@ -267,6 +290,19 @@ impl Summary {
                     .unwrap_or_default(),
                 e.mean_shear_stress_lower_pa,
                 e.mean_shear_stress_upper_pa
+            ));
+            s.push_str(&format!(
+                "\n  bonds broken: {} near the hole, {} in the bulk (first at {}){}",
+                e.broken_bonds_near_hole,
+                e.broken_bonds_bulk,
+                e.first_bulk_failure_s
+                    .map_or("–".to_string(), |t| format!("{t:.4} s")),
+                e.frictional_ratio_at_1s
+                    .map(|r| format!(
+                        "; N_cφ/N_c at 1 s {:.3} (near the hole {:.3}, bulk {:.3})",
+                        r[0], r[1], r[2]
+                    ))
+                    .unwrap_or_default()
             ));
         }
         s

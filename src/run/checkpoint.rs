@@ -17,8 +17,10 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// `RigidMotion::prescribed`); 2: the coupling keeps the grains' last two step means
 /// (`Coupling::step_means`, for `FluidVelocity::OddEvenFiltered`); 3: the coupling without
 /// a fixed-obstacle map (owner k = grain k), the simulation with its pending removal; 4: the
-/// DEM counts its broken grain–wall bonds; 5: the contact law has grain–wall cohesions.
-pub const CHECKPOINT_FORMAT: u32 = 5;
+/// DEM counts its broken grain–wall bonds; 5: the contact law has grain–wall cohesions; 6:
+/// the DEM keeps its bond breaks until located, the erosion bookkeeping counts them by
+/// region.
+pub const CHECKPOINT_FORMAT: u32 = 6;
 
 /// What `checkpoint.bin` holds besides the simulation: the time-series rows so far (for
 /// the summary and plots) and the VTK collections.

@@ -23,6 +23,8 @@ pub const STATUS: &str = "status.json";
 pub const CHECKPOINT: &str = "checkpoint.bin";
 /// `profiles.csv`: the hole-averaged velocity profiles (`erosion.save_profiles`).
 pub const PROFILES: &str = "profiles.csv";
+/// `bond_breaks.csv`: every broken bond, when, where and whether near the hole.
+pub const BOND_BREAKS: &str = "bond_breaks.csv";
 /// `near_grain_dissipation.csv`: the near-grain dissipation curves (coupled grains).
 pub const NEAR_GRAIN: &str = "near_grain_dissipation.csv";
 /// `near_grain_dissipation_mean.csv`: those curves averaged over the saved times.
@@ -50,8 +52,9 @@ const DISSIPATION: &str = "dissipation";
 
 /// The extra files a run may write besides the ones every run has, in the order the CLI
 /// lists them.
-pub const OPTIONAL_FILES: [&str; 5] = [
+pub const OPTIONAL_FILES: [&str; 6] = [
     PROFILES,
+    BOND_BREAKS,
     NEAR_GRAIN,
     NEAR_GRAIN_MEAN,
     ENERGY_PNG,

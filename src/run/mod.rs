@@ -124,7 +124,7 @@ fn restore<T: Real>(dir: &RunDir, sim: &mut Simulation<T>) -> anyhow::Result<Run
     dir.truncate_csv(files::TIME_SERIES, |r| {
         r.get(1).is_some_and(|&s| s <= step as f64)
     })?;
-    for name in [files::NEAR_GRAIN, files::PROFILES] {
+    for name in [files::NEAR_GRAIN, files::PROFILES, files::BOND_BREAKS] {
         if dir.file(name).exists() {
             dir.truncate_csv(name, |r| r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12)))?;
         }
@@ -235,7 +235,7 @@ fn run_typed<T: Real>(
         out.grain_entries = c.grain_entries;
         out.files = c.files;
     } else {
-        out.write(&sim, schedule.at_start(), &sim.fluid.fields())?;
+        out.write(&sim, schedule.at_start(), &sim.fluid.fields(), &[])?;
     }
     let steps = sim.resolved.derived.steps;
     let lattice_nodes = sim.fluid.grid().interior_len() as f64;
@@ -273,6 +273,9 @@ fn run_typed<T: Real>(
         sim.resolved.erosion.as_ref().map(|e| e.hole_surface_m2),
     );
     summary.time_breakdown_s = TimeBreakdown::new(sim.fluid.times(), sim.times, wall_s);
+    if let (Some(e), Some(t)) = (&mut summary.erosion, &sim.erosion) {
+        e.first_bulk_failure_s = t.breakage.first_bulk_failure_s;
+    }
     out.finish(&sim, &mut summary)?;
     write_status(&dir, &sim, RunStatus::FINISHED, None)?;
     out.files.push(dir.file(files::STATUS));
@@ -336,7 +339,12 @@ fn time_loop<T: Real>(
                 }
                 .into());
             }
-            out.write(sim, due, &fields)?;
+            let breaks = if due.time_series {
+                sim.locate_bond_breaks()
+            } else {
+                Vec::new()
+            };
+            out.write(sim, due, &fields, &breaks)?;
             let mach = mach(fields.max_speed());
             if mach > stop_mach {
                 return Err(EarlyStop::MachLimit {

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use super::files::{self, RunDir};
 use super::plots::{energy_panels, erosion_panels};
 use super::series;
+use crate::diagnostics::breakage::LocatedBreak;
 use crate::diagnostics::energy::{near_grain_fraction_at, near_grain_levels};
 use crate::diagnostics::summary::Summary;
 use crate::io::png::{write_dissipation_png, write_panels_png, write_speed_png, GrainOverlay};
@@ -109,6 +110,21 @@ impl Schedule {
     }
 }
 
+/// The columns of `bond_breaks.csv` (docs/outputs.md): the sample time at which the bond
+/// was located (s; a resume keeps the rows up to its checkpoint's time), the time it broke
+/// (s), its contact point (m), 1 for a grain–wall bond, 1 when near the hole, the ids of
+/// the two grains (twice the grain's for a wall bond).
+const BOND_BREAK_COLUMNS: [&str; 8] = [
+    "located_s",
+    "time_s",
+    "x_m",
+    "y_m",
+    "wall_bond",
+    "near_hole",
+    "grain_a",
+    "grain_b",
+];
+
 /// The outputs of a run being written.
 pub struct Outputs {
     pub dir: RunDir,
@@ -117,6 +133,8 @@ pub struct Outputs {
     profiles: Option<CsvSeries>,
     /// The near-grain dissipation curves (coupled grains).
     near_grain: Option<CsvSeries>,
+    /// Every broken bond, located against the hole (grains and `[erosion]`).
+    bond_breaks: Option<CsvSeries>,
     pub vtk_entries: Vec<(f64, String)>,
     pub grain_entries: Vec<(f64, String)>,
     /// Every file written so far, in order.
@@ -170,11 +188,20 @@ impl Outputs {
         if near_grain.is_some() {
             files.push(dir.file(files::NEAR_GRAIN));
         }
+        let bond_breaks = match (&sim.grains, &sim.erosion) {
+            (Some(_), Some(_)) => {
+                let head: Vec<String> = BOND_BREAK_COLUMNS.iter().map(|c| c.to_string()).collect();
+                files.push(dir.file(files::BOND_BREAKS));
+                Some(open(files::BOND_BREAKS, &head)?)
+            }
+            _ => None,
+        };
         Ok(Outputs {
             header,
             series,
             profiles,
             near_grain,
+            bond_breaks,
             vtk_entries: Vec::new(),
             grain_entries: Vec::new(),
             files,
@@ -184,13 +211,30 @@ impl Outputs {
         })
     }
 
-    /// Writes what is due at the present step of `sim`.
+    /// Writes what is due at the present step of `sim`, and the bonds `breaks` located at
+    /// this step.
     pub fn write<T: Real>(
         &mut self,
         sim: &Simulation<T>,
         due: Due,
         fields: &Fields,
+        breaks: &[LocatedBreak],
     ) -> anyhow::Result<()> {
+        if let Some(w) = &mut self.bond_breaks {
+            for b in breaks {
+                let (p, ids) = (b.bond.point, b.bond.ids);
+                w.push(&[
+                    sim.time_s(),
+                    b.bond.time_s,
+                    p[0],
+                    p[1],
+                    f64::from(u8::from(b.bond.wall)),
+                    f64::from(u8::from(b.near_hole)),
+                    f64::from(ids[0]),
+                    f64::from(ids[1]),
+                ])?;
+            }
+        }
         if due.time_series {
             self.sample(sim, fields)?;
         }

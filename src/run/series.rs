@@ -9,6 +9,7 @@
 //! the first column of nodes (x = 0, the left side), "out" the last (the right side).
 
 use crate::dem::ContactCounts;
+use crate::diagnostics::breakage::BreakageTracker;
 use crate::diagnostics::energy::{self, EnergyTotals, SurfacePowers, VolumeTerms};
 use crate::diagnostics::erosion::{self, WallShear};
 use crate::lbm::lattice::mach;
@@ -73,6 +74,11 @@ pub struct ErosionSample {
     /// A = 2 × hole length × 1 m, m².
     pub hole_surface: f64,
     pub shear: WallShear,
+    /// Bonds broken so far by region.
+    pub breakage: BreakageTracker,
+    /// Contacts near the hole and in the bulk now.
+    pub near_hole_contacts: ContactCounts,
+    pub bulk_contacts: ContactCounts,
 }
 
 /// The fixed columns, in order. Per-obstacle force columns `fx_disk{k}_n_m`,
@@ -123,7 +129,7 @@ pub const GRAIN_COLUMNS: &[Column<GrainSample>] = &[
     Column { name: "grains", unit: "-", meaning: "number of grains", value: |s| s.grains as f64 },
     Column { name: "contacts", unit: "-", meaning: "N_c, grain–grain and grain–wall contacts", value: |s| s.counts.contacts as f64 },
     Column { name: "frictional_contacts", unit: "-", meaning: "N_cφ, contacts without cohesion (broken bonds and new contacts)", value: |s| s.counts.frictional as f64 },
-    Column { name: "frictional_ratio", unit: "-", meaning: "N_cφ / N_c (the paper's Fig 8)", value: |s| if s.counts.contacts > 0 { s.counts.frictional as f64 / s.counts.contacts as f64 } else { 0.0 } },
+    Column { name: "frictional_ratio", unit: "-", meaning: "N_cφ / N_c (the paper's Fig 8)", value: |s| ratio(s.counts) },
     Column { name: "bonds", unit: "-", meaning: "intact bonds", value: |s| s.counts.bonded as f64 },
     Column { name: "broken_bonds", unit: "-", meaning: "bonds broken since the start", value: |s| s.broken_bonds as f64 },
     Column { name: "grain_kinetic_energy_j_m", unit: "J/m", meaning: "Σ ½ m v² + ½ I ω²", value: |s| s.kinetic_energy },
@@ -149,7 +155,21 @@ pub const EROSION_COLUMNS: &[Column<ErosionSample>] = &[
     Column { name: "hole_upper_y_m", unit: "m", meaning: "height of the upper point", value: |s| s.shear.upper_y_m },
     Column { name: "hole_width_m", unit: "m", meaning: "distance between the two points", value: |s| s.shear.width_m() },
     Column { name: "hole_boundary_valid", unit: "-", meaning: "1 when both points lie inside the channel, 0 when one sits next to a channel wall (the hole has reached the wall, or the profile has no hole: τ_s then measures the channel wall; such samples are left out of the analysis)", value: |s| if s.shear.at_channel_wall { 0.0 } else { 1.0 } },
+    Column { name: "broken_bonds_near_hole", unit: "-", meaning: "bonds broken so far within 2 d_mean of the hole as the grains stood at the sample after the break (grain–grain and grain–wall; the hole: docs/outputs.md, \"Where bonds break\")", value: |s| (s.breakage.near_hole[0] + s.breakage.near_hole[1]) as f64 },
+    Column { name: "broken_bonds_bulk", unit: "-", meaning: "bonds broken so far farther from the hole (the bulk)", value: |s| (s.breakage.bulk[0] + s.breakage.bulk[1]) as f64 },
+    Column { name: "broken_wall_bonds_bulk", unit: "-", meaning: "grain–wall bonds among `broken_bonds_bulk`", value: |s| s.breakage.bulk[1] as f64 },
+    Column { name: "frictional_ratio_near_hole", unit: "-", meaning: "N_cφ/N_c over the contacts within 2 d_mean of the hole now (0 without contacts)", value: |s| ratio(s.near_hole_contacts) },
+    Column { name: "frictional_ratio_bulk", unit: "-", meaning: "N_cφ/N_c over the other contacts", value: |s| ratio(s.bulk_contacts) },
 ];
+
+/// N_cφ/N_c, 0 without contacts.
+fn ratio(c: ContactCounts) -> f64 {
+    if c.contacts > 0 {
+        c.frictional as f64 / c.contacts as f64
+    } else {
+        0.0
+    }
+}
 
 /// The names of `columns`.
 fn names<S>(columns: &[Column<S>]) -> impl Iterator<Item = String> + '_ {
@@ -279,12 +299,22 @@ fn grain_sample<T: Real>(sim: &Simulation<T>) -> Option<GrainSample> {
 
 fn erosion_sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Option<ErosionSample> {
     let (tracker, e) = (sim.erosion.as_ref()?, sim.resolved.erosion.as_ref()?);
+    let (near_hole_contacts, bulk_contacts) = match (&sim.grains, sim.hole_map()) {
+        (Some(dem), Some(hole)) => (
+            dem.contact_counts_where(|p| hole.near_hole(p)),
+            dem.contact_counts_where(|p| !hole.near_hole(p)),
+        ),
+        _ => Default::default(),
+    };
     Some(ErosionSample {
         eroded_mass: tracker.eroded_mass_kg_m,
         initial_mass: tracker.initial_mass_kg_m,
         eroded_grains: tracker.eroded_grains,
         rate: tracker.rate(sim.time_s(), e.rate_window_s),
         hole_surface: e.hole_surface_m2,
+        breakage: tracker.breakage.clone(),
+        near_hole_contacts,
+        bulk_contacts,
         shear: erosion::wall_shear(
             &sim.hole_profile(fields),
             sim.resolved.units.rho0,

@@ -436,6 +436,10 @@ pub struct GrainsSpec {
     /// α (V̄ − V_f) each fluid step; 1 = off. See docs/validation.md.
     #[serde(default = "GrainsSpec::default_velocity_filter")]
     pub fluid_velocity_filter: f64,
+    /// Which hydrodynamic force the grains receive: `step` (default) or `two_step_mean`
+    /// (the paper's engine; see `coupling::HydroForce`).
+    #[serde(default)]
+    pub hydrodynamic_force: crate::coupling::HydroForce,
     /// Stop the run when a grain moves more than this many lattice spacings in one fluid
     /// step (the moving boundary would skip nodes), in (0, 1].
     #[serde(default = "GrainsSpec::default_max_step")]

@@ -2,7 +2,7 @@
 //! each, next to the [`super::Derived`] numbers they print.
 
 use super::resolve::Resolved;
-use crate::coupling::FluidVelocity;
+use crate::coupling::{FluidVelocity, HydroForce};
 use crate::lbm::Collision;
 
 impl Resolved {
@@ -170,6 +170,16 @@ fn coupling_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
                 }
                 FluidVelocity::StepMean => {
                     format!("the last step mean ΔX/Δt (step_mean){filter}")
+                }
+            },
+        );
+        line(
+            "hydrodynamic force on the grains",
+            match g.spec.hydrodynamic_force {
+                HydroForce::Step => "the last fluid step's (step)".to_string(),
+                HydroForce::TwoStepMean => {
+                    "the mean of the last two fluid steps' (two_step_mean, as the paper's engine)"
+                        .to_string()
                 }
             },
         );

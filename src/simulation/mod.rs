@@ -7,6 +7,7 @@ mod build;
 use crate::counters::StageTimes;
 use crate::coupling::Coupling;
 use crate::dem::Dem;
+use crate::diagnostics::breakage::{HoleMap, LocatedBreak};
 use crate::diagnostics::energy::{self, EnergyBudget};
 use crate::diagnostics::erosion::{self, ErosionTracker, Profile};
 use crate::lbm::{Real, Side, SideCondition, Solver};
@@ -293,6 +294,37 @@ impl<T: Real> Simulation<T> {
             hole,
             (wall(Side::Bottom), wall(Side::Top)),
         )
+    }
+
+    /// The bonds broken since the last call, located against the hole as the grains are
+    /// now ([`Simulation::hole_map`]) and counted in the erosion bookkeeping; none without
+    /// `[erosion]`. Called
+    /// at each time-series sample, so a bond is located up to one sample interval after
+    /// it broke (its time is exact).
+    pub fn locate_bond_breaks(&mut self) -> Vec<LocatedBreak> {
+        let Some(hole) = self.hole_map() else {
+            return Vec::new();
+        };
+        let (Some(dem), Some(tracker)) = (self.grains.as_mut(), self.erosion.as_mut()) else {
+            return Vec::new();
+        };
+        tracker.breakage.record(&dem.take_bond_breaks(), &hole)
+    }
+
+    /// The hole as the grains are now (`diagnostics::breakage`: bins and minimum hole
+    /// height of one mean diameter at the start, near within two), with `[erosion]` and
+    /// grains.
+    pub fn hole_map(&self) -> Option<HoleMap> {
+        let (dem, _) = (self.grains.as_ref()?, self.erosion.as_ref()?);
+        let d = &self.resolved.derived;
+        let (h, o) = (d.lattice_spacing_m, d.first_node_m);
+        let x = [o[0] - 0.5 * h, o[0] + (d.nx as f64 - 0.5) * h];
+        let y = [o[1] - 0.5 * h, o[1] + (d.ny as f64 - 0.5) * h];
+        let dm = self.initial_mean_diameter_m;
+        if dm <= 0.0 {
+            return None;
+        }
+        Some(HoleMap::new(&dem.grains, x, y, dm, dm, 2.0 * dm))
     }
 
     /// DEM substeps per fluid step.

@@ -170,11 +170,12 @@ impl PairTable {
     /// over the pairs in key order would add them (the same sums, bit for bit), but grain
     /// by grain: the sums of different grains no longer wait on one another through
     /// memory. Returns the works of friction and of the dashpots and the bonds broken, as
-    /// (grain–grain, grain–wall).
+    /// (grain–grain, grain–wall), and appends the broken pairs to `broken`.
     pub(in crate::dem) fn add_forces(
         &mut self,
         force: &mut [[f64; 2]],
         torque: &mut [f64],
+        broken: &mut Vec<usize>,
     ) -> (f64, f64, [u64; 2]) {
         let n = force.len();
         assert!(torque.len() == n && self.grains_needed <= n);
@@ -205,6 +206,9 @@ impl PairTable {
             friction += o.friction_work[k];
             viscous += o.damping_work[k];
             broke[self.ends[k].wall as usize] += o.slow[k] as u64;
+            if o.slow[k] {
+                broken.push(k);
+            }
         }
         (friction, viscous, broke)
     }

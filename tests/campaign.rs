@@ -158,6 +158,54 @@ fn shipped_campaigns_resolve() {
     assert_eq!(c.boundaries.pressure_drop_pa(), Some(0.1));
 }
 
+/// The reproduction protocol's campaigns (scenarios/reproduce/, docs/reproduction.md) load,
+/// reduced and paper-scale, with the runs the protocol promises: Fig 8 3 cohesions × 3
+/// replicates, no erosion 1, Fig 10 2 × 2, Figs 4/6 5 ΔP × 3; the reduced ones apply a third
+/// of the paper-scale pressure drop (the same gradient on a third of the length), and all
+/// are faithful (BGK, r_h = r, no dashpots, the two-step force).
+#[test]
+fn reproduction_campaigns_resolve() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/reproduce");
+    for (name, runs) in erosim::analysis::reproduce::CAMPAIGNS
+        .iter()
+        .zip([9, 1, 4, 15])
+    {
+        let reduced = erosim::campaign::Campaign::load(&root.join(format!("{name}.toml"))).unwrap();
+        let paper =
+            erosim::campaign::Campaign::load(&root.join(format!("paper_scale/{name}.toml")))
+                .unwrap();
+        assert_eq!(
+            (reduced.runs.len(), paper.runs.len()),
+            (runs, runs),
+            "{name}"
+        );
+        for (a, b) in reduced.runs.iter().zip(&paper.runs) {
+            let (sa, sb) = (&a.resolved.scenario, &b.resolved.scenario);
+            let (la, lb) = (sa.domain.length_m, sb.domain.length_m);
+            let (pa, pb) = (
+                sa.boundaries.pressure_drop_pa().unwrap(),
+                sb.boundaries.pressure_drop_pa().unwrap(),
+            );
+            assert!(
+                ((pa / la) / (pb / lb) - 1.0).abs() < 1e-5,
+                "{name}: ΔP/L {pa}/{la} vs {pb}/{lb}"
+            );
+            for s in [sa, sb] {
+                let g = s.grains.as_ref().unwrap();
+                assert_eq!(
+                    s.numerics.collision,
+                    erosim::scenario::config::CollisionKind::Bgk
+                );
+                assert_eq!((g.hydrodynamic_radius_ratio, g.restitution), (1.0, 1.0));
+                assert_eq!(
+                    g.hydrodynamic_force,
+                    erosim::coupling::HydroForce::TwoStepMean
+                );
+            }
+        }
+    }
+}
+
 /// `erosim lab` on the paper's Tables 2–3 inputs, `lab fit` on a synthetic series
 /// q_s = 2·10⁻³ (P − 0.01) (two rows below the threshold at 0), and `analyze` of a run.
 #[test]

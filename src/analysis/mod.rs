@@ -6,4 +6,5 @@
 pub mod ensemble;
 pub mod fit;
 pub mod lab;
+pub mod reproduce;
 pub mod runs;

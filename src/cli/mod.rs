@@ -49,6 +49,10 @@ pub enum Command {
     /// uncertainty, τ_s, P_F, P_V^FB, I_G/P_F), a table over runs (CSV, Markdown) and the
     /// fitted erosion laws with plots.
     Analyze(AnalyzeArgs),
+    /// The reproduction protocol of the paper (docs/reproduction.md): runs the campaigns of
+    /// `scenarios/reproduce/` (resumable: finished runs are kept), then writes the report
+    /// (`out/reproduce/report.md`) with the ensemble curves and figures.
+    Reproduce(ReproduceArgs),
     /// Laboratory tests read with the energy terms: `lab TESTS.csv` (P_F, P_k, P_t and their
     /// ratio per test), `lab fit SERIES.csv` (erosion rate against flow power).
     Lab(LabArgs),
@@ -74,6 +78,26 @@ pub struct CampaignArgs {
     /// again).
     #[arg(long, hide = true)]
     pub stop_at_step: Option<u64>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// The folder of the protocol's campaign files.
+    #[arg(long, default_value = "scenarios/reproduce")]
+    pub protocol: PathBuf,
+    /// The paper-scale protocol (`<protocol>/paper_scale/`: hours per run; use with
+    /// `--emit slurm` on a cluster).
+    #[arg(long)]
+    pub paper_scale: bool,
+    /// Write a Slurm job array per campaign instead of running (`slurm`).
+    #[arg(long)]
+    pub emit: Option<String>,
+    /// Only write the report from the runs already finished.
+    #[arg(long)]
+    pub report_only: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -347,6 +371,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Bench(BenchCommand::Energy(a)) => bench::cmd_bench_energy(a),
         Command::Campaign(a) => study::cmd_campaign(a),
         Command::Analyze(a) => study::cmd_analyze(a),
+        Command::Reproduce(a) => study::cmd_reproduce(a),
         Command::Lab(a) => study::cmd_lab(a),
     }
 }

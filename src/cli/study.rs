@@ -1,6 +1,6 @@
 //! `erosim campaign`, `analyze` and `lab`: from runs to erosion laws.
 
-use super::{AnalyzeArgs, CampaignAction, CampaignArgs, LabAction, LabArgs};
+use super::{AnalyzeArgs, CampaignAction, CampaignArgs, LabAction, LabArgs, ReproduceArgs};
 
 pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
     use crate::campaign::{collect, emit_slurm, run_local, Campaign};
@@ -101,6 +101,88 @@ pub(super) fn cmd_lab(a: LabArgs) -> anyhow::Result<()> {
     print!("{}", lab::markdown(&rows));
     for f in files {
         println!("written: {}", f.display());
+    }
+    Ok(())
+}
+
+/// The paper-scale preset's domain length, m (`scenarios/hole_erosion.toml`): a protocol on
+/// a domain of length L applies ΔP_paper·L/L_paper, the same pressure gradient.
+const PAPER_DOMAIN_LENGTH_M: f64 = 0.045;
+
+pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
+    use crate::analysis::reproduce::{write_report, CAMPAIGNS};
+    use crate::campaign::{collect, emit_slurm, run_local, Campaign};
+    let dir = if a.paper_scale {
+        a.protocol.join("paper_scale")
+    } else {
+        a.protocol.clone()
+    };
+    let campaigns: Vec<Campaign> = CAMPAIGNS
+        .iter()
+        .map(|name| Campaign::load(&dir.join(format!("{name}.toml"))))
+        .collect::<anyhow::Result<_>>()?;
+    match a.emit.as_deref() {
+        Some("slurm") => {
+            for c in &campaigns {
+                let script = emit_slurm(c)?;
+                println!(
+                    "{}: {} runs, submit with `sbatch {}`",
+                    c.spec.name,
+                    c.runs.len(),
+                    script.display()
+                );
+            }
+            println!(
+                "when they are done: `erosim reproduce --protocol {}{} --report-only`",
+                a.protocol.display(),
+                if a.paper_scale { " --paper-scale" } else { "" }
+            );
+            return Ok(());
+        }
+        Some(other) => anyhow::bail!("--emit {other}: allowed is `slurm`"),
+        None => {}
+    }
+    let total: usize = campaigns.iter().map(|c| c.runs.len()).sum();
+    if !a.report_only {
+        eprintln!(
+            "erosim: reproduction protocol {}: {} campaigns, {total} runs",
+            dir.display(),
+            campaigns.len()
+        );
+        for c in &campaigns {
+            eprintln!(
+                "campaign \"{}\": {} runs into {}",
+                c.spec.name,
+                c.runs.len(),
+                c.out.display()
+            );
+            let o = run_local(c, None, None, !a.quiet)?;
+            for (k, e) in &o.failed {
+                eprintln!("  run_{k:03} failed: {e}");
+            }
+            if crate::run::stop_requested() {
+                anyhow::bail!("stopped: run `erosim reproduce` again to continue");
+            }
+        }
+    }
+    for c in &campaigns {
+        collect(c)?;
+    }
+    let root = campaigns[0]
+        .out
+        .parent()
+        .map(std::path::Path::to_path_buf)
+        .unwrap_or_default();
+    let length = campaigns[0]
+        .runs
+        .first()
+        .map_or(PAPER_DOMAIN_LENGTH_M, |r| {
+            r.resolved.scenario.domain.length_m
+        });
+    let files = write_report(&root, PAPER_DOMAIN_LENGTH_M / length)?;
+    println!("report and figures:");
+    for f in files {
+        println!("  {}", f.display());
     }
     Ok(())
 }

@@ -1,0 +1,685 @@
+//! The reproduction protocol (docs/reproduction.md): the campaigns of
+//! `scenarios/reproduce/`, each run with replicates, read back as ensemble curves over time
+//! (mean ± 95 % CI at each sample) and as one report that puts each figure next to the
+//! paper's value.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+
+use super::ensemble::{stat, Stat};
+use super::fit;
+use super::runs::{analyze_run, RunRow};
+use crate::io::atomic::write_string_atomic;
+use crate::io::png::{write_panels_png, Panel};
+use crate::run::files::RunDir;
+
+/// The protocol's campaigns, in the order they run (the cheap mechanism runs first).
+pub const CAMPAIGNS: [&str; 4] = [
+    "fig8_mechanism",
+    "no_erosion",
+    "fig10_energy",
+    "fig4_6_laws",
+];
+
+/// Time-series columns the ensemble curves follow.
+pub const CURVE_COLUMNS: [&str; 9] = [
+    "eroded_fraction",
+    "frictional_ratio",
+    "frictional_ratio_near_hole",
+    "frictional_ratio_bulk",
+    "broken_bonds_near_hole",
+    "broken_bonds_bulk",
+    "erosion_rate_per_area_kg_m2_s",
+    "energy_balance_error",
+    "complete_energy_balance_error",
+];
+
+/// The paper's values the report compares with (Sibille et al. 2015; docs/science.md).
+pub mod paper {
+    /// Fig 8: N_cφ/N_c after the first second at C/d = 0.152 N/m (≈ 0.9) and the bound at
+    /// 1.27 N/m (< 0.2).
+    pub const FRICTIONAL_RATIO_BRITTLE: f64 = 0.9;
+    pub const FRICTIONAL_RATIO_STRONG_MAX: f64 = 0.2;
+    /// Fig 7 at C/d = 0.506 N/m: τ_c (Pa) and k_d (s/m).
+    pub const CRITICAL_STRESS_PA: f64 = 6.78e-4;
+    pub const EROSION_COEFFICIENT_S_M: f64 = 9.07;
+    /// Fig 4: the plateau of M_e/M_0 at the highest pressure drops.
+    pub const PLATEAU: f64 = 0.9;
+    /// Fig 10: I_G/P_F ≈ 1/2000 at 2.53 N/m, up to 1/5 at 0.253 N/m.
+    pub const IG_OVER_PF_STRONG: f64 = 1.0 / 2000.0;
+    pub const IG_OVER_PF_WEAK_MAX: f64 = 0.2;
+    /// The energy balance error bounds: < 2.5 ‰ at high cohesion, ≤ 12 ‰ at the lowest.
+    pub const BALANCE_STRONG: f64 = 2.5e-3;
+    pub const BALANCE_WEAK: f64 = 12e-3;
+    /// The largest Mach number the paper reports (its engine's u/c, c = h/Δt).
+    pub const MACH_ENGINE: f64 = 0.035;
+}
+
+/// One finished run of a campaign: its row and its time series.
+pub struct RunData {
+    pub row: RunRow,
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+    /// `summary.json` (finished runs).
+    pub summary: Option<serde_json::Value>,
+}
+
+impl RunData {
+    /// The run in `dir`, if it has a time series.
+    pub fn load(dir: &Path) -> anyhow::Result<Self> {
+        let run = RunDir::new(dir);
+        let (header, rows) = run.read_time_series()?;
+        Ok(RunData {
+            row: analyze_run(dir)?,
+            header,
+            rows,
+            summary: run.read_summary_json(),
+        })
+    }
+
+    fn column(&self, name: &str) -> Option<Vec<f64>> {
+        crate::diagnostics::summary::column(&self.header, &self.rows, name)
+    }
+
+    /// A number of `summary.json` at the dotted `path`.
+    fn summary_number(&self, path: &str) -> f64 {
+        let mut v = self.summary.as_ref();
+        for p in path.split('.') {
+            v = v.and_then(|x| x.get(p));
+        }
+        v.and_then(|x| x.as_f64()).unwrap_or(f64::NAN)
+    }
+}
+
+/// Mean ± 95 % CI of the curve columns over the replicates of one (cohesion, ΔP) point, at
+/// each sample the replicates share (the same schedule: sample k at the same time).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnsembleCurve {
+    pub cohesion_n_over_d_n_m: f64,
+    pub pressure_drop_pa: f64,
+    pub runs: usize,
+    pub time_s: Vec<f64>,
+    /// Per column of [`CURVE_COLUMNS`], per sample.
+    pub stats: Vec<Vec<Stat>>,
+}
+
+impl EnsembleCurve {
+    /// The statistic of `column` at the first sample at or after `t` (s).
+    pub fn at(&self, column: &str, t: f64) -> Option<Stat> {
+        let c = CURVE_COLUMNS.iter().position(|&n| n == column)?;
+        let k = self.time_s.iter().position(|&x| x >= t - 1e-9)?;
+        Some(self.stats[c][k])
+    }
+
+    /// The statistic of `column` at the last shared sample.
+    pub fn last(&self, column: &str) -> Option<Stat> {
+        let c = CURVE_COLUMNS.iter().position(|&n| n == column)?;
+        self.stats[c].last().copied()
+    }
+}
+
+/// Groups finished runs by (cohesion, ΔP) as `ensemble::ensembles` does and follows each
+/// column over the samples all replicates of a point have.
+pub fn ensemble_curves(runs: &[RunData]) -> Vec<EnsembleCurve> {
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+    let mut groups: Vec<((f64, f64), Vec<&RunData>)> = Vec::new();
+    for r in runs.iter().filter(|r| r.row.finished()) {
+        let key = (r.row.cohesion_n_over_d_n_m, r.row.pressure_drop_pa);
+        match groups
+            .iter_mut()
+            .find(|(k, _)| same(k.0, key.0) && same(k.1, key.1))
+        {
+            Some(g) => g.1.push(r),
+            None => groups.push((key, vec![r])),
+        }
+    }
+    groups.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.total_cmp(&b.0 .1)));
+    groups
+        .into_iter()
+        .map(|((c, dp), rs)| {
+            let len = rs.iter().map(|r| r.rows.len()).min().unwrap_or(0);
+            let time_s = rs[0].column("time_s").unwrap_or_default()[..len].to_vec();
+            let stats = CURVE_COLUMNS
+                .iter()
+                .map(|name| {
+                    let cols: Vec<Vec<f64>> = rs
+                        .iter()
+                        .map(|r| r.column(name).unwrap_or_default())
+                        .collect();
+                    (0..len)
+                        .map(|k| {
+                            stat(
+                                cols.iter()
+                                    .map(|col| col.get(k).copied().unwrap_or(f64::NAN)),
+                            )
+                        })
+                        .collect()
+                })
+                .collect();
+            EnsembleCurve {
+                cohesion_n_over_d_n_m: c,
+                pressure_drop_pa: dp,
+                runs: rs.len(),
+                time_s,
+                stats,
+            }
+        })
+        .collect()
+}
+
+/// `ensemble_curves.csv`: long format, one row per (point, sample), each column as mean and
+/// 95 % half-width (NaN with one replicate).
+pub fn ensemble_curves_csv(curves: &[EnsembleCurve]) -> String {
+    let mut s = String::from("cohesion_n_over_d_n_m,pressure_drop_pa,runs,time_s");
+    for c in CURVE_COLUMNS {
+        let _ = write!(s, ",{c},{c}_ci95");
+    }
+    s.push('\n');
+    for e in curves {
+        for (k, t) in e.time_s.iter().enumerate() {
+            let _ = write!(
+                s,
+                "{:e},{:e},{},{:e}",
+                e.cohesion_n_over_d_n_m, e.pressure_drop_pa, e.runs, t
+            );
+            for col in &e.stats {
+                let _ = write!(s, ",{:e},{:e}", col[k].mean, col[k].ci95);
+            }
+            s.push('\n');
+        }
+    }
+    s
+}
+
+/// The erosion law ε̇ = k_d (τ_s − τ_c) fitted on the replicate means of each
+/// (cohesion, ΔP) point: a point whose replicates all stayed uneroded is a censored bound
+/// (τ_c lies above its τ_s), one where some eroded enters with its mean rate (the
+/// non-eroding replicates at 0). Points whose τ_s is invalid in most replicates are left
+/// out. Returns the fit and the bound.
+pub fn law_on_means(
+    ensembles: &[super::ensemble::Ensemble],
+) -> (Option<fit::LinearThresholdFit>, Option<f64>) {
+    let points: Vec<(f64, f64)> = ensembles
+        .iter()
+        .filter(|e| e.shear_stress_pa.mean.is_finite())
+        .map(|e| {
+            let rate = if e.eroding_runs == 0 {
+                0.0
+            } else {
+                e.erosion_rate_per_area_kg_m2_s.mean
+            };
+            (e.shear_stress_pa.mean, rate)
+        })
+        .collect();
+    (fit::linear_threshold(&points), fit::censored_bound(&points))
+}
+
+/// The runs of campaign folder `out` (`run_XXX` folders holding a run).
+pub fn load_campaign_runs(out: &Path) -> anyhow::Result<Vec<RunData>> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
+        .with_context(|| format!("cannot read {}", out.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("run_"))
+                && p.join(crate::run::files::TIME_SERIES).exists()
+        })
+        .collect();
+    dirs.sort();
+    dirs.iter()
+        .map(|d| {
+            let mut r = RunData::load(d)?;
+            r.row.run = d
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
+            Ok(r)
+        })
+        .collect()
+}
+
+/// "m ± h" with 3 significant digits, "m" alone with one replicate.
+fn pm(s: Stat) -> String {
+    if !s.mean.is_finite() {
+        "–".into()
+    } else if s.ci95.is_finite() {
+        format!("{:.3e} ± {:.2e}", s.mean, s.ci95)
+    } else {
+        format!("{:.3e}", s.mean)
+    }
+}
+
+/// "m ± h (n)" for ratios in [0, 1].
+fn pm_ratio(s: Option<Stat>) -> String {
+    match s {
+        Some(s) if s.mean.is_finite() => {
+            if s.ci95.is_finite() {
+                format!("{:.3} ± {:.3} (n = {})", s.mean, s.ci95, s.n)
+            } else {
+                format!("{:.3} (n = {})", s.mean, s.n)
+            }
+        }
+        _ => "–".into(),
+    }
+}
+
+/// The paper's ΔP of a reduced run: the protocol applies ΔP_paper/3 (docs/reproduction.md).
+fn paper_dp(dp: f64, scale: f64) -> String {
+    format!("{:.3} ({:.3})", dp * scale, dp)
+}
+
+/// Writes the figures and `report.md` of the protocol from the campaign folders under
+/// `root` (`root/<campaign>`); `dp_scale` is ΔP_paper/ΔP applied (3 for the reduced
+/// protocol, 1 at paper scale). Returns the files written.
+pub fn write_report(root: &Path, dp_scale: f64) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut md = String::from(
+        "# Reproduction report\n\nWritten by `erosim reproduce` from the runs under this folder \
+         (docs/reproduction.md explains the protocol and reads these numbers). Every figure is \
+         the mean ± the 95 % confidence half-width over the replicates (Student t; n = the \
+         replicates that finished), next to the paper's value (Sibille et al. 2015). ΔP is \
+         given as the paper's pressure drop, with the one applied on the reduced domain in \
+         brackets.\n",
+    );
+    let mut all_mach: Vec<f64> = Vec::new();
+    for name in CAMPAIGNS {
+        let dir = root.join(name);
+        let _ = write!(md, "\n## {name}\n\n");
+        let runs = match dir.exists().then(|| load_campaign_runs(&dir)) {
+            Some(Ok(r)) if !r.is_empty() => r,
+            Some(Err(e)) => {
+                let _ = writeln!(md, "Not readable: {e:#}.");
+                continue;
+            }
+            _ => {
+                let _ = writeln!(md, "No runs yet (`{}`).", dir.display());
+                continue;
+            }
+        };
+        let unfinished: Vec<&str> = runs
+            .iter()
+            .filter(|r| !r.row.finished())
+            .map(|r| r.row.run.as_str())
+            .collect();
+        if !unfinished.is_empty() {
+            let _ = writeln!(
+                md,
+                "Left out (not finished): {} ({}).\n",
+                unfinished.join(", "),
+                runs.iter()
+                    .filter(|r| !r.row.finished())
+                    .map(|r| r.row.outcome.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        all_mach.extend(runs.iter().map(|r| r.summary_number("max_mach")));
+        let curves = ensemble_curves(&runs);
+        let csv = dir.join("ensemble_curves.csv");
+        write_string_atomic(&csv, &ensemble_curves_csv(&curves))?;
+        files.push(csv);
+        section(&mut md, name, &runs, &curves, dp_scale);
+        for (file, panels) in curve_plots(name, &curves, dp_scale) {
+            let path = dir.join(&file);
+            write_panels_png(&path, name, &panels)?;
+            let _ = writeln!(md, "\n![{file}]({name}/{file})");
+            files.push(path);
+        }
+    }
+    let ma = all_mach
+        .iter()
+        .copied()
+        .filter(|m| m.is_finite())
+        .fold(f64::NAN, f64::max);
+    let _ = write!(
+        md,
+        "\n## Mach number\n\nLargest over all runs: Ma = |u|/c_s = {ma:.4} (erosim's \
+         definition, c_s = c/√3); in the paper engine's u/c, c = h/Δt: {:.4}. Paper: up to \
+         {} (its engine's definition).\n",
+        ma / 3f64.sqrt(),
+        paper::MACH_ENGINE
+    );
+    let path = root.join("report.md");
+    write_string_atomic(&path, &md)?;
+    files.push(path);
+    Ok(files)
+}
+
+/// The report's section of campaign `name`.
+fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurve], dp_scale: f64) {
+    match name {
+        "fig8_mechanism" => {
+            let _ = writeln!(
+                md,
+                "The paper's Fig 8: N_cφ/N_c at 1 s (paper: ≈ {} at C/d = 0.152 N/m, below {} at \
+                 1.27 N/m; bulk water-hammer breakage at C/d ≤ 0.253, progressive near the hole \
+                 above).\n\n| C/d (N/m) | ΔP paper (applied), Pa | N_cφ/N_c at 1 s | near the hole | bulk | bonds broken near the hole | in the bulk | first bulk failure (s) |\n|---|---|---|---|---|---|---|---|",
+                paper::FRICTIONAL_RATIO_BRITTLE,
+                paper::FRICTIONAL_RATIO_STRONG_MAX
+            );
+            for e in curves {
+                let first = stat(
+                    runs.iter()
+                        .filter(|r| same_point(r, e))
+                        .map(|r| r.summary_number("erosion.first_bulk_failure_s")),
+                );
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                    e.cohesion_n_over_d_n_m,
+                    paper_dp(e.pressure_drop_pa, dp_scale),
+                    pm_ratio(e.at("frictional_ratio", 1.0)),
+                    pm_ratio(e.at("frictional_ratio_near_hole", 1.0)),
+                    pm_ratio(e.at("frictional_ratio_bulk", 1.0)),
+                    pm_count(e.at("broken_bonds_near_hole", 1.0)),
+                    pm_count(e.at("broken_bonds_bulk", 1.0)),
+                    if first.n == 0 {
+                        "none".into()
+                    } else {
+                        format!("{} ({} of {} runs)", pm(first), first.n, e.runs)
+                    },
+                );
+            }
+        }
+        "fig4_6_laws" => {
+            let _ = writeln!(
+                md,
+                "The paper's Figs 4, 6 and 7 at C/d = 0.506 N/m: M_e/M_0 at the end (paper: a \
+                 plateau near {} at the highest ΔP), the eroded-mass rate and τ_s over the active \
+                 window, and the law ε̇ = k_d (τ_s − τ_c) (paper: τ_c = {:e} Pa, k_d = {} s/m).\n\n| ΔP paper (applied), Pa | runs | eroding | M_e/M_0 at the end | spread (min–max) | ε̇ (kg/(m²·s)) | τ_s (Pa) | N_cφ/N_c at the end |\n|---|---|---|---|---|---|---|---|",
+                paper::PLATEAU,
+                paper::CRITICAL_STRESS_PA,
+                paper::EROSION_COEFFICIENT_S_M
+            );
+            let rows: Vec<RunRow> = runs.iter().map(|r| r.row.clone()).collect();
+            let ens = super::ensemble::ensembles(&rows);
+            for e in curves {
+                let fr: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| same_point(r, e))
+                    .map(|r| r.row.eroded_fraction)
+                    .collect();
+                let lo = fr.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = fr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let en = ens.iter().find(|x| {
+                    (x.pressure_drop_pa - e.pressure_drop_pa).abs() <= 1e-9 * e.pressure_drop_pa
+                });
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
+                    paper_dp(e.pressure_drop_pa, dp_scale),
+                    e.runs,
+                    en.map_or(0, |x| x.eroding_runs),
+                    pm_ratio(e.last("eroded_fraction")),
+                    lo,
+                    hi,
+                    en.map_or("–".into(), |x| pm(x.erosion_rate_per_area_kg_m2_s)),
+                    en.map_or("–".into(), |x| pm(x.shear_stress_pa)),
+                    pm_ratio(e.last("frictional_ratio")),
+                );
+            }
+            let laws = super::runs::fit_laws(&rows);
+            let (means, bound) = law_on_means(&ens);
+            let _ = writeln!(
+                md,
+                "\nThe law, fitted on the replicate means (τ_s and ε̇ of each ΔP):"
+            );
+            let _ = writeln!(md, "{}", law_line(means.as_ref(), bound));
+            if let Some(c) = laws.per_cohesion.first() {
+                let _ = writeln!(
+                    md,
+                    "\nFitted run by run ({} runs, {} eroding):",
+                    c.runs, c.eroding_runs
+                );
+                let _ = writeln!(
+                    md,
+                    "{}",
+                    law_line(c.shear_law.as_ref(), c.critical_stress_lower_bound_pa)
+                );
+            }
+        }
+        "fig10_energy" | "no_erosion" => {
+            let _ = writeln!(
+                md,
+                "{}\n\n| C/d (N/m) | ΔP paper (applied), Pa | runs | M_e/M_0 at the end | I_G/P_F | balance error, paper's form | complete | bonds broken |\n|---|---|---|---|---|---|---|---|",
+                if name == "fig10_energy" {
+                    format!(
+                        "The paper's Fig 10: the energy budget (paper: I_G/P_F ≈ 1/2000 at C/d = \
+                         2.53 N/m, up to {} at 0.253; balance error < {} ‰ at high cohesion, ≤ {} ‰ \
+                         at the lowest).",
+                        paper::IG_OVER_PF_WEAK_MAX,
+                        paper::BALANCE_STRONG * 1e3,
+                        paper::BALANCE_WEAK * 1e3
+                    )
+                } else {
+                    "No erosion at C/d = 12.7 N/m and the highest pressure drop (the paper: none, \
+                     not even at 0.5 Pa)."
+                        .to_string()
+                }
+            );
+            for e in curves {
+                let pick = |f: &dyn Fn(&RunData) -> f64| {
+                    stat(runs.iter().filter(|r| same_point(r, e)).map(f))
+                };
+                let broken = pick(&|r| {
+                    r.column("broken_bonds")
+                        .and_then(|c| c.last().copied())
+                        .unwrap_or(f64::NAN)
+                });
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                    e.cohesion_n_over_d_n_m,
+                    paper_dp(e.pressure_drop_pa, dp_scale),
+                    e.runs,
+                    pm_ratio(e.last("eroded_fraction")),
+                    pm(pick(
+                        &|r| r.summary_number("energy.fluid_to_solid_over_flow_power")
+                    )),
+                    pm(pick(&|r| r.summary_number("energy.balance_error"))),
+                    pm(pick(&|r| r.summary_number("energy.complete_balance_error"))),
+                    pm_count(Some(broken)),
+                );
+            }
+        }
+        _ => {}
+    }
+}
+
+fn same_point(r: &RunData, e: &EnsembleCurve) -> bool {
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
+    r.row.finished()
+        && same(r.row.cohesion_n_over_d_n_m, e.cohesion_n_over_d_n_m)
+        && same(r.row.pressure_drop_pa, e.pressure_drop_pa)
+}
+
+/// "m ± h" for counts.
+fn pm_count(s: Option<Stat>) -> String {
+    match s {
+        Some(s) if s.mean.is_finite() => {
+            if s.ci95.is_finite() {
+                format!("{:.1} ± {:.1}", s.mean, s.ci95)
+            } else {
+                format!("{:.0}", s.mean)
+            }
+        }
+        _ => "–".into(),
+    }
+}
+
+/// The law as a line of the report: its values with their standard errors and the factors
+/// to the paper's, or why there is none.
+fn law_line(law: Option<&fit::LinearThresholdFit>, bound: Option<f64>) -> String {
+    let bound = bound.map_or(String::new(), |b| {
+        format!(" τ_c is above {b:.3e} Pa (the largest τ_s of a point that did not erode).")
+    });
+    match law {
+        Some(l) if l.is_law() => format!(
+            "τ_c = {:.3e} ± {:.1e} Pa ({:.2}× the paper's), k_d = {:.3} ± {:.2} s/m ({:.2}× the paper's), R² = {:.3} over {} points.{bound}",
+            l.threshold,
+            l.threshold_err,
+            l.threshold / paper::CRITICAL_STRESS_PA,
+            l.slope,
+            l.slope_err,
+            l.slope / paper::EROSION_COEFFICIENT_S_M,
+            l.r2,
+            l.n
+        ),
+        Some(l) => format!(
+            "Not a law ({}): τ_c = {:.3e} Pa, k_d = {:.3} s/m over {} points.{bound}",
+            l.flags.join(", "),
+            l.threshold,
+            l.slope,
+            l.n
+        ),
+        None => format!("No fit: fewer than two eroding points.{bound}"),
+    }
+}
+
+/// The ensemble plots of campaign `name`: (file, panels).
+fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(String, Vec<Panel>)> {
+    // The mean as a line, the 95 % bounds as markers (`ensemble_curves.csv` has them all).
+    let stat_points =
+        |e: &EnsembleCurve, column: &str, f: &dyn Fn(Stat) -> f64| -> Vec<(f64, f64)> {
+            let c = CURVE_COLUMNS
+                .iter()
+                .position(|&n| n == column)
+                .expect("a curve column");
+            e.time_s
+                .iter()
+                .zip(&e.stats[c])
+                .map(|(&t, &s)| (t, f(s)))
+                .filter(|p| p.1.is_finite())
+                .collect()
+        };
+    let panel =
+        |title: &str, y: &str, column: &str, label: &dyn Fn(&EnsembleCurve) -> String| Panel {
+            title: title.into(),
+            x_label: "t (s)".into(),
+            y_label: y.into(),
+            series: curves
+                .iter()
+                .map(|e| (label(e), stat_points(e, column, &|s| s.mean)))
+                .collect(),
+            points: curves
+                .iter()
+                .filter(|e| e.runs > 1)
+                .map(|e| {
+                    let mut p = stat_points(e, column, &|s| s.mean - s.ci95);
+                    p.extend(stat_points(e, column, &|s| s.mean + s.ci95));
+                    (format!("{} ± 95 %", label(e)), p)
+                })
+                .collect(),
+            log: false,
+        };
+    let by_cohesion = |e: &EnsembleCurve| format!("C/d {}", e.cohesion_n_over_d_n_m);
+    let by_dp = |e: &EnsembleCurve| format!("ΔP {:.2} Pa", e.pressure_drop_pa * dp_scale);
+    match name {
+        "fig8_mechanism" => vec![(
+            "frictional_ratio.png".into(),
+            vec![
+                panel(
+                    "N_cφ/N_c (Fig 8)",
+                    "N_cφ/N_c",
+                    "frictional_ratio",
+                    &by_cohesion,
+                ),
+                panel(
+                    "near the hole",
+                    "N_cφ/N_c",
+                    "frictional_ratio_near_hole",
+                    &by_cohesion,
+                ),
+                panel("bulk", "N_cφ/N_c", "frictional_ratio_bulk", &by_cohesion),
+            ],
+        )],
+        "fig4_6_laws" => vec![(
+            "eroded_fraction.png".into(),
+            vec![
+                panel("M_e/M_0 (Fig 4)", "M_e/M_0", "eroded_fraction", &by_dp),
+                panel("N_cφ/N_c", "N_cφ/N_c", "frictional_ratio", &by_dp),
+            ],
+        )],
+        "fig10_energy" => vec![(
+            "energy_balance.png".into(),
+            vec![
+                panel(
+                    "balance error, paper's form",
+                    "error",
+                    "energy_balance_error",
+                    &by_cohesion,
+                ),
+                panel(
+                    "complete balance error",
+                    "error",
+                    "complete_energy_balance_error",
+                    &by_cohesion,
+                ),
+            ],
+        )],
+        _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(c: f64, dp: f64, fr: &[f64]) -> RunData {
+        let header: Vec<String> = ["time_s", "frictional_ratio"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        RunData {
+            row: RunRow {
+                outcome: "finished".into(),
+                cohesion_n_over_d_n_m: c,
+                pressure_drop_pa: dp,
+                ..Default::default()
+            },
+            header,
+            rows: fr
+                .iter()
+                .enumerate()
+                .map(|(k, &f)| vec![0.5 * k as f64, f])
+                .collect(),
+            summary: None,
+        }
+    }
+
+    /// Replicates are grouped by (cohesion, ΔP) and followed sample by sample over the samples
+    /// all of them have: three replicates 0.2, 0.4, 0.6 at t = 1 s give 0.4 ± t₀.₉₇₅(2)·0.2/√3
+    /// = 0.4 ± 0.2484; a stopped run stays out; columns a run lacks are NaN.
+    #[test]
+    fn ensemble_curves_average_replicates_sample_by_sample() {
+        let mut stopped = run(0.506, 0.1, &[0.0, 0.9, 0.9]);
+        stopped.row.outcome = "mach_limit".into();
+        let runs = vec![
+            run(0.506, 0.1, &[0.0, 0.1, 0.2]),
+            run(1.27, 0.1, &[0.0, 0.0]),
+            run(0.506, 0.1, &[0.0, 0.2, 0.4, 0.5]),
+            run(0.506, 0.1, &[0.0, 0.3, 0.6]),
+            stopped,
+        ];
+        let curves = ensemble_curves(&runs);
+        assert_eq!(curves.len(), 2);
+        let e = &curves[0];
+        assert_eq!(
+            (e.cohesion_n_over_d_n_m, e.runs, e.time_s.len()),
+            (0.506, 3, 3)
+        );
+        let s = e.at("frictional_ratio", 1.0).unwrap();
+        assert!((s.mean - 0.4).abs() < 1e-12, "{s:?}");
+        assert!((s.ci95 - 4.303 * 0.2 / 3f64.sqrt()).abs() < 1e-3, "{s:?}");
+        assert_eq!(e.last("frictional_ratio").unwrap().n, 3);
+        assert!(e.at("eroded_fraction", 0.0).unwrap().mean.is_nan());
+        assert_eq!(curves[1].runs, 1);
+        assert!(curves[1].at("frictional_ratio", 0.5).unwrap().ci95.is_nan());
+        let csv = ensemble_curves_csv(&curves);
+        assert_eq!(csv.lines().count(), 1 + 3 + 2);
+    }
+}

@@ -39,6 +39,9 @@ pub struct GrainOverlay<'a> {
     pub grains: &'a Grains,
     /// SI position of lattice node (0, 0), m.
     pub first_node_m: [f64; 2],
+    /// The bonds broken so far: contact point (m) and whether near the hole; drawn as dots,
+    /// orange near the hole, red in the bulk (docs/outputs.md, "Where bonds break").
+    pub bond_breaks: &'a [([f64; 2], bool)],
 }
 
 /// Draws |u| (m/s) with a colour bar, and the grains if given, and writes it to `path`.
@@ -221,6 +224,15 @@ where
         let y = (p[1] - overlay.first_node_m[1]) / units.h + 0.5;
         (margin as f64 + x * s, top as f64 + h as f64 - y * s)
     };
+    for &(p, near_hole) in overlay.bond_breaks {
+        let (x, y) = pixel(p);
+        let colour = if near_hole {
+            RGBColor(255, 160, 0)
+        } else {
+            RGBColor(220, 0, 0)
+        };
+        root.draw(&Circle::new((x as i32, y as i32), 2, colour.filled()))?;
+    }
     let d_mean = 2.0 * g.radius.iter().sum::<f64>() / g.len() as f64;
     let v_max = g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max);
     let outline = RGBColor(40, 40, 40);

@@ -135,6 +135,8 @@ pub struct Outputs {
     near_grain: Option<CsvSeries>,
     /// Every broken bond, located against the hole (grains and `[erosion]`).
     bond_breaks: Option<CsvSeries>,
+    /// Their contact points (m) and regions, for the pictures.
+    break_points: Vec<([f64; 2], bool)>,
     pub vtk_entries: Vec<(f64, String)>,
     pub grain_entries: Vec<(f64, String)>,
     /// Every file written so far, in order.
@@ -188,8 +190,17 @@ impl Outputs {
         if near_grain.is_some() {
             files.push(dir.file(files::NEAR_GRAIN));
         }
+        let mut break_points = Vec::new();
         let bond_breaks = match (&sim.grains, &sim.erosion) {
             (Some(_), Some(_)) => {
+                if resuming {
+                    // The rows the resume kept (x, y, near_hole in columns 2, 3, 5).
+                    for r in dir.read_rows(files::BOND_BREAKS)? {
+                        if let [_, _, x, y, _, near, ..] = r[..] {
+                            break_points.push(([x, y], near != 0.0));
+                        }
+                    }
+                }
                 let head: Vec<String> = BOND_BREAK_COLUMNS.iter().map(|c| c.to_string()).collect();
                 files.push(dir.file(files::BOND_BREAKS));
                 Some(open(files::BOND_BREAKS, &head)?)
@@ -202,6 +213,7 @@ impl Outputs {
             profiles,
             near_grain,
             bond_breaks,
+            break_points,
             vtk_entries: Vec::new(),
             grain_entries: Vec::new(),
             files,
@@ -233,6 +245,7 @@ impl Outputs {
                     f64::from(ids[0]),
                     f64::from(ids[1]),
                 ])?;
+                self.break_points.push((p, b.near_hole));
             }
         }
         if due.time_series {
@@ -320,6 +333,7 @@ impl Outputs {
             sim.grains.as_ref().map(|dem| GrainOverlay {
                 grains: &dem.grains,
                 first_node_m: r.derived.first_node_m,
+                bond_breaks: &self.break_points,
             })
         };
         let path = self.dir.file(&files::speed_png(step));

@@ -198,6 +198,51 @@ fn pressure_driven_flow_power_equals_dissipation() {
     assert_eq!(col("viscous_dissipation_w_m"), v.dissipation);
 }
 
+/// The complete steady balance of a pressure-driven channel at the compressibility of the
+/// reproduction protocol (ΔP = 6e-4 ρ₀c_s², its 0.033 Pa over ρ₀c_s² = 57.6 Pa, in a channel 128 cells long: Re = 2.9): the isothermal lattice fluid's energy flux through the open sides is
+/// (½ρ|v|² + e_c + p) v, so in steady state P_F + Φ_kin + Φ_c = P_V. The compression flux
+/// must be the analytic ΔP/(2ρ₀c_s²) P_F = 3e-4 P_F (the fluid enters compressed by ΔP and
+/// leaves at ρ₀; 10 % for the quadrature), and with it the steady balance must close within
+/// the budget of the test above (1e-3) and closer than without it (measured −0.76 ‰ with,
+/// −1.06 ‰ without). What remains grows with Re: −5.8 ‰ in a channel of 32 cells (Re 11),
+/// −21 % at Re 77 (an inertial term of the open sides this budget does not hold; noted in
+/// docs/validation.md, "Energy budget").
+#[test]
+fn compression_energy_flux_closes_the_steady_balance() {
+    let dir = tempfile::tempdir().unwrap();
+    let sides = |dp: f64| {
+        channel(
+            129,
+            &format!(
+                "left = {{ type = \"pressure\", pressure_pa = {dp} }}\nright = {{ type = \"pressure\", pressure_pa = 0.0 }}"
+            ),
+            1,
+            "",
+        )
+    };
+    let cs = simulation(&sides(1e-4), dir.path())
+        .resolved
+        .derived
+        .sound_speed_m_s;
+    let dp = 6e-4 * RHO * cs * cs;
+    let text = sides(dp);
+    let mut sim = simulation(&text, dir.path());
+    run_to_steady(&mut sim, 2000, 1e-10, 3_000_000);
+    let (s, v, _) = budget(&sim);
+    let with = (s.flow + s.kinetic_flux + s.compression_flux - v.dissipation) / s.flow;
+    let without = (s.flow + s.kinetic_flux - v.dissipation) / s.flow;
+    eprintln!(
+        "compressible channel (ΔP = {dp:e} Pa): Φ_c/P_F = {:e}, residual with Φ_c {with:e}, without {without:e}",
+        s.compression_flux / s.flow
+    );
+    assert!((s.compression_flux / s.flow - 3e-4).abs() < 3e-5, "Φ_c/P_F");
+    assert!(with.abs() < 1e-3, "with the compression flux: {with:e}");
+    assert!(
+        with.abs() < without.abs(),
+        "the flux closes it: {without:e} vs {with:e}"
+    );
+}
+
 /// The fast pass of the volume terms gives the moments of `node_moments` (the fields): on
 /// a coupled hole erosion state with moving grains, a body force and TRT, Σ a·Φ, Σ a·½ρu²
 /// over the fields agree with `energy_sums` to round-off (1e-12).

@@ -68,6 +68,9 @@ pub struct SurfacePowers {
     pub flow: f64,
     /// Kinetic energy carried in through the open sides, −∮ ½ρ|v|² v·n.
     pub kinetic_flux: f64,
+    /// Compression energy carried in through the open sides, −∮ e_c v·n, e_c = c_s²(ρ
+    /// ln(ρ/ρ₀) − ρ + ρ₀): the weakly compressible fluid enters compressed at the inlet.
+    pub compression_flux: f64,
     /// Work of the moving walls on the fluid.
     pub walls: f64,
     /// I_G = Σ (F·V + T ω) over the grains.
@@ -96,6 +99,7 @@ pub struct VolumeTerms {
 pub struct EnergyBudget {
     pub flow: Integral,
     pub kinetic_flux: Integral,
+    pub compression_flux: Integral,
     pub walls: Integral,
     pub grains: Integral,
     pub dissipation: Integral,
@@ -125,6 +129,8 @@ pub struct EnergyTotals {
     pub kinetic_change: f64,
     /// Kinetic energy brought in through the open sides.
     pub kinetic_flux: f64,
+    /// Compression energy brought in through the open sides.
+    pub compression_flux: f64,
     /// Change of the compression energy.
     pub compression_change: f64,
     /// Energy of the fluid left by removed grains (`Coupling::removal_energy_j_m`).
@@ -143,13 +149,15 @@ impl EnergyTotals {
         }
     }
 
-    /// The complete balance: the same with the two terms the paper's steady-state balance
-    /// leaves out, the kinetic energy carried in through the open sides (supplied) and the
-    /// change of the compression energy of the weakly compressible fluid (stored):
-    /// (E_F + E_ext + E_R + E_kin,flux − E_G − E_V − ΔE_k − ΔE_c)/(E_F + E_ext + E_R +
-    /// E_kin,flux); 0 before anything was supplied.
+    /// The complete balance: the same with the terms the paper's steady-state balance
+    /// leaves out, the kinetic and compression energies carried in through the open sides
+    /// (supplied) and the change of the compression energy of the weakly compressible fluid
+    /// (stored): (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − E_V − ΔE_k − ΔE_c) /
+    /// (E_F + E_ext + E_R + E_kin,flux + E_c,flux); 0 before anything was supplied. Together they
+    /// are the isothermal fluid's energy flux (½ρ|v|² + e_c + p) v through the open sides.
     pub fn complete_balance_error(&self) -> f64 {
-        let supplied = self.flow + self.external + self.removal + self.kinetic_flux;
+        let supplied =
+            self.flow + self.external + self.removal + self.kinetic_flux + self.compression_flux;
         if supplied.abs() > 0.0 {
             (supplied
                 - self.grains
@@ -169,6 +177,7 @@ impl EnergyBudget {
         EnergyBudget {
             flow: Integral::starting(time, surface.flow),
             kinetic_flux: Integral::starting(time, surface.kinetic_flux),
+            compression_flux: Integral::starting(time, surface.compression_flux),
             walls: Integral::starting(time, surface.walls),
             grains: Integral::starting(time, surface.grains),
             dissipation: Integral::starting(time, volume.dissipation),
@@ -184,6 +193,7 @@ impl EnergyBudget {
     pub fn add_surface(&mut self, time: f64, p: SurfacePowers) {
         self.flow.add(time, p.flow);
         self.kinetic_flux.add(time, p.kinetic_flux);
+        self.compression_flux.add(time, p.compression_flux);
         self.walls.add(time, p.walls);
         self.grains.add(time, p.grains);
     }
@@ -216,6 +226,10 @@ impl EnergyBudget {
                 .energy,
             kinetic_change: v.kinetic - self.initial.kinetic,
             kinetic_flux: self.kinetic_flux.extended(time, s.kinetic_flux).energy,
+            compression_flux: self
+                .compression_flux
+                .extended(time, s.compression_flux)
+                .energy,
             compression_change: v.compression - self.initial.compression,
             removal: 0.0,
         }
@@ -282,12 +296,13 @@ pub fn surface_powers<T: Real>(
     grains: Option<(&Dem, Option<&Coupling>)>,
 ) -> SurfacePowers {
     let nx = fluid.grid().nx;
-    let (mut flow, mut kinetic_flux) = (0.0, 0.0);
+    let (mut flow, mut kinetic_flux, mut compression_flux) = (0.0, 0.0, 0.0);
     for (side, x, inward) in [(Side::Left, 0, 1.0), (Side::Right, nx - 1, -1.0)] {
         if fluid.sides().get(side).is_open() {
             let c = fluid.column_flux(x);
             flow += inward * c.pressure_work;
             kinetic_flux += inward * c.kinetic_flux;
+            compression_flux += inward * c.compression_flux;
         }
     }
     let mut walls = 0.0;
@@ -300,6 +315,7 @@ pub fn surface_powers<T: Real>(
     SurfacePowers {
         flow: units.power_to_si(flow),
         kinetic_flux: units.power_to_si(kinetic_flux),
+        compression_flux: units.power_to_si(compression_flux),
         walls: units.power_to_si(walls),
         grains: grains.map_or(0.0, |(d, c)| fluid_to_solid_power(d, c).1),
     }
@@ -519,6 +535,13 @@ mod tests {
             max_relative = 1e-12
         );
         assert_relative_eq!(stored.balance_error(), 0.0, epsilon = 1e-15);
+        // The compression energy carried in is supplied as well.
+        let carried = EnergyTotals {
+            kinetic_flux: 1.5,
+            compression_flux: 0.5,
+            ..t
+        };
+        assert_eq!(carried.complete_balance_error(), 0.0);
     }
 
     /// The near-grain fraction at d_mean/3 interpolates linearly between the levels 0.30

@@ -381,6 +381,7 @@ impl<T: Real> Solver<T> {
             c.density += rho;
             c.pressure_work += p * u[0];
             c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
+            c.compression_flux += compression_energy(rho) * u[0];
         }
         c
     }
@@ -458,6 +459,9 @@ pub struct ColumnFlux {
     pub pressure_work: f64,
     /// Σ ½ ρ |u|² u_x: kinetic energy carried through the column.
     pub kinetic_flux: f64,
+    /// Σ e_c(ρ) u_x, e_c the compression energy density ([`compression_energy`]): the
+    /// compression energy carried through the column.
+    pub compression_flux: f64,
 }
 
 impl ColumnFlux {

@@ -120,7 +120,9 @@ pub const ENERGY_COLUMNS: &[Column<FluidSample>] = &[
     Column { name: "compression_energy_change_j_m", unit: "J/m", meaning: "change of ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, where the pressure work p∇·u of the weakly compressible fluid goes", value: |s| s.totals.compression_change },
     Column { name: "removal_energy_j_m", unit: "J/m", meaning: "E_R: kinetic + compression energy of the fluid left where removed (eroded) grains were", value: |s| s.totals.removal },
     Column { name: "energy_balance_error", unit: "-", meaning: "(E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R); 0 until energy is supplied", value: |s| s.totals.balance_error() },
-    Column { name: "complete_energy_balance_error", unit: "-", meaning: "the balance with the kinetic energy carried in through the open sides and the compression energy: (E_F + E_ext + E_R + E_kin,flux − E_G − E_V − ΔE_k − ΔE_c)/(E_F + E_ext + E_R + E_kin,flux); 0 until energy is supplied", value: |s| s.totals.complete_balance_error() },
+    Column { name: "complete_energy_balance_error", unit: "-", meaning: "the balance with the kinetic and compression energies carried in through the open sides and the compression energy stored: (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − E_V − ΔE_k − ΔE_c)/(E_F + E_ext + E_R + E_kin,flux + E_c,flux); 0 until energy is supplied", value: |s| s.totals.complete_balance_error() },
+    Column { name: "compression_energy_flux_w_m", unit: "W/m", meaning: "−∮ e_c v·n over the open sides, e_c = c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀): compression energy carried in (the fluid enters compressed at the inlet)", value: |s| s.surface.compression_flux },
+    Column { name: "compression_flux_energy_j_m", unit: "J/m", meaning: "∫ of compression_energy_flux_w_m dt", value: |s| s.totals.compression_flux },
 ];
 
 /// Columns added when the scenario has grains (after the energy columns).

@@ -430,7 +430,11 @@ pub fn collect(c: &Campaign) -> anyhow::Result<(Vec<PathBuf>, Vec<usize>)> {
         }
     }
     let laws = crate::analysis::runs::fit_laws(&rows);
-    let files = crate::analysis::runs::write_report(&rows, &laws, &c.out)?;
+    let mut files = crate::analysis::runs::write_report(&rows, &laws, &c.out)?;
+    let dirs: Vec<PathBuf> = c.runs.iter().map(|r| r.dir.clone()).collect();
+    files.push(crate::analysis::reproduce::write_ensemble_curves(
+        &dirs, &c.out,
+    )?);
     Ok((files, missing))
 }
 

@@ -23,9 +23,14 @@ pub const CAMPAIGNS: [&str; 4] = [
     "fig4_6_laws",
 ];
 
-/// Time-series columns the ensemble curves follow.
-pub const CURVE_COLUMNS: [&str; 9] = [
+/// Time-series columns the ensemble curves follow; `shear_stress_pa` is the mean of the
+/// lower and upper τ_s where `hole_boundary_valid` (NaN elsewhere, so left out of the
+/// statistics).
+pub const CURVE_COLUMNS: [&str; 12] = [
     "eroded_fraction",
+    "shear_stress_pa",
+    "flow_power_w_m",
+    "fluid_to_solid_power_w_m",
     "frictional_ratio",
     "frictional_ratio_near_hole",
     "frictional_ratio_bulk",
@@ -80,7 +85,26 @@ impl RunData {
     }
 
     fn column(&self, name: &str) -> Option<Vec<f64>> {
-        crate::diagnostics::summary::column(&self.header, &self.rows, name)
+        let col = |n: &str| crate::diagnostics::summary::column(&self.header, &self.rows, n);
+        if name == "shear_stress_pa" {
+            let (lo, up, ok) = (
+                col("shear_stress_lower_pa")?,
+                col("shear_stress_upper_pa")?,
+                col("hole_boundary_valid")?,
+            );
+            return Some(
+                (0..lo.len())
+                    .map(|k| {
+                        if ok[k] == 1.0 {
+                            0.5 * (lo[k] + up[k])
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
+            );
+        }
+        col(name)
     }
 
     /// A number of `summary.json` at the dotted `path`.
@@ -216,6 +240,19 @@ pub fn law_on_means(
     (fit::linear_threshold(&points), fit::censored_bound(&points))
 }
 
+/// Writes `ensemble_curves.csv` into `out` for the runs in `dirs` (those with a time
+/// series; the finished ones enter the curves). Returns the file.
+pub fn write_ensemble_curves(dirs: &[PathBuf], out: &Path) -> anyhow::Result<PathBuf> {
+    let runs = dirs
+        .iter()
+        .filter(|d| d.join(crate::run::files::TIME_SERIES).exists())
+        .map(|d| RunData::load(d))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let path = out.join("ensemble_curves.csv");
+    write_string_atomic(&path, &ensemble_curves_csv(&ensemble_curves(&runs)))?;
+    Ok(path)
+}
+
 /// The runs of campaign folder `out` (`run_XXX` folders holding a run).
 pub fn load_campaign_runs(out: &Path) -> anyhow::Result<Vec<RunData>> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
@@ -318,10 +355,8 @@ pub fn write_report(root: &Path, dp_scale: f64) -> anyhow::Result<Vec<PathBuf>> 
             );
         }
         all_mach.extend(runs.iter().map(|r| r.summary_number("max_mach")));
+        // (`ensemble_curves.csv` of these curves is written by the campaign's collect.)
         let curves = ensemble_curves(&runs);
-        let csv = dir.join("ensemble_curves.csv");
-        write_string_atomic(&csv, &ensemble_curves_csv(&curves))?;
-        files.push(csv);
         section(&mut md, name, &runs, &curves, dp_scale);
         for (file, panels) in curve_plots(name, &curves, dp_scale) {
             let path = dir.join(&file);
@@ -681,5 +716,26 @@ mod tests {
         assert!(curves[1].at("frictional_ratio", 0.5).unwrap().ci95.is_nan());
         let csv = ensemble_curves_csv(&curves);
         assert_eq!(csv.lines().count(), 1 + 3 + 2);
+    }
+
+    /// τ_s enters the curves only where the hole boundary is valid: lower 1, upper 3 (mean 2)
+    /// at the valid sample, NaN where `hole_boundary_valid` = 0.
+    #[test]
+    fn shear_stress_curve_leaves_out_invalid_samples() {
+        let mut r = run(0.506, 0.1, &[0.0, 0.0]);
+        r.header.extend(
+            [
+                "shear_stress_lower_pa",
+                "shear_stress_upper_pa",
+                "hole_boundary_valid",
+            ]
+            .map(String::from),
+        );
+        r.rows[0].extend([1.0, 3.0, 1.0]);
+        r.rows[1].extend([5.0, 7.0, 0.0]);
+        let e = &ensemble_curves(&[r])[0];
+        assert_eq!(e.at("shear_stress_pa", 0.0).unwrap().mean, 2.0);
+        let late = e.at("shear_stress_pa", 0.5).unwrap();
+        assert!(late.mean.is_nan() && late.n == 0, "{late:?}");
     }
 }

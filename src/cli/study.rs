@@ -76,7 +76,10 @@ pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         .map(|d| crate::analysis::runs::analyze_run(d))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let laws = crate::analysis::runs::fit_laws(&rows);
-    let files = crate::analysis::runs::write_report(&rows, &laws, &a.out)?;
+    let mut files = crate::analysis::runs::write_report(&rows, &laws, &a.out)?;
+    files.push(crate::analysis::reproduce::write_ensemble_curves(
+        &a.runs, &a.out,
+    )?);
     println!("{} runs analysed; written:", rows.len());
     for f in files {
         println!("  {}", f.display());

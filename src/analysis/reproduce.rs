@@ -425,7 +425,7 @@ fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurv
                 md,
                 "The paper's Figs 4, 6 and 7 at C/d = 0.506 N/m: M_e/M_0 at the end (paper: a \
                  plateau near {} at the highest ΔP), the eroded-mass rate and τ_s over the active \
-                 window, and the law ε̇ = k_d (τ_s − τ_c) (paper: τ_c = {:e} Pa, k_d = {} s/m).\n\n| ΔP paper (applied), Pa | runs | eroding | M_e/M_0 at the end | spread (min–max) | ε̇ (kg/(m²·s)) | τ_s (Pa) | N_cφ/N_c at the end |\n|---|---|---|---|---|---|---|---|",
+                 window, and the law ε̇ = k_d (τ_s − τ_c) (paper: τ_c = {:e} Pa, k_d = {} s/m).\n\n| ΔP paper (applied), Pa | runs | in the fits: runs / eroding (≥ 5 removals) | M_e/M_0 at the end | spread (min–max) | ε̇ (kg/(m²·s)) | τ_s (Pa) | N_cφ/N_c at the end |\n|---|---|---|---|---|---|---|---|",
                 paper::PLATEAU,
                 paper::CRITICAL_STRESS_PA,
                 paper::EROSION_COEFFICIENT_S_M
@@ -448,7 +448,7 @@ fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurv
                     "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
                     paper_dp(e.pressure_drop_pa, dp_scale),
                     e.runs,
-                    en.map_or(0, |x| x.eroding_runs),
+                    en.map_or("0 / 0".to_string(), |x| format!("{} / {}", x.runs, x.eroding_runs)),
                     pm_ratio(e.last("eroded_fraction")),
                     lo,
                     hi,

@@ -448,7 +448,10 @@ fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurv
                     "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
                     paper_dp(e.pressure_drop_pa, dp_scale),
                     e.runs,
-                    en.map_or("0 / 0".to_string(), |x| format!("{} / {}", x.runs, x.eroding_runs)),
+                    en.map_or("0 / 0".to_string(), |x| format!(
+                        "{} / {}",
+                        x.runs, x.eroding_runs
+                    )),
                     pm_ratio(e.last("eroded_fraction")),
                     lo,
                     hi,

@@ -3,6 +3,12 @@
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // A closed stdout (`erosim check F | head -1`) ends the program quietly, as for any Unix
+    // tool, instead of a panic of `println!` on EPIPE (Rust ignores SIGPIPE by default).
+    // SAFETY: restoring the default disposition of a signal, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     match erosim::cli::main_with_args(std::env::args()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -431,6 +431,35 @@ fn resumable_scenario(dir: &Path) -> std::path::PathBuf {
     path
 }
 
+/// A command-line error is printed with one "error:" prefix, not clap's and ours (issue 18),
+/// and a closed stdout (`erosim check F | true`) ends the program by SIGPIPE, as any Unix
+/// tool, not by a panic (rc 101).
+#[test]
+fn cli_errors_have_one_prefix_and_a_closed_pipe_is_no_panic() {
+    let out = erosim().args(["run", "--no-such-flag"]).assert().failure();
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(
+        err.starts_with("error: ") && !err.contains("error: error"),
+        "{err}"
+    );
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(assert_cmd::cargo::cargo_bin("erosim"))
+        .args(["check"])
+        .arg(tiny())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.code() != Some(101) && !err.contains("panicked"),
+        "{:?}: {err}",
+        out.status
+    );
+}
+
 fn same_outputs(a: &Path, b: &Path, what: &str) {
     for f in [
         "time_series.csv",

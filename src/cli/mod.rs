@@ -358,7 +358,12 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
             e.print().ok();
             return Ok(());
         }
-        Err(e) => return Err(anyhow::anyhow!("{e}")),
+        // clap's message starts with its own "error: ", which the caller prints too.
+        Err(e) => {
+            let text = e.to_string();
+            let text = text.strip_prefix("error: ").unwrap_or(&text).trim_end();
+            return Err(anyhow::anyhow!("{text}"));
+        }
     };
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
         Command::Run(a) => runs::cmd_run(a),

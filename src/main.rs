@@ -11,6 +11,13 @@ fn main() -> ExitCode {
     }
     match erosim::cli::main_with_args(std::env::args()) {
         Ok(()) => ExitCode::SUCCESS,
+        // Stopped by SIGINT/SIGTERM with checkpoints written (already said on stderr).
+        Err(e) if e.downcast_ref::<erosim::run::StoppedBySignal>().is_some() => {
+            let signal = e
+                .downcast_ref::<erosim::run::StoppedBySignal>()
+                .map_or(0, |s| s.0);
+            ExitCode::from((128 + signal).clamp(0, 255) as u8)
+        }
         Err(e) => {
             eprintln!("error: {e}");
             for cause in e.chain().skip(1) {

@@ -581,9 +581,14 @@ fn killed_and_interrupted_runs_resume_from_their_checkpoints() {
         let status = child.wait().unwrap();
         let mut stderr = String::new();
         std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
-        if signal == libc::SIGINT && !stderr.contains("stopped at step") {
-            // The run may have finished before the signal arrived.
-            assert!(status.success(), "{name}: {stderr}");
+        if signal == libc::SIGINT {
+            if stderr.contains("stopped at step") {
+                // Stopped with its checkpoint: 128 + SIGINT, as an interrupted job.
+                assert_eq!(status.code(), Some(130), "{name}: {stderr}");
+            } else {
+                // The run may have finished before the signal arrived.
+                assert!(status.success(), "{name}: {stderr}");
+            }
         }
         erosim()
             .arg("resume")

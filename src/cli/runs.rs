@@ -45,6 +45,7 @@ pub(super) fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
     let summary =
         run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
     report_run(&summary, &out_dir, a.quiet);
+    crate::run::stopped_by_signal()?;
     Ok(())
 }
 
@@ -74,6 +75,7 @@ pub(super) fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
     let summary = crate::run::resume(resolved, &opts)
         .with_context(|| format!("resuming {} failed", a.dir.display()))?;
     report_run(&summary, &a.dir, a.quiet);
+    crate::run::stopped_by_signal()?;
     Ok(())
 }
 

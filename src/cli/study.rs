@@ -64,7 +64,7 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
     }
     if o.stopped > 0 || crate::run::stop_requested() {
         eprintln!("stopped: run the same command again to continue");
-        return Ok(());
+        return crate::run::stopped_by_signal();
     }
     report(&c)
 }
@@ -164,7 +164,8 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
                 eprintln!("  run_{k:03} failed: {e}");
             }
             if crate::run::stop_requested() {
-                anyhow::bail!("stopped: run `erosim reproduce` again to continue");
+                eprintln!("stopped: run `erosim reproduce` again to continue");
+                return crate::run::stopped_by_signal();
             }
         }
     }

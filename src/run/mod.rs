@@ -53,13 +53,39 @@ pub struct RunOptions {
 /// Set by SIGINT/SIGTERM: the run writes a checkpoint and stops at its next event.
 static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
-extern "C" fn on_signal(_: libc::c_int) {
+/// The signal that set [`STOP`] (0: none).
+static STOP_SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+
+extern "C" fn on_signal(signal: libc::c_int) {
+    STOP_SIGNAL.store(signal, std::sync::atomic::Ordering::SeqCst);
     STOP.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
 /// Whether SIGINT or SIGTERM asked the runs of this process to stop.
 pub fn stop_requested() -> bool {
     STOP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// The error a command returns when a signal stopped its runs (after their checkpoints
+/// were written): the process then exits with 128 + the signal (130 for SIGINT, 143 for
+/// SIGTERM), as a shell or a batch system expects of an interrupted job, not 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoppedBySignal(pub i32);
+
+impl std::fmt::Display for StoppedBySignal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "stopped by signal {}", self.0)
+    }
+}
+
+impl std::error::Error for StoppedBySignal {}
+
+/// `Err(StoppedBySignal)` when a signal asked the runs of this process to stop.
+pub fn stopped_by_signal() -> anyhow::Result<()> {
+    match STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst) {
+        0 => Ok(()),
+        s => Err(StoppedBySignal(s).into()),
+    }
 }
 
 fn install_signal_handlers() {

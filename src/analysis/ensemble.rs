@@ -74,22 +74,37 @@ pub struct Ensemble {
     pub fluid_to_solid_over_flow_power: Stat,
 }
 
-/// Groups the fittable runs (`RunRow::fittable`) by (cohesion, ΔP), equal to 1e-9
-/// relative, in increasing order of both.
-pub fn ensembles(rows: &[RunRow]) -> Vec<Ensemble> {
-    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
-    let mut groups: Vec<((f64, f64), Vec<&RunRow>)> = Vec::new();
-    for r in rows.iter().filter(|r| r.fittable()) {
-        let key = (r.cohesion_n_over_d_n_m, r.pressure_drop_pa);
+/// Whether two (cohesion, ΔP) values are the same point: equal to 1e-9 relative.
+pub fn same_value(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// `items` grouped by their (cohesion, ΔP) `key` ([`same_value`]), in increasing order of
+/// both.
+pub fn group_by_point<'a, T>(
+    items: impl IntoIterator<Item = &'a T>,
+    key: impl Fn(&T) -> (f64, f64),
+) -> Vec<((f64, f64), Vec<&'a T>)> {
+    let mut groups: Vec<((f64, f64), Vec<&T>)> = Vec::new();
+    for r in items {
+        let k = key(r);
         match groups
             .iter_mut()
-            .find(|(k, _)| same(k.0, key.0) && same(k.1, key.1))
+            .find(|(g, _)| same_value(g.0, k.0) && same_value(g.1, k.1))
         {
             Some(g) => g.1.push(r),
-            None => groups.push((key, vec![r])),
+            None => groups.push((k, vec![r])),
         }
     }
     groups.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.total_cmp(&b.0 .1)));
+    groups
+}
+
+/// Groups the fittable runs (`RunRow::fittable`) by (cohesion, ΔP) ([`group_by_point`]).
+pub fn ensembles(rows: &[RunRow]) -> Vec<Ensemble> {
+    let groups = group_by_point(rows.iter().filter(|r| r.fittable()), |r| {
+        (r.cohesion_n_over_d_n_m, r.pressure_drop_pa)
+    });
     groups
         .into_iter()
         .map(|((c, dp), rs)| {

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
-use super::ensemble::{stat, Stat};
+use super::ensemble::{group_by_point, same_value, stat, Stat};
 use super::fit;
 use super::runs::{analyze_run, RunRow};
 use crate::io::atomic::write_string_atomic;
@@ -147,19 +147,9 @@ impl EnsembleCurve {
 /// Groups finished runs by (cohesion, ΔP) as `ensemble::ensembles` does and follows each
 /// column over the samples all replicates of a point have.
 pub fn ensemble_curves(runs: &[RunData]) -> Vec<EnsembleCurve> {
-    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
-    let mut groups: Vec<((f64, f64), Vec<&RunData>)> = Vec::new();
-    for r in runs.iter().filter(|r| r.row.finished()) {
-        let key = (r.row.cohesion_n_over_d_n_m, r.row.pressure_drop_pa);
-        match groups
-            .iter_mut()
-            .find(|(k, _)| same(k.0, key.0) && same(k.1, key.1))
-        {
-            Some(g) => g.1.push(r),
-            None => groups.push((key, vec![r])),
-        }
-    }
-    groups.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.total_cmp(&b.0 .1)));
+    let groups = group_by_point(runs.iter().filter(|r| r.row.finished()), |r| {
+        (r.row.cohesion_n_over_d_n_m, r.row.pressure_drop_pa)
+    });
     groups
         .into_iter()
         .map(|((c, dp), rs)| {
@@ -440,9 +430,9 @@ fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurv
                     .collect();
                 let lo = fr.iter().copied().fold(f64::INFINITY, f64::min);
                 let hi = fr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let en = ens.iter().find(|x| {
-                    (x.pressure_drop_pa - e.pressure_drop_pa).abs() <= 1e-9 * e.pressure_drop_pa
-                });
+                let en = ens
+                    .iter()
+                    .find(|x| same_value(x.pressure_drop_pa, e.pressure_drop_pa));
                 let _ = writeln!(
                     md,
                     "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
@@ -529,10 +519,9 @@ fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurv
 }
 
 fn same_point(r: &RunData, e: &EnsembleCurve) -> bool {
-    let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
     r.row.finished()
-        && same(r.row.cohesion_n_over_d_n_m, e.cohesion_n_over_d_n_m)
-        && same(r.row.pressure_drop_pa, e.pressure_drop_pa)
+        && same_value(r.row.cohesion_n_over_d_n_m, e.cohesion_n_over_d_n_m)
+        && same_value(r.row.pressure_drop_pa, e.pressure_drop_pa)
 }
 
 /// "m ± h" for counts.

@@ -302,13 +302,17 @@ impl<T: Real> Simulation<T> {
     /// at each time-series sample, so a bond is located up to one sample interval after
     /// it broke (its time is exact).
     pub fn locate_bond_breaks(&mut self) -> Vec<LocatedBreak> {
-        let Some(hole) = self.hole_map() else {
-            return Vec::new();
+        let breaks = match (self.grains.as_mut(), &self.erosion) {
+            (Some(dem), Some(_)) => dem.take_bond_breaks(),
+            _ => return Vec::new(),
         };
-        let (Some(dem), Some(tracker)) = (self.grains.as_mut(), self.erosion.as_mut()) else {
-            return Vec::new();
+        // Most samples have none: no hole map then.
+        let hole = match (breaks.is_empty(), self.hole_map()) {
+            (false, Some(hole)) => hole,
+            _ => return Vec::new(),
         };
-        tracker.breakage.record(&dem.take_bond_breaks(), &hole)
+        let tracker = self.erosion.as_mut().expect("checked above");
+        tracker.breakage.record(&breaks, &hole)
     }
 
     /// The hole as the grains are now (`diagnostics::breakage`: bins and minimum hole

@@ -308,8 +308,8 @@ pub fn run_local(
     stop_at_step: Option<u64>,
     progress: bool,
 ) -> anyhow::Result<CampaignOutcome> {
-    std::fs::create_dir_all(&c.out)
-        .with_context(|| format!("cannot create {}", c.out.display()))?;
+    // One campaign process per folder (each run also locks its own).
+    let _lock = RunDir::new(&c.out).lock()?;
     crate::io::atomic::write_string_atomic(&c.out.join(CAMPAIGN_INDEX), &c.index_csv())?;
     let threads = c.runs.first().map_or(1, |r| r.resolved.derived.threads);
     let cores = crate::threads::effective_threads(0);

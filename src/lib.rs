@@ -8,6 +8,26 @@
 // Index loops mirror the index notation of the equations (Σ_i f_i c_iα c_iβ …).
 #![allow(clippy::needless_range_loop)]
 
+/// `println!` that returns an error naming standard output, instead of panicking, when
+/// it cannot be written (`erosim check F > /dev/full`, a full disk); for functions that
+/// return `anyhow::Result`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($arg)*)
+            .map_err(|e| anyhow::Error::new(e).context("cannot write to standard output"))?
+    }};
+}
+
+/// `print!` as [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout(), $($arg)*)
+            .map_err(|e| anyhow::Error::new(e).context("cannot write to standard output"))?
+    }};
+}
+
 pub mod analysis;
 pub mod bench;
 pub mod campaign;
@@ -20,6 +40,7 @@ pub mod io;
 pub mod lbm;
 pub mod run;
 pub mod scenario;
+pub mod signals;
 pub mod simulation;
 pub mod threads;
 pub mod units;

@@ -11,19 +11,20 @@ fn main() -> ExitCode {
     }
     match erosim::cli::main_with_args(std::env::args()) {
         Ok(()) => ExitCode::SUCCESS,
-        // Stopped by SIGINT/SIGTERM with checkpoints written (already said on stderr).
-        Err(e) if e.downcast_ref::<erosim::run::StoppedBySignal>().is_some() => {
-            let signal = e
-                .downcast_ref::<erosim::run::StoppedBySignal>()
-                .map_or(0, |s| s.0);
-            ExitCode::from((128 + signal).clamp(0, 255) as u8)
-        }
         Err(e) => {
-            eprintln!("error: {e}");
-            for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+            match e.downcast_ref::<erosim::run::StoppedBySignal>() {
+                // A stop between steps was reported with its checkpoint; one that abandoned
+                // work (a long step, the assembly's generation) says what here.
+                Some(stop) if stop.during.is_some() => eprintln!("erosim: {stop}"),
+                Some(_) => {}
+                None => {
+                    eprintln!("error: {e}");
+                    for cause in e.chain().skip(1) {
+                        eprintln!("  caused by: {cause}");
+                    }
+                }
             }
-            ExitCode::FAILURE
+            ExitCode::from(erosim::cli::exit_code(&e))
         }
     }
 }

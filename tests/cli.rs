@@ -515,15 +515,32 @@ fn resume_continues_bit_identically() {
         .assert()
         .failure()
         .stderr(predicate::str::contains("does not hold a run"));
-    // A checkpoint of another format is refused with its version, one without the format
-    // tag (written before checkpoints were versioned) as such: never misread. Put back as
-    // written (the checkpoint of the stop), it resumes to the same outputs again.
+    // A checkpoint of another format (with a valid checksum, as a later build writes it) is
+    // refused with its version, one without the format tag as such, and one with a flipped
+    // bit anywhere (header, payload, checksum) or cut short as corrupt: never misread. Put
+    // back as written (the checkpoint of the stop), it resumes to the same outputs again.
     assert_eq!(&stopped[..8], b"erosimck");
-    let mut other = stopped.clone();
+    let mut other = stopped[..stopped.len() - 32].to_vec();
     other[8..12].copy_from_slice(&999u32.to_le_bytes());
+    let sum = <sha2::Sha256 as sha2::Digest>::digest(&other);
+    other.extend_from_slice(&sum);
+    let flipped = |at: usize| {
+        let mut c = stopped.clone();
+        c[at] ^= 0x04;
+        c
+    };
+    let n = stopped.len();
     for (bytes, message) in [
-        (&other[..], "has checkpoint format 999"),
-        (&stopped[12..], "no checkpoint format tag"),
+        (other, "has checkpoint format 999"),
+        (stopped[12..].to_vec(), "no checkpoint format tag"),
+        (flipped(3), "no checkpoint format tag"),
+        (flipped(9), "corrupt checkpoint"),
+        (flipped(13), "corrupt checkpoint"),
+        (flipped(n / 3), "corrupt checkpoint"),
+        (flipped(n / 2 + 7), "corrupt checkpoint"),
+        (flipped(n - 40), "corrupt checkpoint"),
+        (flipped(n - 1), "corrupt checkpoint"),
+        (stopped[..n - 1000].to_vec(), "corrupt checkpoint"),
     ] {
         std::fs::write(b.join("checkpoint.bin"), bytes).unwrap();
         erosim()

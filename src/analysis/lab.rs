@@ -230,13 +230,15 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
         ("power law", power.as_ref().map(|f| &f.flags)),
     ] {
         if let Some(flags) = flags.filter(|f| !f.is_empty()) {
-            println!("{name}: not a law ({})", flags.join(", "));
+            outln!("{name}: not a law ({})", flags.join(", "));
         }
     }
     if let Some(f) = linear.as_ref().filter(|f| f.is_law()) {
-        println!(
+        outln!(
             "linear with threshold: q_s = {:.4e} (P_F − {:.4e} W), R² = {:.4}",
-            f.slope, f.threshold, f.r2
+            f.slope,
+            f.threshold,
+            f.r2
         );
         panel.series.push((
             "linear".into(),
@@ -247,9 +249,13 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
         ));
     }
     if let Some(f) = power.as_ref().filter(|f| f.is_law()) {
-        println!(
+        outln!(
             "power law: q_s = {:.4e} (P_F − {:.4e} W)^{:.3} (± {:.2}), R² = {:.4}",
-            f.coefficient, f.threshold, f.exponent, f.exponent_err, f.r2
+            f.coefficient,
+            f.threshold,
+            f.exponent,
+            f.exponent_err,
+            f.r2
         );
         panel.series.push((
             "power law".into(),
@@ -260,7 +266,7 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
     log.log = true;
     log.title.push_str(", log");
     crate::io::png::write_panels_png(&out.join(LAB_FIT_PNG), "lab series", &[panel, log])?;
-    println!(
+    outln!(
         "written: {}, {}",
         out.join(LAB_FIT_JSON).display(),
         out.join(LAB_FIT_PNG).display()

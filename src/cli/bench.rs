@@ -37,7 +37,7 @@ pub(super) fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     )?;
     let total = r.fluid_s + r.remap_s + r.forces_s + r.dem_s;
     let pct = |x: f64| 100.0 * x / total;
-    println!(
+    outln!(
         "coupled ({}): {} nodes ({:.0} % solid, {:.2} links per node), {} {} grains, {} DEM substeps per step, {} thread(s), {} steps: {:.1} MLUPS (all nodes) = {:.0} % of the same channel without grains ({:.1} MLUPS); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
         precision, r.nodes, 100.0 * r.solid_fraction, r.links_per_node, r.grains, if a.moving { "moving" } else { "fixed" }, r.substeps, threads, a.steps, r.mlups, 100.0 * r.mlups / r.bare_mlups, r.bare_mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
     );
@@ -53,7 +53,7 @@ pub(super) fn cmd_bench_energy(a: EnergyBenchArgs) -> anyhow::Result<()> {
         .num_threads(threads)
         .build()?;
     let r = pool.install(|| crate::bench::run_energy_bench(resolved, a.warmup, a.steps.max(1)))?;
-    println!(
+    outln!(
         "energy: \"{name}\", {} fluid nodes, {threads} thread(s): step {:.1} µs, volume terms {:.1} µs, surface terms {:.2} µs; budget cost evaluated every step {:.1} % of a step, with the volume terms every {every} steps (output.energy_every_steps) {:.1} %; single steps timed (fluid-only runs fuse pairs of steps, which are faster)",
         r.fluid_nodes,
         1e6 * r.step_s,
@@ -78,7 +78,7 @@ pub(super) fn cmd_bench_dem(a: DemBenchArgs) -> anyhow::Result<()> {
         }
     }
     let r = best.expect("at least one run");
-    println!(
+    outln!(
         "dem: {} grains, {} bonded contacts, {} thread(s), {} steps × {} runs: {:.2} µs per step, {:.1} M grain-steps/s (best run)",
         r.grains, r.contacts, threads, a.steps, a.repeat.max(1), r.seconds_per_step * 1e6, r.grain_steps_per_s / 1e6
     );
@@ -134,7 +134,7 @@ pub(super) fn cmd_bench_lbm(a: LbmBenchArgs) -> anyhow::Result<()> {
         4.0
     } * 9.0
         * 2.0;
-    println!(
+    outln!(
         "lbm {}x{} periodic, {:?}, {:?}, {:?} kernel, {}, {} thread(s), {} steps × {} runs: {:.1} MLUPS (slowest run {:.1}); {:.1} GB/s if every step moved all populations through memory",
         a.nx, a.ny, a.collision, a.precision, a.kernel,
         if b.fused { "fused pairs of steps" } else { "single steps" },

@@ -81,6 +81,10 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
+    /// threads: README, "Limits").
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args, Debug)]
@@ -180,6 +184,10 @@ pub struct RunArgs {
     /// Replace the outputs of an earlier run in the output folder.
     #[arg(long)]
     pub overwrite: bool,
+    /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
+    /// threads: README, "Limits").
+    #[arg(long)]
+    pub force: bool,
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
@@ -201,12 +209,19 @@ pub struct ResumeArgs {
     /// Stop again at this step with a checkpoint.
     #[arg(long, hide = true)]
     pub stop_at_step: Option<u64>,
+    /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
+    /// threads: README, "Limits").
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args, Debug)]
 pub struct CheckArgs {
     /// Scenario file (TOML). Without one, the built-in default scenario is checked.
     pub scenario: Option<PathBuf>,
+    /// Report a run the feasibility check refuses without failing.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Subcommand, Debug)]
@@ -362,7 +377,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Err(e) => {
             let text = e.to_string();
             let text = text.strip_prefix("error: ").unwrap_or(&text).trim_end();
-            return Err(anyhow::anyhow!("{text}"));
+            return Err(UsageError(text.to_string()).into());
         }
     };
     match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
@@ -380,6 +395,56 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Lab(a) => study::cmd_lab(a),
     }
 }
+
+/// A command line clap refused (its message without clap's "error: ").
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// The exit statuses of erosim (README, "Exit codes").
+pub mod exit {
+    /// Any other failure (a run that failed, a folder in use, a campaign with failed runs).
+    pub const FAILED: u8 = 1;
+    /// Invalid input: a bad command line, scenario, campaign or CSV file, or a run the
+    /// feasibility check refuses.
+    pub const INVALID_INPUT: u8 = 2;
+    /// A run stopped by its physics (`mach_limit`, `diverged`, `grain_displacement_limit`).
+    pub const NUMERICAL_STOP: u8 = 3;
+    /// A file could not be read or written (disk full, permissions).
+    pub const IO: u8 = 4;
+    /// Stopped by a signal after writing checkpoints: 128 + the signal (130 SIGINT, 143
+    /// SIGTERM).
+    pub const SIGNAL_BASE: u8 = 128;
+}
+
+/// The exit status for the error `e` a command returned ([`exit`]).
+pub fn exit_code(e: &anyhow::Error) -> u8 {
+    if let Some(s) = e.downcast_ref::<crate::signals::StoppedBySignal>() {
+        return (exit::SIGNAL_BASE as i32 + s.signal).clamp(0, 255) as u8;
+    }
+    if e.downcast_ref::<crate::simulation::EarlyStop>().is_some() {
+        return exit::NUMERICAL_STOP;
+    }
+    if e.downcast_ref::<crate::scenario::ScenarioError>().is_some()
+        || e.downcast_ref::<crate::scenario::feasibility::NotFeasible>()
+            .is_some()
+        || e.downcast_ref::<UsageError>().is_some()
+        || e.downcast_ref::<InvalidInput>().is_some()
+    {
+        return exit::INVALID_INPUT;
+    }
+    if e.chain()
+        .any(|c| c.downcast_ref::<std::io::Error>().is_some())
+    {
+        return exit::IO;
+    }
+    exit::FAILED
+}
+
+/// Invalid input other than a scenario (a campaign, lab or CSV file, analyze arguments).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidInput(pub String);
 
 pub(crate) fn load(path: Option<&Path>, threads: Option<usize>) -> anyhow::Result<Resolved> {
     let (scenario, base) = match path {

@@ -11,6 +11,7 @@ use crate::scenario::resolve;
 
 pub(super) fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
     let resolved = load(a.scenario.as_deref(), a.threads)?;
+    resolved.ensure_feasible(a.force)?;
     let out_dir = a.out.unwrap_or_else(|| {
         let stem = a
             .scenario
@@ -44,7 +45,7 @@ pub(super) fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
     };
     let summary =
         run(resolved, &opts).with_context(|| format!("run into {} failed", out_dir.display()))?;
-    report_run(&summary, &out_dir, a.quiet);
+    report_run(&summary, &out_dir, a.quiet)?;
     crate::run::stopped_by_signal()?;
     Ok(())
 }
@@ -54,6 +55,7 @@ pub(super) fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
         .read_scenario()
         .with_context(|| format!("{} does not hold a run to resume", a.dir.display()))?;
     let resolved = resolve(&sc, &a.dir, a.threads)?;
+    resolved.ensure_feasible(a.force)?;
     if !a.quiet {
         eprintln!(
             "erosim: resuming \"{}\" in {} ({} steps in all)",
@@ -74,22 +76,35 @@ pub(super) fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
     };
     let summary = crate::run::resume(resolved, &opts)
         .with_context(|| format!("resuming {} failed", a.dir.display()))?;
-    report_run(&summary, &a.dir, a.quiet);
+    report_run(&summary, &a.dir, a.quiet)?;
     crate::run::stopped_by_signal()?;
     Ok(())
 }
 
-fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet: bool) {
+fn report_run(
+    summary: &crate::run::RunSummary,
+    out_dir: &std::path::Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    if summary.end == crate::run::RunEnd::AlreadyFinished {
+        eprintln!(
+            "the run in {} already finished (step {}, t = {:.4} s) after its last checkpoint: nothing to resume, nothing changed",
+            out_dir.display(),
+            summary.steps,
+            summary.simulated_s
+        );
+        return Ok(());
+    }
     if let crate::run::RunEnd::Stopped(step) = summary.end {
         eprintln!(
             "stopped at step {step} (t = {:.4} s); checkpoint written: continue with `erosim resume {}`",
             summary.simulated_s,
             out_dir.display()
         );
-        return;
+        return Ok(());
     }
     if !quiet {
-        println!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
+        outln!("done: {} steps, {:.4} s simulated in {:.1} s wall ({:.0} MLUPS incl. outputs); outputs in {}:", summary.steps, summary.simulated_s, summary.wall_s, summary.mlups, out_dir.display());
         let names: Vec<String> = summary
             .files
             .iter()
@@ -101,7 +116,7 @@ fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet
             .into_iter()
             .filter(|f| names.iter().any(|n| n == f))
             .collect();
-        println!(
+        outln!(
             "  {}, {}, {}, {}, {} × fields_*.vti (open {} in ParaView), {} × grains_*.vtp, {} × speed_*.png, {} × dissipation_*.png{}",
             files::TIME_SERIES,
             files::SUMMARY,
@@ -114,8 +129,9 @@ fn report_run(summary: &crate::run::RunSummary, out_dir: &std::path::Path, quiet
             count("dissipation"),
             extra.iter().map(|e| format!(", {e}")).collect::<String>()
         );
-        println!("{}", summary.summary.report());
+        outln!("{}", summary.summary.report());
     }
+    Ok(())
 }
 
 pub(super) fn cmd_check(a: CheckArgs) -> anyhow::Result<()> {
@@ -125,8 +141,23 @@ pub(super) fn cmd_check(a: CheckArgs) -> anyhow::Result<()> {
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or("(built-in default)".into());
-    println!("{what}: \"{}\" is valid", r.scenario.name);
-    print!("{}", r.check_report());
+    let reasons = r.infeasibilities(crate::threads::effective_threads(0));
+    if reasons.is_empty() {
+        outln!("{what}: \"{}\" is valid", r.scenario.name);
+    } else {
+        outln!(
+            "{what}: \"{}\" is valid, but cannot run on this machine{}:",
+            r.scenario.name,
+            if a.force { " (--force)" } else { "" }
+        );
+        for reason in &reasons {
+            outln!("  {reason}");
+        }
+    }
+    out!("{}", r.check_report());
+    if !a.force && !reasons.is_empty() {
+        return Err(crate::scenario::feasibility::NotFeasible(reasons).into());
+    }
     Ok(())
 }
 
@@ -153,9 +184,10 @@ pub(super) fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()?;
+    crate::signals::install();
     let (packing, st) = pool.install(|| crate::dem::packing::generate(&spec))?;
     packing.save_csv(&a.out)?;
-    println!(
+    outln!(
         "{} grains in {:.3e} × {:.3e} m: solid fraction {:.4}, coordination {:.3} ({:.3} without {} rattlers), overlap mean {:.2e} max {:.2e} d_mean, mean diameter {:.4e} m; {:.1} s → {}",
         st.grains, a.width, a.height, st.solid_fraction, st.coordination, st.coordination_without_rattlers, st.rattlers, st.mean_overlap, st.max_overlap, st.mean_diameter_m, st.seconds, a.out.display()
     );

@@ -1,5 +1,7 @@
 //! `erosim campaign`, `analyze` and `lab`: from runs to erosion laws.
 
+use anyhow::Context;
+
 use super::{AnalyzeArgs, CampaignAction, CampaignArgs, LabAction, LabArgs, ReproduceArgs};
 
 pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
@@ -14,9 +16,9 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
                 missing
             );
         }
-        println!("table and laws in {}:", c.out.display());
+        outln!("table and laws in {}:", c.out.display());
         for f in files {
-            println!("  {}", f.display());
+            outln!("  {}", f.display());
         }
         Ok(())
     };
@@ -28,10 +30,15 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
         .file
         .ok_or_else(|| anyhow::anyhow!("campaign: give a campaign file (see docs/campaign.md)"))?;
     let c = Campaign::load_with(&file, a.threads_per_run)?;
+    for r in &c.runs {
+        r.resolved
+            .ensure_feasible(a.force)
+            .with_context(|| format!("run_{:03} of the campaign", r.index))?;
+    }
     match a.emit.as_deref() {
         Some("slurm") => {
             let script = emit_slurm(&c)?;
-            println!(
+            outln!(
                 "{} runs: submit with `sbatch {}`, then `erosim campaign collect {}`",
                 c.runs.len(),
                 script.display(),
@@ -80,9 +87,9 @@ pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     files.push(crate::analysis::reproduce::write_ensemble_curves(
         &a.runs, &a.out,
     )?);
-    println!("{} runs analysed; written:", rows.len());
+    outln!("{} runs analysed; written:", rows.len());
     for f in files {
-        println!("  {}", f.display());
+        outln!("  {}", f.display());
     }
     Ok(())
 }
@@ -101,9 +108,9 @@ pub(super) fn cmd_lab(a: LabArgs) -> anyhow::Result<()> {
         .map(lab::powers)
         .collect::<anyhow::Result<Vec<_>>>()?;
     let files = lab::write_table(&rows, &a.out)?;
-    print!("{}", lab::markdown(&rows));
+    out!("{}", lab::markdown(&rows));
     for f in files {
-        println!("written: {}", f.display());
+        outln!("written: {}", f.display());
     }
     Ok(())
 }
@@ -128,14 +135,14 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
         Some("slurm") => {
             for c in &campaigns {
                 let script = emit_slurm(c)?;
-                println!(
+                outln!(
                     "{}: {} runs, submit with `sbatch {}`",
                     c.spec.name,
                     c.runs.len(),
                     script.display()
                 );
             }
-            println!(
+            outln!(
                 "when they are done: `erosim reproduce --protocol {}{} --report-only`",
                 a.protocol.display(),
                 if a.paper_scale { " --paper-scale" } else { "" }
@@ -184,9 +191,9 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
             r.resolved.scenario.domain.length_m
         });
     let files = write_report(&root, PAPER_DOMAIN_LENGTH_M / length)?;
-    println!("report and figures:");
+    outln!("report and figures:");
     for f in files {
-        println!("  {}", f.display());
+        outln!("  {}", f.display());
     }
     Ok(())
 }

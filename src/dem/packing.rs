@@ -78,7 +78,7 @@ pub fn generate(spec: &PackingSpec) -> anyhow::Result<(Packing, PackingStats)> {
     let mut phi_guess = 0.835;
     let mut last = None;
     for _ in 0..3 {
-        let (packing, scale) = grow(spec, phi_guess);
+        let (packing, scale) = grow(spec, phi_guess)?;
         let done = (scale - 1.0).abs() < 0.02;
         // The jammed solid fraction is φ_guess · scale²: aim there next time.
         phi_guess *= scale * scale;
@@ -93,8 +93,9 @@ pub fn generate(spec: &PackingSpec) -> anyhow::Result<(Packing, PackingStats)> {
     Ok((packing, stats))
 }
 
-/// One growth run; returns the packing and the radius scale at which it jammed.
-fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
+/// One growth run; returns the packing and the radius scale at which it jammed. A signal
+/// (SIGINT, SIGTERM) abandons it.
+fn grow(spec: &PackingSpec, phi_guess: f64) -> anyhow::Result<(Packing, f64)> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
     // Work in units of d_mean: ρ = 1, k_n/d = 1.
     let (w, h) = (spec.width / spec.d_mean, spec.height / spec.d_mean);
@@ -152,6 +153,7 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
     let target = 2.0 * OVERLAP_TARGET;
     let mut settled = 0;
     for _cycle in 0..40_000 {
+        crate::signals::check(|| "while generating the assembly (nothing to resume)".into())?;
         dem.run(10);
         let (mean_ov, contacts) = mean_overlap(&dem);
         let pressure = mean_ov * contacts as f64 / n;
@@ -189,7 +191,7 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> (Packing, f64) {
             .collect(),
         radius: g.radius.iter().map(|r| r * spec.d_mean).collect(),
     };
-    (packing, scale)
+    Ok((packing, scale))
 }
 
 /// Mean overlap (relative to the pair diameter) over active contacts, and their number.

@@ -21,6 +21,10 @@ pub const SUMMARY: &str = "summary.json";
 pub const STATUS: &str = "status.json";
 /// `checkpoint.bin`: the state to resume from.
 pub const CHECKPOINT: &str = "checkpoint.bin";
+/// `erosim.lock`: held by the process writing into the folder (run, resume, campaign):
+/// its pid and host. Removed when that process ends; a lock left by a dead process on
+/// this host is taken over.
+pub const LOCK: &str = "erosim.lock";
 /// `profiles.csv`: the hole-averaged velocity profiles (`erosion.save_profiles`).
 pub const PROFILES: &str = "profiles.csv";
 /// `bond_breaks.csv`: every broken bond, when, where and whether near the hole.
@@ -128,6 +132,10 @@ pub struct RunStatus {
     pub message: Option<String>,
     pub step: u64,
     pub time_s: f64,
+    /// For a finished run: the SHA-256 of the checkpoint it finished after (its trailer),
+    /// so that `resume` tells that checkpoint (nothing to do) from one put back by hand.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint: Option<String>,
 }
 
 impl RunStatus {
@@ -188,6 +196,14 @@ impl RunDir {
         }
     }
 
+    /// Creates the folder and takes its lock ([`LOCK`]): refuses a folder another live
+    /// process holds, naming it; takes over a lock whose process on this host is gone.
+    pub fn lock(&self) -> anyhow::Result<FolderLock> {
+        std::fs::create_dir_all(&self.path)
+            .with_context(|| format!("cannot create output folder {}", self.path.display()))?;
+        FolderLock::take(self.file(LOCK))
+    }
+
     /// Creates the folder; refuses one that already holds a run unless `overwrite`, in
     /// which case the earlier run's files are removed first (and nothing else).
     pub fn prepare(&self, overwrite: bool) -> anyhow::Result<()> {
@@ -232,6 +248,7 @@ impl RunDir {
                 message: None,
                 step: 0,
                 time_s: f64::NAN,
+                checkpoint: None,
             }),
         }
     }
@@ -308,4 +325,89 @@ pub fn read_numeric_csv(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<f64
         rows.push(parse_numbers(&rec));
     }
     Ok((header, rows))
+}
+
+/// The lock of a folder (see [`LOCK`]), released when dropped.
+#[derive(Debug)]
+pub struct FolderLock {
+    path: PathBuf,
+}
+
+impl FolderLock {
+    fn take(path: PathBuf) -> anyhow::Result<Self> {
+        let me = format!("{} {}", std::process::id(), host_name());
+        // The lock appears whole or not at all: written to a file of this process, then
+        // linked to its name (which fails if the name exists).
+        let mine = path.with_file_name(format!(".{LOCK}.{}", std::process::id()));
+        std::fs::write(&mine, &me).with_context(|| format!("cannot write {}", mine.display()))?;
+        let taken = Self::link(&mine, &path);
+        std::fs::remove_file(&mine).ok();
+        taken
+    }
+
+    fn link(mine: &Path, path: &Path) -> anyhow::Result<Self> {
+        for _ in 0..2 {
+            match std::fs::hard_link(mine, path) {
+                Ok(()) => {
+                    return Ok(FolderLock {
+                        path: path.to_path_buf(),
+                    })
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let held = std::fs::read_to_string(path).unwrap_or_default();
+                    let mut parts = held.split_whitespace();
+                    let pid = parts.next().and_then(|p| p.parse::<i32>().ok());
+                    let host = parts.next().unwrap_or("");
+                    let dead = pid.is_some_and(|p| host == host_name() && !process_alive(p));
+                    if dead {
+                        std::fs::remove_file(path).ok();
+                        continue;
+                    }
+                    anyhow::bail!(
+                        "{} is in use by erosim process {} on {} (lock file {}): two processes \
+                         must not write one folder; wait for it to end, or use another folder. \
+                         If no such process runs (the lock was left on another host), delete \
+                         the lock file",
+                        path.parent().unwrap_or(path).display(),
+                        pid.unwrap_or(0),
+                        if host.is_empty() { "?" } else { host },
+                        path.display()
+                    );
+                }
+                Err(e) => {
+                    return Err(anyhow::Error::new(e)
+                        .context(format!("cannot create lock file {}", path.display())))
+                }
+            }
+        }
+        anyhow::bail!("cannot take the lock {}", path.display())
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        std::fs::remove_file(&self.path).ok();
+    }
+}
+
+/// This machine's host name (empty if unknown).
+fn host_name() -> String {
+    let mut buf = [0u8; 256];
+    // SAFETY: the buffer is valid for its length; gethostname writes at most that much.
+    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
+    if rc != 0 {
+        return String::new();
+    }
+    let end = buf.iter().position(|&b| b == 0).unwrap_or(buf.len());
+    String::from_utf8_lossy(&buf[..end]).into_owned()
+}
+
+/// Whether a process with this pid exists (on this host).
+fn process_alive(pid: i32) -> bool {
+    if pid <= 0 {
+        return false;
+    }
+    // SAFETY: signal 0 only checks that the process exists and may be signalled.
+    let rc = unsafe { libc::kill(pid, 0) };
+    rc == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
 }

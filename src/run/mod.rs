@@ -50,50 +50,16 @@ pub struct RunOptions {
     pub stop_at_step: Option<u64>,
 }
 
-/// Set by SIGINT/SIGTERM: the run writes a checkpoint and stops at its next event.
-static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// The signal that set [`STOP`] (0: none).
-static STOP_SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
-
-extern "C" fn on_signal(signal: libc::c_int) {
-    STOP_SIGNAL.store(signal, std::sync::atomic::Ordering::SeqCst);
-    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
-}
+pub use crate::signals::StoppedBySignal;
 
 /// Whether SIGINT or SIGTERM asked the runs of this process to stop.
 pub fn stop_requested() -> bool {
-    STOP.load(std::sync::atomic::Ordering::SeqCst)
+    crate::signals::requested().is_some()
 }
-
-/// The error a command returns when a signal stopped its runs (after their checkpoints
-/// were written): the process then exits with 128 + the signal (130 for SIGINT, 143 for
-/// SIGTERM), as a shell or a batch system expects of an interrupted job, not 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StoppedBySignal(pub i32);
-
-impl std::fmt::Display for StoppedBySignal {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "stopped by signal {}", self.0)
-    }
-}
-
-impl std::error::Error for StoppedBySignal {}
 
 /// `Err(StoppedBySignal)` when a signal asked the runs of this process to stop.
 pub fn stopped_by_signal() -> anyhow::Result<()> {
-    match STOP_SIGNAL.load(std::sync::atomic::Ordering::SeqCst) {
-        0 => Ok(()),
-        s => Err(StoppedBySignal(s).into()),
-    }
-}
-
-fn install_signal_handlers() {
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
-    }
+    crate::signals::stopped()
 }
 
 /// How a run ended.
@@ -102,6 +68,8 @@ pub enum RunEnd {
     Finished,
     /// Stopped by a signal or `stop_at_step`, with a checkpoint at that step.
     Stopped(u64),
+    /// `resume` of a run that had finished after its checkpoint: nothing was changed.
+    AlreadyFinished,
 }
 
 /// What a finished run reports.
@@ -118,33 +86,66 @@ pub struct RunSummary {
     pub end: RunEnd,
 }
 
-/// Runs a resolved scenario.
+/// Runs a resolved scenario. The folder is locked ([`files::LOCK`]) while it runs.
 pub fn run(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
-    RunDir::new(&opts.out_dir).prepare(opts.overwrite)?;
-    in_pool(resolved, opts, false)
+    let dir = RunDir::new(&opts.out_dir);
+    let _lock = dir.lock()?;
+    dir.prepare(opts.overwrite)?;
+    in_pool(resolved, opts, None)
 }
 
 /// Continues the run in `opts.out_dir` from its `checkpoint.bin`: the scenario is the one
 /// the run wrote (`scenario.toml`), `resolved` its resolution; rows written after the
 /// checkpoint are dropped, so the outputs end up as those of a run never interrupted.
+/// Refuses a corrupt checkpoint and a scenario changed in other keys than
+/// [`checkpoint::RESUME_SAFE_KEYS`]; a run that finished after its checkpoint is left as it
+/// is ([`RunEnd::AlreadyFinished`]).
 pub fn resume(resolved: Resolved, opts: &RunOptions) -> anyhow::Result<RunSummary> {
-    in_pool(resolved, opts, true)
+    let dir = RunDir::new(&opts.out_dir);
+    let _lock = dir.lock()?;
+    let path = dir.file(files::CHECKPOINT);
+    if let Some(status) = dir.read_status().filter(RunStatus::finished) {
+        // Finished after this very checkpoint (or without one): nothing to do. A checkpoint
+        // put back by hand is another file: the run continues from it.
+        let id = checkpoint::checkpoint_id(&path);
+        if id.is_none() || id == status.checkpoint {
+            return Ok(RunSummary {
+                steps: status.step,
+                simulated_s: status.time_s,
+                wall_s: 0.0,
+                mlups: 0.0,
+                files: Vec::new(),
+                summary: Default::default(),
+                end: RunEnd::AlreadyFinished,
+            });
+        }
+    }
+    let c = RunCheckpoint::read(&path)?;
+    c.check_scenario(&resolved.scenario, dir.path())?;
+    in_pool(resolved, opts, Some(c))
 }
 
-fn in_pool(resolved: Resolved, opts: &RunOptions, resuming: bool) -> anyhow::Result<RunSummary> {
+fn in_pool(
+    resolved: Resolved,
+    opts: &RunOptions,
+    checkpoint: Option<RunCheckpoint>,
+) -> anyhow::Result<RunSummary> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(resolved.derived.threads)
         .build()?;
     pool.install(|| match resolved.precision() {
-        Precision::F64 => run_typed::<f64>(resolved, opts, resuming),
-        Precision::F32 => run_typed::<f32>(resolved, opts, resuming),
+        Precision::F64 => run_typed::<f64>(resolved, opts, checkpoint),
+        Precision::F32 => run_typed::<f32>(resolved, opts, checkpoint),
     })
 }
 
-/// Reads the checkpoint of the run in `dir` into `sim` and drops the rows the run wrote
-/// after it (time series by step, profiles and near-grain curves by time).
-fn restore<T: Real>(dir: &RunDir, sim: &mut Simulation<T>) -> anyhow::Result<RunCheckpoint> {
-    let c = RunCheckpoint::read(&dir.file(files::CHECKPOINT))?;
+/// Restores the checkpoint `c` of the run in `dir` into `sim` and drops the rows the run
+/// wrote after it (time series by step, profiles and near-grain curves by time).
+fn restore<T: Real>(
+    dir: &RunDir,
+    sim: &mut Simulation<T>,
+    c: &RunCheckpoint,
+) -> anyhow::Result<()> {
     sim.restore_bytes(&c.sim)?;
     let (step, t) = (c.step, sim.time_s());
     dir.truncate_csv(files::TIME_SERIES, |r| {
@@ -155,7 +156,7 @@ fn restore<T: Real>(dir: &RunDir, sim: &mut Simulation<T>) -> anyhow::Result<Run
             dir.truncate_csv(name, |r| r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12)))?;
         }
     }
-    Ok(c)
+    Ok(())
 }
 
 /// Progress of the time loop: a bar on a terminal, a line every 10 % otherwise.
@@ -230,16 +231,34 @@ impl Progress {
 fn run_typed<T: Real>(
     resolved: Resolved,
     opts: &RunOptions,
-    resuming: bool,
+    checkpoint: Option<RunCheckpoint>,
 ) -> anyhow::Result<RunSummary> {
     let dir = RunDir::new(&opts.out_dir);
-    install_signal_handlers();
+    crate::signals::install();
+    let resuming = checkpoint.is_some();
     if !resuming {
         dir.write_toml(files::SCENARIO, &resolved.scenario)?;
         dir.write_toml(files::DERIVED, &resolved.derived)?;
     }
+    let scenario_toml = toml::to_string(&resolved.scenario)?;
     let schedule = Schedule::new(&resolved.derived, &resolved.scenario.output);
-    let mut sim = Simulation::<T>::new(resolved)?;
+    let dt = resolved.units.dt;
+    let mut sim = match Simulation::<T>::new(resolved) {
+        Ok(sim) => sim,
+        Err(e) => {
+            if e.downcast_ref::<crate::signals::StoppedBySignal>()
+                .is_some()
+            {
+                let message = if resuming {
+                    "stopped while the simulation was built; the checkpoint is unchanged"
+                } else {
+                    "stopped before the first step: nothing to resume; run again"
+                };
+                write_status_at(&dir, 0, 0.0, RunStatus::STOPPED, Some(message.into()), None).ok();
+            }
+            return Err(e);
+        }
+    };
     if let (Some(dem), ProgressMode::Auto) = (&sim.grains, opts.progress) {
         let c = dem.contact_counts();
         eprintln!(
@@ -249,11 +268,9 @@ fn run_typed<T: Real>(
             sim.initial_bonds
         );
     }
-    let checkpoint = if resuming {
-        Some(restore(&dir, &mut sim)?)
-    } else {
-        None
-    };
+    if let Some(c) = &checkpoint {
+        restore(&dir, &mut sim, c)?;
+    }
     let mut out = Outputs::open(dir.clone(), &sim, resuming)?;
     if let Some(c) = checkpoint {
         out.rows = c.rows;
@@ -266,24 +283,47 @@ fn run_typed<T: Real>(
     let steps = sim.resolved.derived.steps;
     let lattice_nodes = sim.fluid.grid().interior_len() as f64;
     let mut progress = Progress::new(opts.progress, steps, sim.steps(), lattice_nodes);
-    let end = match time_loop(&mut sim, &mut out, &schedule, opts, &mut progress) {
+    let looped = time_loop(
+        &mut sim,
+        &mut out,
+        &schedule,
+        opts,
+        &mut progress,
+        &scenario_toml,
+    );
+    let end = match looped {
         Ok(end) => end,
         Err(e) => {
-            let outcome = e
-                .downcast_ref::<EarlyStop>()
-                .map_or(RunStatus::FAILED, EarlyStop::kind);
+            let (outcome, message) = match e.downcast_ref::<crate::signals::StoppedBySignal>() {
+                Some(_) => (
+                    RunStatus::STOPPED,
+                    format!(
+                        "{e:#}; {}",
+                        match RunCheckpoint::read(&dir.file(files::CHECKPOINT)) {
+                            Ok(c) => format!("the last checkpoint is at step {}", c.step),
+                            Err(_) => "no checkpoint was written: nothing to resume".into(),
+                        }
+                    ),
+                ),
+                None => (
+                    e.downcast_ref::<EarlyStop>()
+                        .map_or(RunStatus::FAILED, EarlyStop::kind),
+                    format!("{e:#}"),
+                ),
+            };
             // Best effort: the error itself is what the caller must see.
-            write_status(&dir, &sim, outcome, Some(format!("{e:#}"))).ok();
+            write_status(&dir, &sim, outcome, Some(message)).ok();
             return Err(e);
         }
     };
     let (wall_s, mlups) = progress.finish(sim.steps());
     if let RunEnd::Stopped(at) = end {
         out.files.push(dir.file(files::CHECKPOINT));
-        write_status(&dir, &sim, RunStatus::STOPPED, None)?;
+        let t = at as f64 * dt;
+        write_status_at(&dir, at, t, RunStatus::STOPPED, None, None)?;
         return Ok(RunSummary {
             steps: at,
-            simulated_s: sim.time_s(),
+            simulated_s: t,
             wall_s,
             mlups,
             files: out.files,
@@ -303,7 +343,14 @@ fn run_typed<T: Real>(
         e.first_bulk_failure_s = t.breakage.first_bulk_failure_s;
     }
     out.finish(&sim, &mut summary)?;
-    write_status(&dir, &sim, RunStatus::FINISHED, None)?;
+    write_status_at(
+        &dir,
+        sim.steps(),
+        sim.time_s(),
+        RunStatus::FINISHED,
+        None,
+        checkpoint::checkpoint_id(&dir.file(files::CHECKPOINT)),
+    )?;
     out.files.push(dir.file(files::STATUS));
     Ok(RunSummary {
         steps,
@@ -323,13 +370,27 @@ fn write_status<T: Real>(
     outcome: &str,
     message: Option<String>,
 ) -> anyhow::Result<()> {
+    write_status_at(dir, sim.steps(), sim.time_s(), outcome, message, None)
+}
+
+/// Writes `status.json`: how the run ended, at `step` (time `time_s`, s); `checkpoint`
+/// the id of the checkpoint a finished run finished after.
+fn write_status_at(
+    dir: &RunDir,
+    step: u64,
+    time_s: f64,
+    outcome: &str,
+    message: Option<String>,
+    checkpoint: Option<String>,
+) -> anyhow::Result<()> {
     dir.write_json(
         files::STATUS,
         &RunStatus {
             outcome: outcome.into(),
             message,
-            step: sim.steps(),
-            time_s: sim.time_s(),
+            step,
+            time_s,
+            checkpoint,
         },
     )
 }
@@ -343,16 +404,42 @@ fn time_loop<T: Real>(
     schedule: &Schedule,
     opts: &RunOptions,
     progress: &mut Progress,
+    scenario_toml: &str,
 ) -> anyhow::Result<RunEnd> {
     let steps = sim.resolved.derived.steps;
     let stop_mach = sim.resolved.limits.stop_mach;
+    let checkpoint_path = out.dir.file(files::CHECKPOINT);
+    let checkpoint = |step: u64, sim_bytes: Vec<u8>, out: &Outputs| {
+        RunCheckpoint {
+            step,
+            sim: sim_bytes,
+            rows: out.rows.clone(),
+            vtk_entries: out.vtk_entries.clone(),
+            grain_entries: out.grain_entries.clone(),
+            files: out.files.clone(),
+            scenario_toml: scenario_toml.to_string(),
+        }
+        .write(&checkpoint_path)
+    };
     let mut step = sim.steps();
     while step < steps {
         let mut target = schedule.next_event(step);
         if let Some(stop) = opts.stop_at_step.filter(|&s| s > step) {
             target = target.min(stop);
         }
-        sim.advance(target - step)?;
+        if let Err(e) = sim.advance(target - step) {
+            // A long step abandoned for a signal: the state before it is the checkpoint
+            // (no output falls between the two).
+            if e.downcast_ref::<crate::signals::StoppedBySignal>()
+                .is_some()
+            {
+                if let Some((at, bytes)) = sim.take_state_before_step() {
+                    checkpoint(at, bytes, out)?;
+                    return Ok(RunEnd::Stopped(at));
+                }
+            }
+            return Err(e);
+        }
         step = sim.steps();
         let last = step == steps;
         let due = schedule.at(step);
@@ -382,17 +469,10 @@ fn time_loop<T: Real>(
                 .into());
             }
         }
-        let stop = stop_requested() || opts.stop_at_step.is_some_and(|s| step >= s && !last);
+        let stop =
+            (stop_requested() && !last) || opts.stop_at_step.is_some_and(|s| step >= s && !last);
         if stop || schedule.checkpoint_at(step) {
-            RunCheckpoint {
-                step,
-                sim: sim.checkpoint_bytes()?,
-                rows: out.rows.clone(),
-                vtk_entries: out.vtk_entries.clone(),
-                grain_entries: out.grain_entries.clone(),
-                files: out.files.clone(),
-            }
-            .write(&out.dir.file(files::CHECKPOINT))?;
+            checkpoint(step, sim.checkpoint_bytes()?, out)?;
         }
         if stop {
             return Ok(RunEnd::Stopped(step));

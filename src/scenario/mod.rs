@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod error;
+pub mod feasibility;
 pub mod grains;
 mod obstacles;
 mod report;

@@ -189,6 +189,7 @@ pub fn resolve(
     sides::check_structure(&b)?;
     let lattice = sides::node_layout(&b, h, length, height)?;
     let (nx, ny, eff) = (lattice.nx, lattice.ny, lattice.eff);
+    check_memory(&sc, nx, ny)?;
 
     let n = sc.numerics.clone();
     let time = time_step(&n, h, nu)?;
@@ -240,8 +241,12 @@ pub fn resolve(
         )?),
     };
     let (ramp_steps, energy_every_steps) = ramp_and_energy_steps(&sc, dt)?;
-    let bytes_per = if n.precision == Precision::F32 { 4 } else { 8 };
-    let memory_bytes = ((nx + 2) * (ny + 2) * 9 * bytes_per + nx * ny * (4 + 8 * 8)) as u64;
+    let memory_bytes = memory_estimate(
+        n.precision,
+        nx,
+        ny,
+        grains.as_ref().map_or(0, |g| g.derived.grains),
+    );
     let (_, wm) = collision.omegas();
     let derived = Derived {
         lattice_spacing_m: h,
@@ -296,6 +301,50 @@ pub fn resolve(
         grains,
         erosion,
     })
+}
+
+/// Bytes a run needs (estimate): the populations, per node the solid map and the
+/// macroscopic and diagnostic fields, per grain its arrays, pairs and links (~2 kB).
+fn memory_estimate(precision: Precision, nx: usize, ny: usize, grains: usize) -> u64 {
+    let bytes_per = if precision == Precision::F32 {
+        4.0
+    } else {
+        8.0
+    };
+    // In f64: absurd sizes must not overflow before they are refused.
+    ((nx as f64 + 2.0) * (ny as f64 + 2.0) * 9.0 * bytes_per
+        + nx as f64 * ny as f64 * (4.0 + 8.0 * 8.0)
+        + grains as f64 * 2048.0)
+        .min(u64::MAX as f64) as u64
+}
+
+/// Refuses a lattice whose memory (estimate) exceeds the memory available, before any of
+/// it (the solid map first) is allocated: no `--force` can make it fit.
+fn check_memory(sc: &Scenario, nx: usize, ny: usize) -> Result<(), ScenarioError> {
+    let Some(available) = super::feasibility::available_memory_bytes() else {
+        return Ok(());
+    };
+    let need = memory_estimate(sc.numerics.precision, nx, ny, 0);
+    if need <= available {
+        return Ok(());
+    }
+    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+    let (key, value) = match (sc.resolution.h_m, sc.resolution.cells_per_length) {
+        (Some(h), _) => ("resolution.h_m", h),
+        (None, Some(c)) => ("resolution.cells_per_length", c),
+        (None, None) => ("resolution", f64::NAN),
+    };
+    Err(invalid(
+        key,
+        value,
+        format!(
+            "gives {nx} × {ny} lattice nodes, which need ≈ {:.1} GiB of memory (estimate), more \
+             than the {:.1} GiB available: coarsen the lattice, shrink the domain, or use \
+             `numerics.precision = \"f32\"`",
+            gib(need),
+            gib(available)
+        ),
+    ))
 }
 
 /// ρ₀ and ν, and a finite body force.

@@ -6,19 +6,26 @@ use crate::dem::packing::{generate, Packing};
 use crate::dem::{Dem, Grains};
 use crate::diagnostics::erosion::ErosionTracker;
 use crate::scenario::config::Disk;
-use crate::scenario::error::{invalid, ScenarioError};
+use crate::scenario::error::invalid;
 use crate::scenario::grains::{check_fixed_overlaps, AssemblySource, ResolvedGrains};
 use crate::scenario::Resolved;
 
 /// Builds the DEM system: generates the assembly if needed, removes the band, places it in
 /// the domain, adds the domain walls, bonds at start if asked. Returns the packing used.
-pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> Result<(Dem, Packing), ScenarioError> {
+pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)> {
     let mut packing = match &r.source {
-        AssemblySource::Generate(spec) => {
-            generate(spec)
-                .map_err(|e| invalid("grains.assembly", "(generation)", format!("{e:#}")))?
-                .0
-        }
+        AssemblySource::Generate(spec) => match generate(spec) {
+            Ok((p, _)) => p,
+            Err(e)
+                if e.downcast_ref::<crate::signals::StoppedBySignal>()
+                    .is_some() =>
+            {
+                return Err(e)
+            }
+            Err(e) => {
+                return Err(invalid("grains.assembly", "(generation)", format!("{e:#}")).into())
+            }
+        },
         AssemblySource::Loaded(p) => p.clone(),
     };
     let a = &r.spec.assembly;

@@ -101,6 +101,11 @@ pub struct Simulation<T: Real> {
     /// The energy terms the last step evaluated, with the step they belong to (not part of
     /// a checkpoint: after a resume they are evaluated afresh).
     evaluated: EvaluatedTerms,
+    /// Long steps only (the last one took more than `signals::LONG_STEP_S`): the state
+    /// before the step in progress, with its step, which a stop inside it checkpoints.
+    state_before_step: Option<(u64, Vec<u8>)>,
+    /// Wall time of the last step, s.
+    last_step_wall_s: f64,
 }
 
 /// The energy terms of the energy budget last evaluated by a step, with that step.
@@ -138,6 +143,8 @@ impl<T: Real> Simulation<T> {
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
             times: StageTimes::default(),
+            state_before_step: None,
+            last_step_wall_s: 0.0,
             pending_removal: None,
             evaluated: EvaluatedTerms::default(),
         };
@@ -349,6 +356,7 @@ impl<T: Real> Simulation<T> {
     /// 4. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
     ///    held constant.
     pub fn step(&mut self) -> anyhow::Result<()> {
+        let started = std::time::Instant::now();
         self.set_ramp();
         let n = self.substeps();
         let limits = self.resolved.limits;
@@ -385,7 +393,7 @@ impl<T: Real> Simulation<T> {
                 self.times.forces_s += t.elapsed().as_secs_f64();
                 if !held {
                     let t = std::time::Instant::now();
-                    dem.run(n);
+                    run_substeps(dem, n, started, self.fluid.steps())?;
                     self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
@@ -393,7 +401,7 @@ impl<T: Real> Simulation<T> {
                 self.fluid.step();
                 if !held {
                     let t = std::time::Instant::now();
-                    dem.run(n);
+                    run_substeps(dem, n, started, self.fluid.steps())?;
                     self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
@@ -441,9 +449,20 @@ impl<T: Real> Simulation<T> {
     pub fn advance(&mut self, n: u64) -> anyhow::Result<()> {
         let mut left = n;
         // Step by step while the open sides are ramped or grains move; then fused.
-        while left > 0 && (self.grains.is_some() || self.steps() < self.resolved.derived.ramp_steps)
+        // A signal ends the advance between two steps (the caller checkpoints there).
+        while left > 0
+            && (self.grains.is_some() || self.steps() < self.resolved.derived.ramp_steps)
+            && crate::signals::requested().is_none()
         {
+            self.state_before_step = if self.last_step_wall_s > crate::signals::LONG_STEP_S {
+                Some((self.steps(), self.checkpoint_bytes()?))
+            } else {
+                None
+            };
+            let t = std::time::Instant::now();
             self.step()?;
+            self.last_step_wall_s = t.elapsed().as_secs_f64();
+            self.state_before_step = None;
             left -= 1;
         }
         // Fused runs stop at every evaluation of the energy budget, and one step before it
@@ -451,7 +470,7 @@ impl<T: Real> Simulation<T> {
         // parity, which averages out the staggered mode a pressure step excites (the
         // surface terms oscillate with period two steps, docs/validation.md).
         let every = self.resolved.derived.energy_every_steps;
-        while left > 0 {
+        while left > 0 && crate::signals::requested().is_none() {
             let r = self.steps() % every;
             // Steps to the next stop: the step before a multiple of `every`, or the multiple.
             let to_next = if r + 1 < every { every - 1 - r } else { 1 };
@@ -467,6 +486,12 @@ impl<T: Real> Simulation<T> {
             self.times.diagnostics_s += t0.elapsed().as_secs_f64();
         }
         Ok(())
+    }
+
+    /// The state before the step a signal interrupted, with its step (see
+    /// [`crate::signals`]), if that step was long enough to keep one.
+    pub fn take_state_before_step(&mut self) -> Option<(u64, Vec<u8>)> {
+        self.state_before_step.take()
     }
 
     /// Open-boundary targets for the coming step: the fraction (step + 1)/ramp_steps of the
@@ -493,4 +518,27 @@ impl<T: Real> Simulation<T> {
     pub fn time_s(&self) -> f64 {
         self.fluid.steps() as f64 * self.resolved.units.dt
     }
+}
+
+/// `n` DEM substeps (as `Dem::run`), abandoned when a signal asks to stop and the step
+/// begun at `started` has run longer than `signals::LONG_STEP_S` (`step`: the fluid steps
+/// taken, for the message); a short step is finished first.
+fn run_substeps(
+    dem: &mut Dem,
+    n: u64,
+    started: std::time::Instant,
+    step: u64,
+) -> Result<(), crate::signals::StoppedBySignal> {
+    for k in 0..n {
+        if k % 64 == 63
+            && crate::signals::requested().is_some()
+            && started.elapsed().as_secs_f64() > crate::signals::LONG_STEP_S
+        {
+            crate::signals::check(|| {
+                format!("inside step {step} (after {k} of its {n} DEM substeps)")
+            })?;
+        }
+        dem.step();
+    }
+    Ok(())
 }

@@ -153,14 +153,34 @@ impl Campaign {
         }
         let here = path.parent().unwrap_or(Path::new("."));
         if spec.threads_per_run == 0 {
-            anyhow::bail!("campaign `threads_per_run` = 0: must be ≥ 1");
+            crate::invalid_input!("campaign `threads_per_run` = 0: must be ≥ 1");
         }
-        for v in &spec.vary {
+        if spec.name.is_empty() || spec.name.chars().any(|c| c.is_control() || c == '/') {
+            crate::invalid_input!(
+                "campaign `name` = {:?}: must be non-empty, without control characters or `/` (it names the output folder)",
+                spec.name
+            );
+        }
+        let mut seen: Vec<(&str, String)> = spec
+            .set
+            .keys()
+            .map(|k| (k.as_str(), "`set`".to_string()))
+            .collect();
+        for (n, v) in spec.vary.iter().enumerate() {
             if v.keys.is_empty() || v.values.is_empty() {
-                anyhow::bail!(
+                crate::invalid_input!(
                     "campaign `vary` entry {:?}: needs at least one key and one value",
                     v.keys
                 );
+            }
+            for key in &v.keys {
+                if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
+                    crate::invalid_input!(
+                        "campaign key `{key}` is set in {first} and again in `[[vary]]` entry {}: each key may be set once (campaign.csv would report one value and the run use another)",
+                        n + 1
+                    );
+                }
+                seen.push((key, format!("`[[vary]]` entry {}", n + 1)));
             }
         }
         let (base_text, base_dir) = if spec.base == "default" {
@@ -181,11 +201,11 @@ impl Campaign {
             .clone()
             .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
         if spec.replicates == 0 {
-            anyhow::bail!("campaign `replicates` = 0: must be ≥ 1");
+            crate::invalid_input!("campaign `replicates` = 0: must be ≥ 1");
         }
         const SEED: &str = "grains.assembly.seed";
         if spec.replicates > 1 && spec.vary.iter().any(|v| v.keys.iter().any(|k| k == SEED)) {
-            anyhow::bail!("campaign `replicates` = {} with `{SEED}` varied: the replicates set the seeds; vary one or the other", spec.replicates);
+            crate::invalid_input!("campaign `replicates` = {} with `{SEED}` varied: the replicates set the seeds; vary one or the other", spec.replicates);
         }
         let mut runs = Vec::new();
         for values in combinations(&spec.vary) {

@@ -109,12 +109,56 @@ pub fn powers(t: &LabTest) -> anyhow::Result<LabPowers> {
 }
 
 /// Reads a tests CSV (header: the fields of [`LabTest`]; empty cells for missing inputs).
+/// Every value is checked where it is read: lengths, areas, diameters, gradients, flow
+/// rates and conductivities finite and > 0, the porosity in (0, 1), the erosion rate ≥ 0,
+/// at most one of each pair of alternatives (area or diameter, gradient or head loss, flow
+/// rate or conductivity, hole area or hole diameter); errors name the row and the column.
 pub fn read_tests(path: &std::path::Path) -> anyhow::Result<Vec<LabTest>> {
-    let mut r = csv::Reader::from_path(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let t =
+        crate::io::table::Table::read(path, &["name", "kind", "length_m", "erosion_rate_kg_s"])?;
+    let positive = |k: usize, col: &str| t.optional(k, col, |v| v > 0.0, "must be > 0");
     let mut out = Vec::new();
-    for (k, row) in r.deserialize().enumerate() {
-        out.push(row.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), k + 1))?);
+    for k in 0..t.rows.len() {
+        for (a, b) in [
+            ("area_m2", "diameter_m"),
+            ("gradient", "head_loss_m"),
+            ("flow_rate_m3_s", "conductivity_m_s"),
+            ("hole_area_m2", "hole_diameter_m"),
+        ] {
+            if !t.text(k, a).is_empty() && !t.text(k, b).is_empty() {
+                return Err(t
+                    .error(
+                        k,
+                        b,
+                        format!(
+                            "give either `{a}` or `{b}`, not both (found {} and {})",
+                            t.text(k, a),
+                            t.text(k, b)
+                        ),
+                    )
+                    .into());
+            }
+        }
+        out.push(LabTest {
+            name: t.text(k, "name").to_string(),
+            kind: t.text(k, "kind").to_string(),
+            length_m: t.required(k, "length_m", |v| v > 0.0, "must be > 0 (m)")?,
+            area_m2: positive(k, "area_m2")?,
+            diameter_m: positive(k, "diameter_m")?,
+            porosity: t.optional(k, "porosity", |v| v > 0.0 && v < 1.0, "must lie in (0, 1)")?,
+            gradient: positive(k, "gradient")?,
+            head_loss_m: positive(k, "head_loss_m")?,
+            flow_rate_m3_s: positive(k, "flow_rate_m3_s")?,
+            conductivity_m_s: positive(k, "conductivity_m_s")?,
+            erosion_rate_kg_s: t.required(
+                k,
+                "erosion_rate_kg_s",
+                |v| v >= 0.0,
+                "must be ≥ 0 (kg/s)",
+            )?,
+            hole_area_m2: positive(k, "hole_area_m2")?,
+            hole_diameter_m: positive(k, "hole_diameter_m")?,
+        });
     }
     Ok(out)
 }
@@ -189,20 +233,43 @@ pub fn write_table(
 /// `lab_fit.json` and `lab_fit.png` (linear and log axes) into `out` and prints the fits.
 pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Result<()> {
     use super::fit;
-    #[derive(Deserialize)]
-    struct Row {
-        flow_power_w: f64,
-        erosion_rate_kg_s: f64,
-    }
-    let mut r = csv::Reader::from_path(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+    let t = crate::io::table::Table::read(path, &["flow_power_w", "erosion_rate_kg_s"])?;
     let mut pts = Vec::new();
-    for (k, row) in r.deserialize::<Row>().enumerate() {
-        let row = row.map_err(|e| anyhow::anyhow!("{}: row {}: {e}", path.display(), k + 1))?;
-        pts.push((row.flow_power_w, row.erosion_rate_kg_s));
+    for k in 0..t.rows.len() {
+        pts.push((
+            t.required(k, "flow_power_w", |v| v >= 0.0, "must be ≥ 0 (W)")?,
+            t.required(k, "erosion_rate_kg_s", |v| v >= 0.0, "must be ≥ 0 (kg/s)")?,
+        ));
+    }
+    // What each law needs: eroding rows (rate > 0) at distinct flow powers, one more than
+    // the law's parameters, so that R² and the errors mean something.
+    let eroding: Vec<f64> = pts.iter().filter(|p| p.1 > 0.0).map(|p| p.0).collect();
+    let mut distinct = eroding.clone();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    let (need_linear, need_power) = (3, 4);
+    if distinct.len() < need_linear {
+        anyhow::bail!(
+            "{}: {} rows, {} with an erosion rate > 0 at {} distinct flow powers: the linear law \
+             with a threshold needs at least {need_linear} such rows at distinct flow powers, the \
+             power law {need_power}",
+            path.display(),
+            pts.len(),
+            eroding.len(),
+            distinct.len()
+        );
     }
     let linear = fit::linear_threshold(&pts);
-    let power = fit::power_law_threshold(&pts);
+    let power = if distinct.len() >= need_power {
+        fit::power_law_threshold(&pts)
+    } else {
+        eprintln!(
+            "power law not fitted: it needs {need_power} eroding rows at distinct flow powers, {} has {}",
+            path.display(),
+            distinct.len()
+        );
+        None
+    };
     std::fs::create_dir_all(out)?;
     let json = serde_json::json!({ "linear_threshold": linear, "power_law_threshold": power });
     crate::io::atomic::write_string_atomic(

@@ -83,6 +83,46 @@ fn block_stat(a: usize, b: usize, stat: impl Fn(usize, usize) -> f64) -> f64 {
 
 /// The figures of the run in `dir` (needs `time_series.csv`, `scenario.toml` and, for ε̇,
 /// `summary.json`).
+/// Why the folder `dir` cannot enter an analysis of runs, if it cannot: it holds no run, its
+/// scenario is unreadable or has no grains (nothing erodes), its time series is unreadable
+/// or its times are not finite and increasing, or it says it finished but its summary is
+/// unreadable.
+pub fn unusable(dir: &Path) -> Option<String> {
+    let run = RunDir::new(dir);
+    if !run.holds_run() {
+        return Some(format!(
+            "no run here ({} missing)",
+            crate::run::files::TIME_SERIES
+        ));
+    }
+    match run.read_scenario() {
+        Err(e) => return Some(format!("its scenario.toml is unreadable: {e:#}")),
+        Ok(sc) if sc.grains.is_none() => {
+            return Some("a run without grains: nothing erodes".into())
+        }
+        Ok(_) => {}
+    }
+    let (header, rows) = match run.read_time_series() {
+        Ok(t) => t,
+        Err(e) => return Some(format!("its time series is unreadable: {e:#}")),
+    };
+    let t = crate::diagnostics::summary::column(&header, &rows, "time_s").unwrap_or_default();
+    if t.len() != rows.len()
+        || t.iter().any(|v| !v.is_finite())
+        || t.windows(2).any(|w| w[1] <= w[0])
+    {
+        return Some("its time_series.csv has missing, non-finite or non-increasing times".into());
+    }
+    let finished = run.read_status().is_some_and(|s| s.finished());
+    if finished && run.read_summary_json().is_none() {
+        return Some(format!(
+            "it finished, but its {} is missing or unreadable",
+            crate::run::files::SUMMARY
+        ));
+    }
+    None
+}
+
 pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
     let run = RunDir::new(dir);
     let (header, rows) = run.read_time_series()?;

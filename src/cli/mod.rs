@@ -429,7 +429,9 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
         || e.downcast_ref::<crate::scenario::feasibility::NotFeasible>()
             .is_some()
         || e.downcast_ref::<UsageError>().is_some()
-        || e.downcast_ref::<InvalidInput>().is_some()
+        || e.downcast_ref::<crate::scenario::error::InvalidInput>()
+            .is_some()
+        || e.downcast_ref::<crate::io::table::TableError>().is_some()
     {
         return exit::INVALID_INPUT;
     }
@@ -440,11 +442,6 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
     }
     exit::FAILED
 }
-
-/// Invalid input other than a scenario (a campaign, lab or CSV file, analyze arguments).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct InvalidInput(pub String);
 
 pub(crate) fn load(path: Option<&Path>, threads: Option<usize>) -> anyhow::Result<Resolved> {
     let (scenario, base) = match path {

@@ -77,15 +77,46 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
 }
 
 pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
-    let rows = a
-        .runs
+    let mut seen = Vec::new();
+    let mut dirs = Vec::new();
+    for d in &a.runs {
+        let same = d.canonicalize().unwrap_or_else(|_| d.clone());
+        if let Some(first) = seen.iter().position(|s| s == &same) {
+            crate::invalid_input!(
+                "analyze: {} and {} are the same run folder: give each run once",
+                a.runs[first].display(),
+                d.display()
+            );
+        }
+        seen.push(same);
+        match crate::analysis::runs::unusable(d) {
+            Some(why) => eprintln!("warning: {} skipped: {why}", d.display()),
+            None => dirs.push(d.clone()),
+        }
+    }
+    if dirs.is_empty() {
+        crate::invalid_input!(
+            "analyze: none of the {} folder(s) holds a run to analyze (see the warnings)",
+            a.runs.len()
+        );
+    }
+    let rows = dirs
         .iter()
         .map(|d| crate::analysis::runs::analyze_run(d))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    for r in rows
+        .iter()
+        .filter(|r| r.outcome != crate::run::files::RunStatus::FINISHED)
+    {
+        eprintln!(
+            "warning: {}: outcome `{}`: listed with it, left out of the fits",
+            r.run, r.outcome
+        );
+    }
     let laws = crate::analysis::runs::fit_laws(&rows);
     let mut files = crate::analysis::runs::write_report(&rows, &laws, &a.out)?;
     files.push(crate::analysis::reproduce::write_ensemble_curves(
-        &a.runs, &a.out,
+        &dirs, &a.out,
     )?);
     outln!("{} runs analysed; written:", rows.len());
     for f in files {

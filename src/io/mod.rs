@@ -4,5 +4,6 @@
 pub mod assembly;
 pub mod atomic;
 pub mod png;
+pub mod table;
 pub mod time_series;
 pub mod vtk;

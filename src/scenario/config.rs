@@ -2,10 +2,27 @@
 //! unit (see docs/scenario.md for defaults and allowed ranges). Unknown keys are errors.
 //! This is the raw input; [`super::resolve`] checks it and derives the lattice set-up.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 fn default_name() -> String {
     "scenario".into()
+}
+
+/// An (x, y) pair: exactly two numbers (serde's fixed arrays would drop a third silently).
+fn xy<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    <[f64; 2]>::try_from(v.as_slice())
+        .map_err(|_| serde::de::Error::invalid_length(v.len(), &"two numbers [x, y]"))
+}
+
+/// An optional pair, as [`xy`].
+fn opt_xy<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    match Option::<Vec<f64>>::deserialize(d)? {
+        None => Ok(None),
+        Some(v) => <[f64; 2]>::try_from(v.as_slice()).map(Some).map_err(|_| {
+            serde::de::Error::invalid_length(v.len(), &"two numbers [x_start, x_end]")
+        }),
+    }
 }
 
 /// A whole scenario.
@@ -48,7 +65,11 @@ pub struct ErosionSpec {
     pub removal_plane_x_m: f64,
     /// x range of the hole, m, over which the velocity profile is averaged for τ_s
     /// (default: the assembly's x range).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "opt_xy",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub hole_x_m: Option<[f64; 2]>,
     /// Sliding window of the erosion rate ṁ, s.
     #[serde(default = "ErosionSpec::default_window")]
@@ -104,7 +125,7 @@ pub struct Fluid {
     #[serde(default = "Fluid::default_viscosity")]
     pub kinematic_viscosity_m2_s: f64,
     /// Uniform body force per unit volume (x, y), N/m³.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xy")]
     pub body_force_n_m3: [f64; 2],
 }
 
@@ -224,7 +245,7 @@ pub enum Profile {
 pub enum SideSpec {
     /// No-slip wall, optionally sliding along itself at `velocity_m_s` (x, y), m/s.
     Wall {
-        #[serde(default)]
+        #[serde(default, deserialize_with = "xy")]
         velocity_m_s: [f64; 2],
     },
     /// Periodic with the opposite side.
@@ -277,7 +298,7 @@ pub struct Initial {
     #[serde(default)]
     pub pressure_pa: f64,
     /// Velocity (x, y), m/s.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xy")]
     pub velocity_m_s: [f64; 2],
 }
 
@@ -397,7 +418,7 @@ pub struct GrainsSpec {
     #[serde(default = "GrainsSpec::default_dt_fraction")]
     pub dt_fraction: f64,
     /// Gravity (x, y), m/s².
-    #[serde(default)]
+    #[serde(default, deserialize_with = "xy")]
     pub gravity_m_s2: [f64; 2],
     /// Cundall local damping coefficient α, in [0, 1); 0 = off.
     #[serde(default)]

@@ -35,6 +35,20 @@ impl ScenarioError {
     }
 }
 
+/// Invalid input other than a scenario key: a campaign file, analyze arguments (exit
+/// status 2, as a bad scenario).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidInput(pub String);
+
+/// `Err(InvalidInput)` with a formatted message.
+#[macro_export]
+macro_rules! invalid_input {
+    ($($arg:tt)*) => {
+        return Err($crate::scenario::error::InvalidInput(format!($($arg)*)).into())
+    };
+}
+
 /// The error for `key` = `value`, with what is allowed.
 pub(crate) fn invalid(
     key: impl Into<String>,

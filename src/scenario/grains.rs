@@ -53,11 +53,12 @@ fn check_range(key: &str, v: f64, ok: bool, allowed: &str) -> Result<f64, Scenar
     }
 }
 
-/// Checks `[grains]`; `domain` is the size the lattice represents, `dt_fluid` the fluid
-/// step, `walls` the domain walls, `disks` the fixed obstacles.
+/// Checks `[grains]`; `domain` is the size the lattice represents, `h_lattice` the
+/// lattice spacing, `dt_fluid` the fluid step, `walls` the domain walls, `disks` the fixed obstacles.
 pub fn resolve_grains(
     spec: &GrainsSpec,
     domain: [f64; 2],
+    h_lattice: f64,
     dt_fluid: f64,
     walls: Vec<Wall>,
     disks: &[Disk],
@@ -77,7 +78,7 @@ pub fn resolve_grains(
         wall_cohesion_per_d: wall_cohesion(c)?,
     };
     let (w, h) = assembly_size(spec, domain)?;
-    let (source, d_mean, d_min, count, estimate) = assembly_source(spec, w, h, base_dir)?;
+    let (source, d_mean, d_min, mut count, estimate) = assembly_source(spec, w, h, base_dir)?;
     if let Some(b) = &a.remove_band {
         check_range(
             "grains.assembly.remove_band.width_m",
@@ -95,6 +96,52 @@ pub fn resolve_grains(
                 a.y_m + h
             ),
         )?;
+        let (lo, hi) = (b.y_m - 0.5 * b.width_m, b.y_m + 0.5 * b.width_m);
+        if lo <= a.y_m && hi >= a.y_m + h {
+            return Err(invalid(
+                "grains.assembly.remove_band.width_m",
+                b.width_m,
+                format!(
+                    "the band [{lo:.4e}, {hi:.4e}] m covers the whole assembly [{}, {}] m: no \
+                     grain would remain; the band must be narrower than the assembly",
+                    a.y_m,
+                    a.y_m + h
+                ),
+            ));
+        }
+        // What the band leaves: the grains outside it (counted for a loaded assembly, by
+        // the uncovered share of the height for a generated one).
+        count = match &source {
+            AssemblySource::Loaded(p) => {
+                let mut left = p.clone();
+                left.remove_band(b.y_m - a.y_m, b.width_m);
+                left.len()
+            }
+            AssemblySource::Generate(_) => {
+                let covered = hi.min(a.y_m + h) - lo.max(a.y_m);
+                (count as f64 * (1.0 - covered / h)).round() as usize
+            }
+        };
+    }
+    // The fluid must see every coupled grain: its hydrodynamic disk at least one lattice
+    // spacing across (a smaller one may cover no node, or one node that flickers).
+    let r_h_min = 0.5 * spec.hydrodynamic_radius_ratio * d_min;
+    if spec.coupled && r_h_min < 0.5 * h_lattice {
+        let (key, value) = match a.d_mean_m {
+            Some(_) => ("grains.assembly.size_ratio", a.size_ratio),
+            None => ("grains.assembly.csv", f64::NAN),
+        };
+        return Err(invalid(
+            key,
+            if value.is_nan() { a.csv.clone().unwrap_or_default() } else { value.to_string() },
+            format!(
+                "the smallest grain (d = {d_min:.3e} m) has a hydrodynamic radius r_h = {r_h_min:.3e} m \
+                 (`grains.hydrodynamic_radius_ratio` = {}) below half a lattice spacing \
+                 (h = {h_lattice:.3e} m): the fluid would not see it; use larger grains, a smaller \
+                 size ratio, or a finer lattice",
+                spec.hydrodynamic_radius_ratio
+            ),
+        ));
     }
     // √(m/k_n) with m = ρ π d²/4 and k_n = (k_n/d) d is smallest for the smallest grain.
     let critical = (rho * std::f64::consts::PI * d_min / (4.0 * kn)).sqrt();
@@ -154,7 +201,7 @@ fn check_ranges(spec: &GrainsSpec) -> Result<(), ScenarioError> {
     let a = &spec.assembly;
     type Rule = (&'static str, f64, fn(f64) -> bool, &'static str);
     let rules: [Rule; 20] = [
-        ("grains.density_kg_m3", spec.density_kg_m3, |v| v > 0.0, "must be > 0"),
+        ("grains.density_kg_m3", spec.density_kg_m3, |v| (10.0..=25_000.0).contains(&v), "must lie in [10, 25000] kg/m³ (quartz: 2650)"),
         ("grains.dt_fraction", spec.dt_fraction, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1]: the fraction of the critical step √(m_min/k_n) used (0.1 by default)"),
         ("grains.local_damping", spec.local_damping, |v| (0.0..1.0).contains(&v), "must lie in [0, 1) (Cundall's α; 0 = off)"),
         ("grains.restitution", spec.restitution, |v| v > 0.0 && v <= 1.0, "must lie in (0, 1] (1 = no dashpots)"),

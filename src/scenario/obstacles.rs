@@ -119,26 +119,20 @@ fn rasterise_disk(
 
 /// Reads disks from a CSV file with header `x_m,y_m,radius_m`.
 fn read_disks_csv(path: &Path) -> Result<Vec<Disk>, ScenarioError> {
-    let err = |message: String| ScenarioError::ObstacleCsv {
+    let err = |e: crate::io::table::TableError| ScenarioError::ObstacleCsv {
         path: path.into(),
-        message,
+        message: e.message,
     };
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| err(e.to_string()))?;
-    let headers = rdr.headers().map_err(|e| err(e.to_string()))?.clone();
-    for col in ["x_m", "y_m", "radius_m"] {
-        if !headers.iter().any(|h| h == col) {
-            return Err(err(format!(
-                "missing column `{col}`; the header must name x_m, y_m, radius_m (found: {})",
-                headers.iter().collect::<Vec<_>>().join(", ")
-            )));
-        }
-    }
-    let mut disks = Vec::new();
-    for (row, rec) in rdr.deserialize::<Disk>().enumerate() {
-        disks.push(rec.map_err(|e| err(format!("row {}: {e}", row + 1)))?);
-    }
-    Ok(disks)
+    let t = crate::io::table::Table::read(path, &["x_m", "y_m", "radius_m"]).map_err(err)?;
+    (0..t.rows.len())
+        .map(|k| {
+            Ok(Disk {
+                x_m: t.required(k, "x_m", |_| true, "").map_err(err)?,
+                y_m: t.required(k, "y_m", |_| true, "").map_err(err)?,
+                radius_m: t
+                    .required(k, "radius_m", |r| r > 0.0, "must be > 0 (m)")
+                    .map_err(err)?,
+            })
+        })
+        .collect()
 }

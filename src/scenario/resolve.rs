@@ -180,6 +180,7 @@ pub fn resolve(
     threads_override: Option<usize>,
 ) -> Result<Resolved, ScenarioError> {
     let mut sc = scenario.clone();
+    check_name(&sc.name)?;
     let length = positive("domain.length_m", sc.domain.length_m)?;
     let height = positive("domain.height_m", sc.domain.height_m)?;
     let fluid = fluid_constants(&sc)?;
@@ -223,6 +224,7 @@ pub fn resolve(
         Some(spec) => Some(super::grains::resolve_grains(
             spec,
             eff,
+            h,
             dt,
             sides::dem_walls(&b, eff),
             &obstacles.disks,
@@ -347,9 +349,34 @@ fn check_memory(sc: &Scenario, nx: usize, ny: usize) -> Result<(), ScenarioError
     ))
 }
 
+/// The range of fluid densities accepted, kg/m³: from light gases to mercury (ρ₀ far
+/// outside it only loses precision in the energy budget: ρ₀ = 1e300 gave a balance error
+/// of 137).
+pub const FLUID_DENSITY_RANGE_KG_M3: [f64; 2] = [0.01, 25_000.0];
+
+/// A scenario's name is printed, written into files and plots: no control characters.
+fn check_name(name: &str) -> Result<(), ScenarioError> {
+    if name.chars().any(char::is_control) {
+        return Err(invalid(
+            "name",
+            format!("{name:?}"),
+            "must not contain control characters (newlines, tabs, escapes)",
+        ));
+    }
+    Ok(())
+}
+
 /// ρ₀ and ν, and a finite body force.
 fn fluid_constants(sc: &Scenario) -> Result<FluidConstants, ScenarioError> {
     let density_kg_m3 = positive("fluid.density_kg_m3", sc.fluid.density_kg_m3)?;
+    let [lo, hi] = FLUID_DENSITY_RANGE_KG_M3;
+    if !(lo..=hi).contains(&density_kg_m3) {
+        return Err(invalid(
+            "fluid.density_kg_m3",
+            density_kg_m3,
+            format!("must lie in [{lo}, {hi}] kg/m³ (water: 1000)"),
+        ));
+    }
     let kinematic_viscosity_m2_s = positive(
         "fluid.kinematic_viscosity_m2_s",
         sc.fluid.kinematic_viscosity_m2_s,
@@ -507,7 +534,9 @@ fn output_schedule(sc: &Scenario, dt: f64) -> Result<OutputSchedule, ScenarioErr
                 "give either `run.duration_s` or `run.steps`, not both",
             ))
         }
-        (Some(d), None) => (positive("run.duration_s", d)? / dt).ceil().max(1.0) as u64,
+        (Some(d), None) => {
+            whole_steps("run.duration_s", positive("run.duration_s", d)? / dt, d)?.max(1)
+        }
         (None, Some(0)) => return Err(invalid("run.steps", 0, "must be ≥ 1")),
         (None, Some(s)) => s,
         (None, None) => {
@@ -527,11 +556,11 @@ fn output_schedule(sc: &Scenario, dt: f64) -> Result<OutputSchedule, ScenarioErr
                     "give either `output.{key}.every_s` or `output.{key}.every_steps`, not both"
                 ),
             )),
-            (Some(s), None) => Ok(Some(
-                (positive(&format!("output.{key}.every_s"), s)? / dt)
-                    .round()
-                    .max(1.0) as u64,
-            )),
+            (Some(s), None) => {
+                let k = format!("output.{key}.every_s");
+                let n = positive(&k, s)? / dt;
+                Ok(Some(whole_steps(&k, n.round(), s)?.max(1)))
+            }
             (None, Some(0)) => Err(invalid(
                 format!("output.{key}.every_steps"),
                 0,
@@ -553,6 +582,22 @@ fn output_schedule(sc: &Scenario, dt: f64) -> Result<OutputSchedule, ScenarioErr
             None
         },
     })
+}
+
+/// The most steps a time in the scenario may stand for: 2⁵³, the largest count of steps
+/// an f64 time holds exactly (beyond it, steps were silently capped at u64::MAX).
+pub const MAX_STEP_COUNT: f64 = 9_007_199_254_740_992.0;
+
+/// `steps` (a time over Δt) as a whole count; refuses one beyond [`MAX_STEP_COUNT`].
+fn whole_steps(key: &str, steps: f64, value: f64) -> Result<u64, ScenarioError> {
+    if steps > MAX_STEP_COUNT {
+        return Err(invalid(
+            key,
+            value,
+            format!("gives {steps:.3e} time steps, more than the 2⁵³ ≈ 9.0e15 a run can count"),
+        ));
+    }
+    Ok(steps.ceil() as u64)
 }
 
 /// The run limits: `numerics.stop_mach` checked, the grains' step limits.
@@ -594,7 +639,10 @@ fn ramp_and_energy_steps(sc: &Scenario, dt: f64) -> Result<(u64, u64), ScenarioE
             "must be ≥ 1 (steps between evaluations of the energy budget's volume terms)",
         ));
     }
-    Ok(((ramp_s / dt).round() as u64, energy_every_steps))
+    Ok((
+        whole_steps("boundaries.ramp_s", (ramp_s / dt).round(), ramp_s)?,
+        energy_every_steps,
+    ))
 }
 
 /// Checks `[erosion]` against the assembly (`g`, which it needs) and the domain.
@@ -627,7 +675,9 @@ fn resolve_erosion(
             "erosion.removal_plane_x_m",
             plane,
             format!(
-                "must lie downstream of the assembly (x > {x1:.4e} m) and more than a grain                  radius plus 2 h upstream of the outlet (x < {:.4e} m), so that no grain covers                  pressure-boundary nodes",
+                "must lie downstream of the assembly (x > {x1:.4e} m) and more than a grain \
+                 radius plus 2 h upstream of the outlet (x < {:.4e} m), so that no grain covers \
+                 pressure-boundary nodes",
                 eff[0] - margin
             ),
         ));

@@ -71,6 +71,10 @@ pub(super) fn node_layout(
         if n < 2.0 {
             return Err(invalid(key, extent, format!("gives {n} lattice nodes at h = {h:e} m; need at least 2: refine the resolution")));
         }
+        // Counted in f64 first: beyond this no product of two counts fits the indexing.
+        if n > 2e9 {
+            return Err(invalid(key, extent, format!("gives {n:.3e} lattice nodes at h = {h:e} m, beyond the 2·10⁹ this solver indexes: coarsen the resolution")));
+        }
         Ok(n as usize)
     };
     let nx = count(length, Side::Left, Side::Right, "domain.length_m")?;

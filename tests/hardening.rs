@@ -481,3 +481,225 @@ fn output_errors_name_the_file_and_leave_whole_rows() {
     assert_eq!(o.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write to standard output"));
 }
+
+/// The same key in two `[[vary]]` lists (or in `set` and a list): campaign.csv reported a
+/// value other than the one run. Now refused, naming the key and both places (exit 2).
+#[test]
+fn campaign_keys_set_twice_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    for (text, place) in [
+        (
+            "[[vary]]\nkeys = [\"boundaries.left.pressure_pa\"]\nvalues = [0.1]\n[[vary]]\nkeys = [\"boundaries.left.pressure_pa\"]\nvalues = [0.2]\n",
+            "`[[vary]]` entry 1 and again in `[[vary]]` entry 2",
+        ),
+        (
+            "set = { \"boundaries.left.pressure_pa\" = 0.3 }\n[[vary]]\nkeys = [\"boundaries.left.pressure_pa\"]\nvalues = [0.2]\n",
+            "`set` and again in `[[vary]]` entry 1",
+        ),
+    ] {
+        let path = dir.path().join("c.toml");
+        std::fs::write(&path, format!("name = \"c\"\nbase = \"default\"\n{text}")).unwrap();
+        erosim()
+            .current_dir(root())
+            .arg("campaign")
+            .arg(&path)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("boundaries.left.pressure_pa").and(predicate::str::contains(place)));
+    }
+}
+
+/// `lab` accepted an empty or header-only file, inf gradients, porosity 0 or 1.5, negative
+/// conductivities and rates, and both area and diameter; `lab fit` dropped NaN rows,
+/// printed "R² = 1.0000" from 2 points, fitted identical rows to "± NaN", and exited 0
+/// with null fits on 1 row or all-zero rates. Each is now an error naming the row, the
+/// column and the value, or how many rows a law needs.
+#[test]
+fn lab_inputs_and_fits_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let header = "name,kind,length_m,area_m2,diameter_m,porosity,gradient,head_loss_m,flow_rate_m3_s,conductivity_m_s,erosion_rate_kg_s,hole_area_m2,hole_diameter_m\n";
+    let good = "a,seepage,0.05,,0.05,0.33,8,,,5e-6,0.9e-6,,\n";
+    for (text, message) in [
+        (String::new(), "the file is empty".to_string()),
+        (header.to_string(), "a header but no rows".into()),
+        (
+            format!("{header}{}", good.replace(",8,", ",inf,")),
+            "row 1, column `gradient`: `inf` must be a finite number".into(),
+        ),
+        (
+            format!("{header}{}", good.replace("0.33", "0")),
+            "row 1, column `porosity`: 0 must lie in (0, 1)".into(),
+        ),
+        (
+            format!("{header}{}", good.replace("0.33", "1.5")),
+            "column `porosity`: 1.5".into(),
+        ),
+        (
+            format!("{header}{}", good.replace("5e-6", "-5e-6")),
+            "column `conductivity_m_s`: -0.000005 must be > 0".into(),
+        ),
+        (
+            format!("{header}{}", good.replace("0.9e-6", "-1")),
+            "column `erosion_rate_kg_s`: -1 must be ≥ 0".into(),
+        ),
+        (
+            format!("{header}{}", good.replace(",,0.05,", ",0.002,0.05,")),
+            "give either `area_m2` or `diameter_m`, not both".into(),
+        ),
+    ] {
+        let path = dir.path().join("tests.csv");
+        std::fs::write(&path, text).unwrap();
+        erosim()
+            .arg("lab")
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.path().join("out"))
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(message));
+    }
+    let fit = |rows: &str| {
+        let path = dir.path().join("series.csv");
+        std::fs::write(&path, format!("flow_power_w,erosion_rate_kg_s\n{rows}")).unwrap();
+        erosim()
+            .args(["lab", "fit"])
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.path().join("fit"))
+            .assert()
+    };
+    fit("0.1,1e-4\nNaN,2e-4\n0.3,3e-4\n0.4,4e-4\n")
+        .code(2)
+        .stderr(predicate::str::contains(
+            "row 2, column `flow_power_w`: `NaN` must be a finite number",
+        ));
+    for rows in [
+        "0.1,1e-4\n0.2,2e-4\n",
+        "0.1,1e-4\n",
+        "0.1,0\n0.2,0\n0.3,0\n",
+        "0.2,1e-4\n0.2,1e-4\n0.2,1e-4\n",
+    ] {
+        fit(rows).code(2).stderr(predicate::str::contains(
+            "needs at least 3 such rows at distinct flow powers",
+        ));
+    }
+    // Three distinct eroding points: the linear law, and the power law said to need four.
+    fit("0.0,0\n0.1,1e-4\n0.2,3e-4\n0.3,5e-4\n")
+        .success()
+        .stdout(predicate::str::contains("linear with threshold"))
+        .stderr(predicate::str::contains("power law not fitted: it needs 4"));
+}
+
+/// `analyze` accepted unfinished runs without a word, corrupt summaries, NaN times,
+/// fluid-only runs and the same folder twice: now it refuses a folder given twice, skips
+/// unusable ones with a warning saying why, and says which runs are left out of the fits.
+#[test]
+fn analyze_skips_unusable_runs_and_refuses_duplicates() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = small_in(
+        dir.path(),
+        "short.toml",
+        &[("duration_s = 5.0", "duration_s = 0.1")],
+    );
+    let finished = dir.path().join("finished");
+    erosim()
+        .arg("run")
+        .arg(&short)
+        .arg("--out")
+        .arg(&finished)
+        .arg("-q")
+        .assert()
+        .success();
+    let stopped = dir.path().join("stopped");
+    erosim()
+        .arg("run")
+        .arg(&short)
+        .arg("--out")
+        .arg(&stopped)
+        .args(["-q", "--stop-at-step", "200"])
+        .assert()
+        .success();
+    let fluid = dir.path().join("fluid");
+    erosim()
+        .arg("run")
+        .arg(tiny_in(dir.path(), &[]))
+        .arg("--out")
+        .arg(&fluid)
+        .arg("-q")
+        .assert()
+        .success();
+    let corrupt = dir.path().join("corrupt");
+    erosim()
+        .arg("run")
+        .arg(&short)
+        .arg("--out")
+        .arg(&corrupt)
+        .arg("-q")
+        .assert()
+        .success();
+    std::fs::write(corrupt.join("summary.json"), "{ not json").unwrap();
+    let nan_times = dir.path().join("nan_times");
+    erosim()
+        .arg("run")
+        .arg(&short)
+        .arg("--out")
+        .arg(&nan_times)
+        .arg("-q")
+        .assert()
+        .success();
+    let ts = std::fs::read_to_string(nan_times.join("time_series.csv")).unwrap();
+    let mut lines: Vec<String> = ts.lines().map(String::from).collect();
+    let cells: Vec<&str> = lines[3].split(',').collect();
+    lines[3] = std::iter::once("NaN")
+        .chain(cells[1..].iter().copied())
+        .collect::<Vec<_>>()
+        .join(",");
+    std::fs::write(nan_times.join("time_series.csv"), lines.join("\n") + "\n").unwrap();
+    let out = dir.path().join("analysis");
+    erosim()
+        .arg("analyze")
+        .arg(&finished)
+        .arg(dir.path().join("finished/."))
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("are the same run folder"));
+    erosim()
+        .arg("analyze")
+        .args([
+            &finished,
+            &stopped,
+            &fluid,
+            &corrupt,
+            &nan_times,
+            &dir.path().join("nothing"),
+        ])
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(
+            predicate::str::contains("fluid skipped: a run without grains")
+                .and(predicate::str::contains(
+                    "corrupt skipped: it finished, but its summary.json",
+                ))
+                .and(predicate::str::contains(
+                    "nan_times skipped: its time_series.csv has missing, non-finite",
+                ))
+                .and(predicate::str::contains("nothing skipped: no run here"))
+                .and(predicate::str::contains(
+                    "outcome `stopped`: listed with it, left out of the fits",
+                )),
+        );
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(table.lines().count(), 3, "{table}");
+    erosim()
+        .arg("analyze")
+        .arg(&fluid)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("none of the 1 folder(s)"));
+}

@@ -596,3 +596,191 @@ fn wall_cohesion_keys() {
         "grains.contact.wall_cohesion_s_over_d_n_m",
     );
 }
+
+// Issue 18: values once accepted silently. Each test fails on the code before it.
+
+/// `body_force_n_m3 = [1, 0, 0]` lost its third value; every (x, y) key takes exactly two.
+#[test]
+fn vectors_take_exactly_two_values() {
+    for (path, key) in [
+        (&["fluid"][..], "body_force_n_m3"),
+        (&["initial"][..], "velocity_m_s"),
+    ] {
+        let r = edited(|t| {
+            set(
+                t,
+                path,
+                key,
+                toml::Value::Array(vec![1.0.into(), 0.0.into(), 0.0.into()]),
+            )
+        });
+        expect_parse_error(r, key);
+        let r = edited(|t| set(t, path, key, toml::Value::Array(vec![1.0.into()])));
+        expect_parse_error(r, "two numbers");
+    }
+    let r = with_grains(|t| {
+        set(
+            t,
+            &["grains"],
+            "gravity_m_s2",
+            toml::Value::Array(vec![0.0.into(), (-9.81).into(), 0.0.into()]),
+        )
+    });
+    expect_parse_error(r, "gravity_m_s2");
+}
+
+/// ρ₀ = 1e300 ran with a balance error of 137; densities lie in physical ranges.
+#[test]
+fn densities_lie_in_physical_ranges() {
+    for v in [1e300, 1e-6] {
+        let msg = expect_key(
+            edited(|t| set(t, &["fluid"], "density_kg_m3", v)),
+            "fluid.density_kg_m3",
+        );
+        assert!(msg.contains("25000"), "{msg}");
+        expect_key(
+            with_grains(|t| set(t, &["grains"], "density_kg_m3", v)),
+            "grains.density_kg_m3",
+        );
+    }
+    assert!(edited(|t| set(t, &["fluid"], "density_kg_m3", 13_546.0)).is_ok());
+}
+
+/// `duration_s = 1e300` was capped at u64::MAX steps without a word.
+#[test]
+fn durations_that_overflow_the_step_count_are_refused() {
+    let msg = expect_key(
+        edited(|t| set(t, &["run"], "duration_s", 1e300)),
+        "run.duration_s",
+    );
+    assert!(msg.contains("2⁵³"), "{msg}");
+    expect_key(
+        edited(|t| set(t, &["output", "vtk"], "every_s", 1e300)),
+        "output.vtk.every_s",
+    );
+}
+
+/// Control characters in `name` went into files and plots.
+#[test]
+fn names_without_control_characters() {
+    for bad in ["a\nb", "tab\there", "esc\u{1b}[31m"] {
+        expect_key(
+            edited(|t| {
+                t.insert("name".into(), bad.into());
+            }),
+            "name",
+        );
+    }
+    assert!(edited(|t| {
+        t.insert("name".into(), "Hole — C/d = 0.5 N/m".into());
+    })
+    .is_ok());
+}
+
+/// A band wider than the assembly: check said ≈ 46 grains, the run had none.
+#[test]
+fn a_removal_band_must_leave_grains() {
+    let band = |t: &mut toml::Table, y: f64, w: f64| {
+        let b = table(t, &["grains", "assembly", "remove_band"]);
+        b.insert("y_m".into(), y.into());
+        b.insert("width_m".into(), w.into());
+    };
+    let r = with_grains(|t| band(t, 0.0005, 0.01));
+    let msg = expect_key(r, "grains.assembly.remove_band.width_m");
+    assert!(msg.contains("no grain would remain"), "{msg}");
+    // A band over a third of the height leaves about two thirds of the estimate.
+    let all = with_grains(|_| {}).unwrap().derived.grains.unwrap().grains as f64;
+    let r = with_grains(|t| band(t, 0.0005, 0.0004)).unwrap();
+    let h = r.scenario.grains.as_ref().unwrap().assembly.height_m;
+    let left = r.derived.grains.unwrap().grains as f64;
+    assert!(
+        (left - (all * (1.0 - 0.0004 / h)).round()).abs() <= 1.0,
+        "{left} of {all}"
+    );
+}
+
+/// `size_ratio = 1000` made grains of 0.01 h that the fluid cannot see.
+#[test]
+fn coupled_grains_must_be_resolved_by_the_lattice() {
+    let msg = expect_key(
+        with_grains(|t| {
+            set(t, &["grains"], "coupled", true);
+            set(t, &["grains", "assembly"], "size_ratio", 1000.0);
+        }),
+        "grains.assembly.size_ratio",
+    );
+    assert!(msg.contains("half a lattice spacing"), "{msg}");
+}
+
+/// Duplicate ids, and coincident or overlapping grains, in an assembly file: the fluid
+/// "diverged" later, or nothing was said.
+#[test]
+fn assembly_files_with_duplicate_ids_or_overlaps_are_refused() {
+    for (rows, words) in [
+        (
+            "0,0.0005,0.0005,2e-4\n0,0.0012,0.0005,2e-4\n",
+            &["row 2, column `id`", "row 1"][..],
+        ),
+        (
+            "0,0.0005,0.0005,2e-4\n1,0.0005,0.0005,2e-4\n",
+            &["row 2", "same position", "row 1"][..],
+        ),
+        (
+            "0,0.0005,0.0005,2e-4\n1,0.0008,0.0005,2e-4\n",
+            &["row 2", "overlaps by 50.0 %"][..],
+        ),
+        (
+            "0,0.0005,0.0005,2e-4\n1,0.0009,abc,2e-4\n",
+            &["row 2, column `y_m`: `abc` is not a number"][..],
+        ),
+        ("", &["empty"][..]),
+    ] {
+        let text = if rows.is_empty() {
+            String::new()
+        } else {
+            format!("id,x_m,y_m,r_m\n{rows}")
+        };
+        let files = [("a.csv", text.as_str())];
+        let e = with_files(&files, grains_from_csv).unwrap_err();
+        assert_eq!(e.key(), Some("grains.assembly.csv"), "{e}");
+        for w in words {
+            assert!(e.to_string().contains(w), "{w}: {e}");
+        }
+    }
+    // Touching grains (as generated ones press by ~1e-3 d) pass.
+    let files = [(
+        "a.csv",
+        "id,x_m,y_m,r_m\n0,0.0005,0.0005,2e-4\n1,0.0009,0.0005,2e-4\n",
+    )];
+    assert!(with_files(&files, grains_from_csv).is_ok());
+}
+
+/// The CSV error named neither the column nor the value ("field 1: invalid float literal").
+#[test]
+fn obstacle_csv_errors_name_the_row_column_and_value() {
+    let files = [(
+        "d.csv",
+        "x_m,y_m,radius_m\n0.002,0.001,2e-4\n0.003,oops,2e-4\n",
+    )];
+    let e = with_files(&files, |t| set(t, &["obstacles"], "csv", "d.csv")).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("row 2, column `y_m`: `oops` is not a number"),
+        "{e}"
+    );
+}
+
+/// The removal-plane message had a run of 18 spaces in it.
+#[test]
+fn the_removal_plane_error_reads_as_one_sentence() {
+    let sc = Scenario::from_toml_str(erosim::scenario::DEFAULT_SCENARIO, "default").unwrap();
+    let mut t: toml::Table = toml::from_str(erosim::scenario::DEFAULT_SCENARIO).unwrap();
+    set(&mut t, &["erosion"], "removal_plane_x_m", 0.0119);
+    let sc2 = Scenario::from_toml_str(&toml::to_string(&t).unwrap(), "test").unwrap();
+    assert!(resolve(&sc, Path::new("scenarios"), Some(1)).is_ok());
+    let msg = expect_key(
+        resolve(&sc2, Path::new("scenarios"), Some(1)),
+        "erosion.removal_plane_x_m",
+    );
+    assert!(!msg.contains("  "), "{msg}");
+}

@@ -249,7 +249,7 @@ pub fn fit_series(path: &std::path::Path, out: &std::path::Path) -> anyhow::Resu
     distinct.dedup();
     let (need_linear, need_power) = (3, 4);
     if distinct.len() < need_linear {
-        anyhow::bail!(
+        crate::invalid_input!(
             "{}: {} rows, {} with an erosion rate > 0 at {} distinct flow powers: the linear law \
              with a threshold needs at least {need_linear} such rows at distinct flow powers, the \
              power law {need_power}",

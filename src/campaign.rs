@@ -486,6 +486,12 @@ pub fn emit_slurm(c: &Campaign) -> anyhow::Result<PathBuf> {
 # A task finds its run finished (skips), interrupted (resumes from its checkpoint) or new.
 # Needs `erosim` on the PATH of the compute nodes (`cargo install --path .` in the
 # repository). Set the time limit and partition for your cluster.
+# Two minutes before the time limit Slurm sends SIGTERM to erosim (the batch shell is
+# erosim, by `exec`): it writes its checkpoint and exits 143. A task's exit code (sacct)
+# then tells the runs apart: 0 done; 130 or 143 stopped with its checkpoint (resubmit the
+# task: it resumes); 3 stopped by its physics (status.json says why; resubmitting does
+# not help); 2 invalid input; 1 or 4 failed (see slurm-*.out).
+#SBATCH --signal=B:TERM@120
 #SBATCH --job-name=erosim-{name}
 #SBATCH --array=0-{last}
 #SBATCH --cpus-per-task={threads}

@@ -186,8 +186,11 @@ impl RunDir {
         self.file(TIME_SERIES).exists()
     }
 
+    /// Finished only when `summary.json` exists and `status.json`, if any, says so (a run
+    /// whose status could not be written after its summary is not taken as finished).
     pub fn state(&self) -> RunState {
-        if self.file(SUMMARY).exists() {
+        let finished_status = self.read_status().is_none_or(|s| s.finished());
+        if self.file(SUMMARY).exists() && finished_status {
             RunState::Finished
         } else if self.file(CHECKPOINT).exists() {
             RunState::Interrupted

@@ -474,9 +474,15 @@ impl<T: Real> Simulation<T> {
             let r = self.steps() % every;
             // Steps to the next stop: the step before a multiple of `every`, or the multiple.
             let to_next = if r + 1 < every { every - 1 - r } else { 1 };
-            let chunk = left.min(to_next);
+            // Chunks of at most ~LONG_STEP_S of wall time, so that a signal is seen soon
+            // (fused runs are bit-identical to single steps: any chunking gives the same).
+            let per_signal_check =
+                (crate::signals::LONG_STEP_S / self.last_step_wall_s.max(1e-9)) as u64;
+            let chunk = left.min(to_next).min(per_signal_check.max(2));
             self.set_ramp();
+            let t = std::time::Instant::now();
             self.fluid.run(chunk);
+            self.last_step_wall_s = t.elapsed().as_secs_f64() / chunk as f64;
             left -= chunk;
             let t0 = std::time::Instant::now();
             if every > 1 && self.steps() % every == every - 1 {

@@ -146,8 +146,9 @@ impl Campaign {
     pub fn load_with(path: &Path, threads_per_run: Option<usize>) -> anyhow::Result<Campaign> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read campaign file {}", path.display()))?;
-        let mut spec: CampaignSpec =
-            toml::from_str(&text).with_context(|| format!("campaign file {}", path.display()))?;
+        let mut spec: CampaignSpec = toml::from_str(&text).map_err(|e| {
+            crate::scenario::error::InvalidInput(format!("campaign file {}: {e}", path.display()))
+        })?;
         if let Some(t) = threads_per_run {
             spec.threads_per_run = t;
         }
@@ -194,8 +195,9 @@ impl Campaign {
                 p.parent().unwrap_or(Path::new(".")).to_path_buf(),
             )
         };
-        let base: toml::Table =
-            toml::from_str(&base_text).with_context(|| format!("base scenario {}", spec.base))?;
+        let base: toml::Table = toml::from_str(&base_text).map_err(|e| {
+            crate::scenario::error::InvalidInput(format!("base scenario {}: {e}", spec.base))
+        })?;
         let out = spec
             .out
             .clone()

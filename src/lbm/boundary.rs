@@ -150,6 +150,22 @@ pub fn check_side_rules(
     Ok(())
 }
 
+/// Where the bounce-back places the surface of a disk obstacle on its links.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BoundaryScheme {
+    /// Halfway between the fluid node and the solid node (Ladd 1994; the paper's engine):
+    /// the surface is the staircase of the solid nodes, first order on curved walls.
+    #[default]
+    Halfway,
+    /// Linear interpolation at the true distance q of the disk's surface along the link
+    /// (Bouzidi, Firdaouss & Lallemand 2001, Phys. Fluids 13, 3452), second order: for
+    /// q < ½ from the populations at the fluid node and the next one into the fluid; for
+    /// q ≥ ½ from the fluid node's two opposite populations. Where the next node is not an
+    /// interior fluid node, and on straight walls (which lie halfway), halfway is used.
+    Bouzidi,
+}
+
 /// A halfway bounce-back link: incoming direction `dir` at fluid node `cell` comes from a
 /// solid node owned by `owner`. The wall's velocity, for Ladd's moving term, is that of its
 /// owner's [`RigidMotion`] (obstacles) or of its side (walls), looked up at each step.

@@ -192,6 +192,10 @@ pub struct Numerics {
     /// Worker threads; 0 = all cores.
     #[serde(default)]
     pub threads: usize,
+    /// Where the links place the surfaces of disks and grains: `halfway` (Ladd; the
+    /// paper's engine) or `bouzidi` (linear interpolation at the true distance).
+    #[serde(default)]
+    pub boundary: crate::lbm::boundary::BoundaryScheme,
 }
 
 impl Numerics {
@@ -225,6 +229,7 @@ impl Default for Numerics {
             max_mach: Self::default_max_mach(),
             stop_mach: Self::default_stop_mach(),
             threads: 0,
+            boundary: Default::default(),
         }
     }
 }

@@ -40,6 +40,18 @@ fn lattice_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
         ),
     }
     line(
+        "boundary links",
+        match r.scenario.numerics.boundary {
+            crate::lbm::boundary::BoundaryScheme::Halfway => {
+                "halfway bounce-back (Ladd), walls at the staircase".to_string()
+            }
+            crate::lbm::boundary::BoundaryScheme::Bouzidi => {
+                "interpolated (Bouzidi et al. 2001) on disks and grains, halfway on walls"
+                    .to_string()
+            }
+        },
+    );
+    line(
         "lattice viscosity ν_lb",
         format!("{:.6} (h²/Δt)", d.lattice_viscosity),
     );

@@ -120,6 +120,19 @@ impl<T: Real> Simulation<T> {
     /// or loaded, bonded if asked) from a resolved scenario.
     pub fn new(resolved: Resolved) -> anyhow::Result<Self> {
         let mut fluid = Solver::<T>::new(resolved.solver_config())?;
+        fluid.set_boundary_scheme(resolved.scenario.numerics.boundary);
+        if !resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
+            // Fixed disks only: their circles, in lattice units (a coupled run's fixed disks
+            // are grains, whose circles the coupling gives at every remap).
+            let (h, o) = (resolved.units.h, resolved.derived.first_node_m);
+            fluid.set_disks(
+                resolved
+                    .disks
+                    .iter()
+                    .map(|d| [(d.x_m - o[0]) / h, (d.y_m - o[1]) / h, d.radius_m / h])
+                    .collect(),
+            );
+        }
         let (rho, u) = (resolved.initial_density, resolved.initial_velocity_lattice);
         fluid.initialize(|_, _| (rho, u));
         let grains = match &resolved.grains {

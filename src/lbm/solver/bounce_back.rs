@@ -42,6 +42,47 @@ pub(super) struct Dir {
     /// Storage of f*_ī and of the new f_i relative to the node's flat index.
     pub(super) out_at: isize,
     pub(super) in_at: isize,
+    /// For the interpolated links: storage of f*_ī of the next node into the fluid (where
+    /// the node reads it after streaming) and of the node's own f*_i.
+    pub(super) next_out_at: isize,
+    pub(super) own_out_at: isize,
+}
+
+/// What the interpolated links need besides the halfway ones.
+pub(super) struct Interpolated<'a> {
+    /// Per obstacle: centre and radius of its disk, lattice units (r = 0: not a disk).
+    pub(super) disks: &'a [[f64; 3]],
+    /// The interior solid map, to tell whether the next node into the fluid is fluid.
+    pub(super) solid: &'a [u32],
+}
+
+impl Interpolated<'_> {
+    /// The fraction q ∈ (0, 1] of the link from the fluid node `x` (lattice units) along
+    /// −c at which the surface of obstacle `owner`'s disk lies; ½ (halfway) where the
+    /// owner is not a disk or the solid node is not inside it (bridging nodes).
+    #[inline]
+    fn q(&self, owner: usize, x: [f64; 2], c: [f64; 2]) -> f64 {
+        let Some(&[cx, cy, r]) = self.disks.get(owner) else {
+            return 0.5;
+        };
+        if r <= 0.0 {
+            return 0.5;
+        }
+        // |x − t c − centre|² = r², the smaller root: where the ray enters the disk.
+        let p = [x[0] - cx, x[1] - cy];
+        let a = c[0] * c[0] + c[1] * c[1];
+        let b = p[0] * c[0] + p[1] * c[1];
+        let disc = b * b - a * (p[0] * p[0] + p[1] * p[1] - r * r);
+        if disc < 0.0 {
+            return 0.5;
+        }
+        let t = (b - disc.sqrt()) / a;
+        if t > 0.0 && t <= 1.0 {
+            t
+        } else {
+            0.5
+        }
+    }
 }
 
 /// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's.
@@ -75,6 +116,8 @@ pub(super) struct BoundaryLinks<'a> {
     pub(super) n_obstacles: usize,
     pub(super) body_force: [f64; 2],
     pub(super) ramp: OpenRamp,
+    /// Set for [`crate::lbm::boundary::BoundaryScheme::Bouzidi`].
+    pub(super) interpolated: Option<Interpolated<'a>>,
 }
 
 /// Scaling of the open-boundary targets while they are ramped up: density
@@ -137,7 +180,34 @@ impl BoundaryLinks<'_> {
         f: SharedPtr<T>,
         layout: Layout,
         y: usize,
+        exchange: Option<(&mut BlockSums, &mut [u32])>,
+    ) {
+        match &self.interpolated {
+            None => self.bounce_row_with::<T, false>(f, layout, y, exchange, None),
+            Some(ip) => self.bounce_row_with::<T, true>(f, layout, y, exchange, Some(ip)),
+        }
+    }
+
+    /// [`Self::bounce_row`] with the halfway rule (`INTERP` false) or the interpolated
+    /// links of `ip` (Bouzidi et al. 2001): with q the fraction of the link from the fluid
+    /// node to the surface, f_i = 2q f*_ī + (1 − 2q) f*_ī(x + c_i) + M for q < ½ and
+    /// f_i = (f*_ī + (2q − 1) f*_i + M)/(2q) for q ≥ ½, M Ladd's moving term at the
+    /// surface point x − q c_i; the momentum exchange is (f*_ī + f_i) c_ī as for halfway
+    /// links, the torque's lever arm reaching the surface point.
+    ///
+    /// # Safety
+    /// As [`Self::bounce_row`]. The interpolation reads f*_ī of the next node into the
+    /// fluid where the node reads it after streaming, and the node's own f*_i: cells no
+    /// link writes and no kernel of the same step rewrites (pairs of fused steps would,
+    /// which is why the solver does not fuse steps with interpolated links).
+    #[inline(always)]
+    unsafe fn bounce_row_with<T: Real, const INTERP: bool>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        y: usize,
         mut exchange: Option<(&mut BlockSums, &mut [u32])>,
+        ip: Option<&Interpolated<'_>>,
     ) {
         let g = &self.grid;
         let f = f.0;
@@ -156,6 +226,8 @@ impl BoundaryLinks<'_> {
                 kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
                 out_at: at(layout.outgoing(g, base, OPP[i])),
                 in_at: at(layout.incoming(g, base, i)),
+                next_out_at: at(layout.incoming(g, base, OPP[i])),
+                own_out_at: at(layout.outgoing(g, base, i)),
             }
         });
         let with_exchange = exchange.is_some();
@@ -194,14 +266,49 @@ impl BoundaryLinks<'_> {
                     moves: motion.is_some_and(|m| m.velocity != [0.0; 2] || m.omega != 0.0),
                 };
             }
-            let wall = [(cell - row_start) as f64 - 0.5 * c[0], yf - 0.5 * c[1]];
+            let x = (cell - row_start) as f64;
+            // q: where the surface lies on the link, from the fluid node (halfway: ½).
+            let q = match ip {
+                Some(ip) if INTERP && o < self.n_obstacles => {
+                    let q = ip.q(o, [x, yf], c);
+                    // Below ½ the rule needs the next node into the fluid.
+                    let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
+                    let next_fluid = nx_ >= 0
+                        && ny_ >= 0
+                        && (nx_ as usize) < g.nx
+                        && (ny_ as usize) < g.ny
+                        && ip.solid[ny_ as usize * g.nx + nx_ as usize] == super::FLUID;
+                    if q < 0.5 && !next_fluid {
+                        0.5
+                    } else {
+                        q
+                    }
+                }
+                _ => 0.5,
+            };
+            let wall = if INTERP {
+                [x - q * c[0], yf - q * c[1]]
+            } else {
+                [x - 0.5 * c[0], yf - 0.5 * c[1]]
+            };
             let uw = match owner.motion {
                 Some(m) if owner.moves => m.velocity_at(wall),
                 _ => owner.wall_velocity,
             };
             let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
             let out = f.offset(cell as isize + d.out_at).read().to_f64();
-            let incoming = out + moving_term;
+            // The share of the moving term in f_i (1/(2q) for q ≥ ½), which scales the
+            // link's self-damping too.
+            let (incoming, share) = if !INTERP || q == 0.5 {
+                (out + moving_term, 1.0)
+            } else if q < 0.5 {
+                let next = f.offset(cell as isize + d.next_out_at).read().to_f64();
+                (2.0 * q * out + (1.0 - 2.0 * q) * next + moving_term, 1.0)
+            } else {
+                let own = f.offset(cell as isize + d.own_out_at).read().to_f64();
+                let s = 0.5 / q;
+                (s * (out + moving_term) + (1.0 - s) * own, s)
+            };
             f.offset(cell as isize + d.in_at)
                 .write(T::from_f64(incoming));
             if with_exchange {
@@ -222,9 +329,9 @@ impl BoundaryLinks<'_> {
                 run[1] += force[1];
                 if o < self.n_obstacles {
                     if owner.damped {
-                        run[3] += d.kcc[0];
-                        run[4] += d.kcc[1];
-                        run[5] += d.kcc[2];
+                        run[3] += share * d.kcc[0];
+                        run[4] += share * d.kcc[1];
+                        run[5] += share * d.kcc[2];
                     }
                     if let Some(m) = owner.motion {
                         // Lever arm from the centre to the link's midpoint.
@@ -232,7 +339,7 @@ impl BoundaryLinks<'_> {
                         run[2] += arm[0] * force[1] - arm[1] * force[0];
                         if owner.damped {
                             let cross = arm[0] * c[1] - arm[1] * c[0];
-                            run[6] += d.k * cross * cross;
+                            run[6] += share * d.k * cross * cross;
                         }
                     }
                 }

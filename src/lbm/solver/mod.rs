@@ -26,8 +26,8 @@ mod tests;
 
 use crate::counters::SolverTimes;
 use crate::lbm::boundary::{
-    check_side_rules, BounceLink, PeriodicLink, RigidMotion, Side, SideCondition, SideRuleError,
-    Sides, ZouHeNode,
+    check_side_rules, BounceLink, BoundaryScheme, PeriodicLink, RigidMotion, Side, SideCondition,
+    SideRuleError, Sides, ZouHeNode,
 };
 use crate::lbm::collide::{Collision, Model, Variant};
 use crate::lbm::grid::Grid;
@@ -148,6 +148,12 @@ pub struct Solver<T: Real> {
     wall_velocity: [[f64; 2]; 4],
     /// Ramp of the open-boundary targets.
     ramp: OpenRamp,
+    /// Where the links place the disks' surfaces (not part of the state: set by the owner
+    /// of the solver, with `disks`).
+    scheme: BoundaryScheme,
+    /// Centre and radius of each obstacle's disk, lattice units ([x, y, r]; r = 0: not a
+    /// disk, halfway), for [`BoundaryScheme::Bouzidi`].
+    disks: Vec<[f64; 3]>,
     steps: u64,
     /// Wall time spent in the stages of the steps so far (not part of the state).
     times: SolverTimes,
@@ -216,6 +222,8 @@ impl<T: Real> Solver<T> {
             motion: Vec::new(),
             wall_velocity,
             ramp: OpenRamp::FULL,
+            scheme: BoundaryScheme::Halfway,
+            disks: Vec::new(),
             steps: 0,
             times: SolverTimes::default(),
         };
@@ -227,6 +235,23 @@ impl<T: Real> Solver<T> {
 
     pub fn grid(&self) -> &Grid {
         &self.grid
+    }
+
+    /// Sets where the links place the disks' surfaces; with
+    /// [`BoundaryScheme::Bouzidi`], steps are no longer fused in pairs (the interpolation
+    /// reads populations the fused sweep has already overwritten).
+    pub fn set_boundary_scheme(&mut self, scheme: BoundaryScheme) {
+        self.scheme = scheme;
+    }
+
+    pub fn boundary_scheme(&self) -> BoundaryScheme {
+        self.scheme
+    }
+
+    /// The disks of the obstacles (owner k: [x, y, r] in lattice units, node (x, y) at
+    /// (x, y); r = 0 where owner k is not a disk), for the interpolated links.
+    pub fn set_disks(&mut self, disks: Vec<[f64; 3]>) {
+        self.disks = disks;
     }
 
     pub fn collision(&self) -> Collision {

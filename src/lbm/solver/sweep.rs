@@ -2,10 +2,11 @@
 //! bands of rows in parallel, the momentum-exchange sums, the fused double step.
 
 use super::aa::AaKernel;
-use super::bounce_back::{BlockSums, BoundaryLinks};
+use super::bounce_back::{BlockSums, BoundaryLinks, Interpolated};
 use super::layout::Layout;
 use super::links::LINK_BLOCK_ROWS;
 use super::{Kernel, SharedPtr, Solver};
+use crate::lbm::boundary::BoundaryScheme;
 use crate::lbm::real::Real;
 use rayon::prelude::*;
 
@@ -49,6 +50,7 @@ impl<T: Real> Solver<T> {
                 && self.kernel == Kernel::AaPattern
                 && self.layout == Layout::AaNextEven
                 && self.span_gap_max == 0
+                && self.scheme == BoundaryScheme::Halfway
             {
                 let t = std::time::Instant::now();
                 self.double_step_aa();
@@ -80,6 +82,10 @@ impl<T: Real> Solver<T> {
             n_obstacles: self.n_obstacles,
             body_force: self.body_force,
             ramp: self.ramp,
+            interpolated: (self.scheme == BoundaryScheme::Bouzidi).then_some(Interpolated {
+                disks: &self.disks,
+                solid: &self.solid,
+            }),
         }
     }
 

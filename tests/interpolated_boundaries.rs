@@ -1,0 +1,123 @@
+//! Interpolated bounce-back (`BoundaryScheme::Bouzidi`, Bouzidi, Firdaouss & Lallemand
+//! 2001) against halfway bounce-back on curved walls.
+//!
+//! Reference: Sangani & Acrivos (1982, Int. J. Multiphase Flow 8, 193), Stokes flow
+//! through a square array of cylinders: the dimensionless drag K = F/(μU), F the drag per
+//! cylinder per unit length (= the mean pressure gradient times the cell area L², here
+//! the body force density f times L²) and U the superficial velocity (the flux per unit
+//! cross-section, solid included). K(c) at solid fractions c = 0.1, 0.3, 0.4, 0.5: 24.83,
+//! 102.90, 217.89, 532.55 (their Table 1, as quoted in issue 19).
+//!
+//! TRT with Λ = 3/16 puts the halfway wall exactly halfway for straight walls whatever
+//! τ; on a curved wall halfway links see the staircase (first order in h), interpolated
+//! links the circle (second order).
+
+use erosim::lbm::boundary::BoundaryScheme;
+use erosim::lbm::{Collision, Solver, SolverConfig, FLUID};
+
+/// K of a periodic cell of side `l` (nodes) holding a disk of solid fraction `c`, centred
+/// off the lattice, with `scheme`.
+fn drag_coefficient(c: f64, l: usize, scheme: BoundaryScheme) -> f64 {
+    let r = (c * (l * l) as f64 / std::f64::consts::PI).sqrt();
+    let (cx, cy) = (0.5 * l as f64 + 0.31, 0.5 * l as f64 + 0.17);
+    let mut solid = vec![FLUID; l * l];
+    for y in 0..l {
+        for x in 0..l {
+            let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+            if dx * dx + dy * dy < r * r {
+                solid[y * l + x] = 0;
+            }
+        }
+    }
+    let tau = 0.8;
+    let nu = (tau - 0.5) / 3.0;
+    // Creeping flow: a lattice velocity of order 1e-5.
+    let force = 1e-6 / (l * l) as f64;
+    let mut cfg = SolverConfig::periodic(
+        l,
+        l,
+        Collision::Trt {
+            tau,
+            magic: 3.0 / 16.0,
+        },
+    );
+    cfg.solid = solid;
+    cfg.body_force = [force, 0.0];
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_boundary_scheme(scheme);
+    s.set_disks(vec![[cx, cy, r]]);
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mean_u = |s: &Solver<f64>| {
+        let f = s.fields();
+        f.ux.iter()
+            .zip(&f.fluid)
+            .filter(|(_, &fl)| fl)
+            .map(|(u, _)| u)
+            .sum::<f64>()
+            / (l * l) as f64
+    };
+    let mut last = 0.0;
+    for _ in 0..400 {
+        s.run(500);
+        let u = mean_u(&s);
+        if (u - last).abs() < 1e-7 * u.abs() {
+            break;
+        }
+        last = u;
+    }
+    let u = mean_u(&s);
+    force * (l * l) as f64 / (nu * u)
+}
+
+/// Sangani & Acrivos' K (see the module documentation).
+const REFERENCE: [(f64, f64); 4] = [(0.1, 24.83), (0.3, 102.90), (0.4, 217.89), (0.5, 532.55)];
+
+fn errors(cells_per_diameter: f64, scheme: BoundaryScheme) -> Vec<f64> {
+    REFERENCE
+        .iter()
+        .map(|&(c, k)| {
+            // L from D: c = π D²/(4 L²).
+            let l = (cells_per_diameter * (std::f64::consts::PI / (4.0 * c)).sqrt()).round() as usize;
+            let k_lbm = drag_coefficient(c, l, scheme);
+            eprintln!("{scheme:?} D = {cells_per_diameter} c = {c}: K = {k_lbm:.2} (reference {k}), error {:+.2} %", 100.0 * (k_lbm / k - 1.0));
+            k_lbm / k - 1.0
+        })
+        .collect()
+}
+
+/// Goals of issue 19: with interpolated links K within 2 % of Sangani & Acrivos at 20
+/// cells per diameter and within 1 % at 40, for c = 0.1–0.5 (halfway links: up to +9 %
+/// at 20 cells); the error falls at second order where the gap between disks is wide
+/// (observed order log₂(e₂₀/e₄₀) ≥ 1.5 for c ≤ 0.4; at c = 0.5 the gap is 5 cells at
+/// D = 20 and the order drops: 0.85 measured). Measured (τ = 0.8): −0.16, −0.44, −0.96,
+/// −0.90 % at 20 cells; −0.03, −0.13, −0.22, −0.50 % at 40; halfway +0.89, +3.10,
+/// +3.54, +9.20 % at 20.
+#[test]
+fn sangani_acrivos_drag_with_interpolated_links() {
+    let (e20, h20, e40) = (
+        errors(20.0, BoundaryScheme::Bouzidi),
+        errors(20.0, BoundaryScheme::Halfway),
+        errors(40.0, BoundaryScheme::Bouzidi),
+    );
+    for k in 0..REFERENCE.len() {
+        let c = REFERENCE[k].0;
+        assert!(
+            e20[k].abs() < 0.02,
+            "c = {c}: {:+.2} % at 20 cells",
+            100.0 * e20[k]
+        );
+        assert!(
+            e40[k].abs() < 0.01,
+            "c = {c}: {:+.2} % at 40 cells",
+            100.0 * e40[k]
+        );
+        assert!(
+            e20[k].abs() < h20[k].abs(),
+            "c = {c}: not better than halfway"
+        );
+        if c <= 0.4 {
+            let order = (e20[k] / e40[k]).abs().log2();
+            assert!(order >= 1.5, "c = {c}: observed order {order:.2}");
+        }
+    }
+}

@@ -10,11 +10,12 @@
 //! order with scatter, so we require C_D within 4 % at D = 20 h (2 % at D = 40 h in the
 //! ignored long test), and the error to be smaller at the finer lattice.
 
-use erosim::lbm::boundary::{Side, SideCondition, Sides};
+use erosim::lbm::boundary::{BoundaryScheme, Side, SideCondition, Sides};
 use erosim::lbm::{Collision, Kernel, Solver, SolverConfig, FLUID};
 
-/// Runs the benchmark with `cells` lattice spacings per diameter; returns (C_D, C_L).
-fn benchmark(cells: usize) -> (f64, f64) {
+/// Runs the benchmark with `cells` lattice spacings per diameter and the links of
+/// `scheme`; returns (C_D, C_L).
+fn benchmark(cells: usize, scheme: BoundaryScheme) -> (f64, f64) {
     let h = 0.1 / cells as f64;
     let (nx, ny) = ((2.2 / h).round() as usize + 1, (0.41 / h).round() as usize);
     // Lattice velocity U_max = 0.04 (Ma ≈ 0.07); ν_lb from Re.
@@ -57,6 +58,8 @@ fn benchmark(cells: usize) -> (f64, f64) {
         kernel: Kernel::AaPattern,
     };
     let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_boundary_scheme(scheme);
+    s.set_disks(vec![[cx, cy, r]]);
     s.initialize(|_, _| (1.0, [0.0, 0.0]));
     let coefficient = |f: f64| 2.0 * f / (u_mean * u_mean * d);
     let mut last = f64::NAN;
@@ -79,8 +82,8 @@ const REFERENCE_CD: f64 = 5.58;
 /// 10 h; lift of the benchmark's order.
 #[test]
 fn cylinder_drag_matches_schaefer_turek_2d1() {
-    let (cd10, _) = benchmark(10);
-    let (cd20, cl20) = benchmark(20);
+    let (cd10, _) = benchmark(10, BoundaryScheme::Halfway);
+    let (cd20, cl20) = benchmark(20, BoundaryScheme::Halfway);
     let (e10, e20) = (
         (cd10 / REFERENCE_CD - 1.0).abs(),
         (cd20 / REFERENCE_CD - 1.0).abs(),
@@ -98,8 +101,22 @@ fn cylinder_drag_matches_schaefer_turek_2d1() {
 #[test]
 #[ignore]
 fn cylinder_drag_at_forty_cells_per_diameter() {
-    let (cd40, cl40) = benchmark(40);
+    let (cd40, cl40) = benchmark(40, BoundaryScheme::Halfway);
     let e40 = (cd40 / REFERENCE_CD - 1.0).abs();
     eprintln!("D = 40 h: C_D = {cd40:.4} (error {e40:.2e}), C_L = {cl40:.4}");
     assert!(e40 < 0.02, "C_D = {cd40} at D = 40 h");
+}
+
+/// Interpolated links (Bouzidi et al. 2001) at D = 20 h, where halfway links give C_D
+/// 2.85 % high (5.738). Measured: C_D = 5.622 (+0.75 %: still above the band 5.57–5.59,
+/// the goal of issue 19 is not met; what is left is not the wall's position, which the
+/// interpolation puts on the circle: the Zou–He outflow instead of the benchmark's
+/// do-nothing condition and the Mach number 0.07 are the candidates, not measured apart),
+/// C_L = 0.01080, inside its band 0.0104–0.0110.
+#[test]
+fn interpolated_links_on_schaefer_turek_2d1_at_twenty_cells() {
+    let (cd, cl) = benchmark(20, BoundaryScheme::Bouzidi);
+    eprintln!("Bouzidi, D = 20 h: C_D = {cd:.4}, C_L = {cl:.5}");
+    assert!((cd / REFERENCE_CD - 1.0).abs() < 0.01, "C_D = {cd}");
+    assert!((0.0104..=0.0110).contains(&cl), "C_L = {cl}");
 }

@@ -2,6 +2,7 @@
 //! moving bounce-back with momentum-exchange force and torque, and covering/uncovering of
 //! nodes by translating obstacles. Lattice units.
 
+use erosim::lbm::boundary::BoundaryScheme;
 use erosim::lbm::{Collision, Kernel, RigidMotion, Solver, SolverConfig, FLUID};
 
 /// Cylindrical Couette flow: an inner disk (radius R1) rotating at ω inside a fixed
@@ -109,6 +110,18 @@ fn mean_fluid_velocity(s: &Solver<f64>) -> f64 {
 /// drag (time-averaged over many node crossings) within 1 %. Measured: 0.1 % and 0.08 %.
 #[test]
 fn translating_disk_feels_the_drag_of_the_fixed_one() {
+    translating_disk(BoundaryScheme::Halfway);
+}
+
+/// The same with interpolated links (Bouzidi et al. 2001) on the moving circle, the
+/// distances recomputed at every step from the centre. Measured: drag ratio 1.00076,
+/// lab-frame velocity −1.83e-2 of ū, mass drift 9.0e-5 over 3 box lengths.
+#[test]
+fn translating_disk_with_interpolated_links() {
+    translating_disk(BoundaryScheme::Bouzidi);
+}
+
+fn translating_disk(scheme: BoundaryScheme) {
     let n = 40usize;
     let r = 5.5;
     let c0 = [20.0, 20.0];
@@ -122,6 +135,8 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
         cfg.solid = disk(n, c0, r);
         cfg.body_force = [force, 0.0];
         let mut s = Solver::<f64>::new(cfg).unwrap();
+        s.set_boundary_scheme(scheme);
+        s.set_disks(vec![[c0[0], c0[1], r]]);
         s.initialize(|_, _| (1.0, [0.0, 0.0]));
         s
     };
@@ -152,6 +167,7 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
     let total = 60_000;
     for step in 0..total {
         c[0] += v;
+        b.set_disks(vec![[c[0], c[1], r]]);
         let impulse = b
             .update_obstacles(
                 disk(n, c, r),
@@ -177,19 +193,27 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
     // balance on average. Reported and bounded (per fluid node, relative to ρ₀ = 1).
     let drift = (b.total_mass() - mass0) / mass0;
     eprintln!(
-        "moving disk: relative fluid mass drift over {total} steps ({:.0} box lengths): {drift:e}",
+        "{scheme:?}: moving disk: relative fluid mass drift over {total} steps ({:.0} box lengths): {drift:e}",
         (v * total as f64).abs() / n as f64
     );
     assert!(drift.abs() < 1e-3, "mass drift {drift:e}");
     let drag_b = drag_sum / (total - total / 2) as f64;
-    eprintln!("fixed: ū = {u_a:e}, drag {drag_a:e}; moving at −ū: lab mean velocity {u_b:e} ({:.2e} of ū), drag {drag_b:e} (ratio {})", u_b / u_a, drag_b / drag_a);
+    eprintln!("{scheme:?}: fixed: ū = {u_a:e}, drag {drag_a:e}; moving at −ū: lab mean velocity {u_b:e} ({:.2e} of ū), drag {drag_b:e} (ratio {})", u_b / u_a, drag_b / drag_a);
+    // Halfway: 1 % on both. Interpolated: the drag within 0.5 % (issue 19's goal); the
+    // lab-frame fluid velocity is off by 1.8 % of ū (measured), against 0.1 % with halfway
+    // links: Ladd's momentum exchange is not Galilean invariant on interpolated links
+    // (issue 19, item 3, not built yet), and the mass drift is 9e-5 instead of 4e-7.
+    let (velocity_tol, drag_tol) = match scheme {
+        BoundaryScheme::Halfway => (0.01, 0.01),
+        BoundaryScheme::Bouzidi => (0.025, 0.005),
+    };
     assert!(
-        u_b.abs() < 0.01 * u_a,
+        u_b.abs() < velocity_tol * u_a,
         "relative velocity off by {:e} of ū",
         u_b / u_a
     );
     assert!(
-        (drag_b / drag_a - 1.0).abs() < 0.01,
+        (drag_b / drag_a - 1.0).abs() < drag_tol,
         "drag ratio {}",
         drag_b / drag_a
     );

@@ -157,7 +157,8 @@ pub struct CoupledBenchResult {
 /// A periodic-in-x channel (walls top and bottom) filled with a hexagonal, bonded assembly
 /// of about `n` grains of diameter `cells` lattice spacings (radii 0.95–1 of d/2) seen by the
 /// fluid with `radius_ratio`, driven by a body force; `moving`: grains free, else all fixed. Times `steps` coupled steps (DEM
-/// substeps included) and splits the time into fluid, remap, force transfer and DEM.
+/// substeps included) and splits the time into fluid, remap, force transfer and DEM;
+/// `boundary` places the grains' surfaces on the links.
 pub fn run_coupled_bench<T: Real>(
     n: usize,
     cells: f64,
@@ -165,6 +166,7 @@ pub fn run_coupled_bench<T: Real>(
     moving: bool,
     threads: usize,
     steps: u64,
+    boundary: crate::lbm::boundary::BoundaryScheme,
 ) -> anyhow::Result<CoupledBenchResult> {
     use crate::coupling::Coupling;
     use crate::dem::{ContactLaw, Dem, Grains, Wall};
@@ -228,6 +230,7 @@ pub fn run_coupled_bench<T: Real>(
         let bare_cfg = cfg.clone();
         let mut fluid = Solver::<T>::new(cfg)?;
         fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
+        fluid.set_boundary_scheme(boundary);
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
         let mut coupling = Coupling::new(units, [0.5 * h, 0.5 * h], radius_ratio, nx, ny);
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);

@@ -278,6 +278,25 @@ pub struct CoupledBenchArgs {
     /// Storage precision of the populations (the paper-scale preset uses f32).
     #[arg(long, value_enum, default_value_t = PrecisionArg::F64)]
     pub precision: PrecisionArg,
+    /// Where the links place the grains' surfaces (`numerics.boundary`).
+    #[arg(long, value_enum, default_value_t = BoundaryArg::Halfway)]
+    pub boundary: BoundaryArg,
+}
+
+/// The scenario's `numerics.boundary`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BoundaryArg {
+    Halfway,
+    Bouzidi,
+}
+
+impl From<BoundaryArg> for crate::lbm::boundary::BoundaryScheme {
+    fn from(b: BoundaryArg) -> Self {
+        match b {
+            BoundaryArg::Halfway => Self::Halfway,
+            BoundaryArg::Bouzidi => Self::Bouzidi,
+        }
+    }
 }
 
 #[derive(Args, Debug)]

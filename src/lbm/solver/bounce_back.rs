@@ -272,13 +272,15 @@ impl BoundaryLinks<'_> {
                 Some(ip) if INTERP && o < self.n_obstacles => {
                     let q = ip.q(o, [x, yf], c);
                     // Below ½ the rule needs the next node into the fluid.
-                    let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
-                    let next_fluid = nx_ >= 0
-                        && ny_ >= 0
-                        && (nx_ as usize) < g.nx
-                        && (ny_ as usize) < g.ny
-                        && ip.solid[ny_ as usize * g.nx + nx_ as usize] == super::FLUID;
-                    if q < 0.5 && !next_fluid {
+                    let next_fluid = || {
+                        let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);
+                        nx_ >= 0
+                            && ny_ >= 0
+                            && (nx_ as usize) < g.nx
+                            && (ny_ as usize) < g.ny
+                            && ip.solid[ny_ as usize * g.nx + nx_ as usize] == super::FLUID
+                    };
+                    if q < 0.5 && !next_fluid() {
                         0.5
                     } else {
                         q

@@ -160,6 +160,7 @@ impl Outputs {
         };
         let header = series::header(
             sim.resolved.disks.len(),
+            sim.resolved.scenario.output.probes.len(),
             sim.grains.is_some(),
             sim.erosion.is_some(),
         );

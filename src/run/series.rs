@@ -200,7 +200,7 @@ pub fn documented_columns() -> Vec<(&'static str, &'static str, &'static str)> {
 
 /// Header of the time series for `n_disks` obstacles, with the grain columns if `grains`
 /// and the erosion columns if `erosion`.
-pub fn header(n_disks: usize, grains: bool, erosion: bool) -> Vec<String> {
+pub fn header(n_disks: usize, n_probes: usize, grains: bool, erosion: bool) -> Vec<String> {
     let mut h: Vec<String> = names(FLUID_COLUMNS).chain(names(ENERGY_COLUMNS)).collect();
     if grains {
         h.extend(names(GRAIN_COLUMNS));
@@ -212,7 +212,51 @@ pub fn header(n_disks: usize, grains: bool, erosion: bool) -> Vec<String> {
         h.push(format!("fx_disk{k}_n_m"));
         h.push(format!("fy_disk{k}_n_m"));
     }
+    for k in 0..n_probes {
+        h.push(format!("probe{k}_pressure_pa"));
+        h.push(format!("probe{k}_ux_m_s"));
+        h.push(format!("probe{k}_uy_m_s"));
+    }
     h
+}
+
+/// The gauge pressure (Pa) and velocity (m/s) at the point `p` (m), interpolated
+/// bilinearly between the fluid nodes of the lattice cell around it (weights of the solid
+/// corners dropped, the others renormalised); NaN where all four corners are solid.
+pub fn probe<T: Real>(sim: &Simulation<T>, fields: &Fields, p: [f64; 2]) -> [f64; 3] {
+    let (u, o) = (&sim.resolved.units, sim.resolved.derived.first_node_m);
+    let (fx, fy) = ((p[0] - o[0]) / u.h, (p[1] - o[1]) / u.h);
+    let clamp = |v: f64, n: usize| v.clamp(0.0, (n - 1) as f64);
+    let (fx, fy) = (clamp(fx, fields.nx), clamp(fy, fields.ny));
+    let (x0, y0) = (
+        (fx.floor() as usize).min(fields.nx - 2),
+        (fy.floor() as usize).min(fields.ny - 2),
+    );
+    let (tx, ty) = (fx - x0 as f64, fy - y0 as f64);
+    let mut sum = [0.0; 4];
+    for (dx, dy, w) in [
+        (0, 0, (1.0 - tx) * (1.0 - ty)),
+        (1, 0, tx * (1.0 - ty)),
+        (0, 1, (1.0 - tx) * ty),
+        (1, 1, tx * ty),
+    ] {
+        let k = fields.at(x0 + dx, y0 + dy);
+        if fields.fluid[k] && w > 0.0 {
+            sum[0] += w * fields.rho[k];
+            sum[1] += w * fields.ux[k];
+            sum[2] += w * fields.uy[k];
+            sum[3] += w;
+        }
+    }
+    if sum[3] == 0.0 {
+        return [f64::NAN; 3];
+    }
+    let [rho, ux, uy] = [sum[0] / sum[3], sum[1] / sum[3], sum[2] / sum[3]];
+    [
+        u.density_to_pressure(rho),
+        u.velocity_to_si(ux),
+        u.velocity_to_si(uy),
+    ]
 }
 
 /// One row of the time series, from the current state and its fields (in the order of
@@ -231,6 +275,9 @@ pub fn sample<T: Real>(sim: &Simulation<T>, fields: &Fields) -> Vec<f64> {
     }
     for f in &fluid.obstacle_forces {
         row.extend_from_slice(f);
+    }
+    for p in &sim.resolved.scenario.output.probes {
+        row.extend_from_slice(&probe(sim, fields, [p.x_m, p.y_m]));
     }
     row
 }

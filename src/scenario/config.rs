@@ -390,6 +390,19 @@ pub struct Output {
     /// step when the run steps one by one (grains, ramps). See docs/outputs.md.
     #[serde(default = "Output::default_energy_every_steps")]
     pub energy_every_steps: u64,
+    /// Points (`[[output.probe]]`) at which the gauge pressure and the velocity,
+    /// interpolated bilinearly between the fluid nodes around them, are written to the
+    /// time series (`probe<k>_pressure_pa`, `probe<k>_ux_m_s`, `probe<k>_uy_m_s`).
+    #[serde(default, rename = "probe", skip_serializing_if = "Vec::is_empty")]
+    pub probes: Vec<Probe>,
+}
+
+/// A point of the domain at which the time series samples the fluid, m.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    pub x_m: f64,
+    pub y_m: f64,
 }
 
 impl Default for Output {
@@ -400,6 +413,7 @@ impl Default for Output {
             png: Every::default(),
             checkpoint: Every::default(),
             energy_every_steps: Output::default_energy_every_steps(),
+            probes: Vec::new(),
         }
     }
 }

@@ -243,6 +243,17 @@ pub fn resolve(
         )?),
     };
     let (ramp_steps, energy_every_steps) = ramp_and_energy_steps(&sc, dt)?;
+    for (k, p) in sc.output.probes.iter().enumerate() {
+        for (axis, v, size) in [("x_m", p.x_m, eff[0]), ("y_m", p.y_m, eff[1])] {
+            if !(v.is_finite() && (0.0..=size).contains(&v)) {
+                return Err(invalid(
+                    format!("output.probe[{k}].{axis}"),
+                    v,
+                    format!("must lie in the domain, [0, {size:.6e}] m"),
+                ));
+            }
+        }
+    }
     let memory_bytes = memory_estimate(
         n.precision,
         nx,

@@ -181,7 +181,7 @@ fn pressure_driven_flow_power_equals_dissipation() {
     let (height, l) = (64.0 * h, (sim.resolved.derived.nx - 1) as f64 * h);
     let exact = dp * dp * height.powi(3) / (12.0 * RHO * NU * l);
     let row = erosim::run::series::sample(&sim, &sim.fluid.fields());
-    let header = erosim::run::series::header(0, false, false);
+    let header = erosim::run::series::header(0, 0, false, false);
     let col = |n: &str| row[header.iter().position(|c| c == n).unwrap()];
     let dpq = col("pressure_drop_flow_rate_w_m");
     eprintln!(

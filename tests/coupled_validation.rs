@@ -461,7 +461,7 @@ steps = 1
     let f = sim.fluid.obstacle_force(0);
     let fields = sim.fluid.fields();
     let row = erosim::run::series::sample(&sim, &fields);
-    let header = erosim::run::series::header(1, true, false);
+    let header = erosim::run::series::header(1, 0, true, false);
     let col = |name: &str| header.iter().position(|c| c == name).unwrap();
     assert_eq!(
         row[col("fx_disk0_n_m")],

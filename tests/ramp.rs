@@ -24,7 +24,7 @@ fn inlet_pressure_follows_the_ramp() {
     let ramp = r.derived.ramp_steps;
     assert_eq!(ramp, (0.4 / r.units.dt).round() as u64);
     let mut sim = Simulation::<f64>::new(r).unwrap();
-    let col = header(3, false, false)
+    let col = header(3, 0, false, false)
         .iter()
         .position(|h| h == "pressure_in_pa")
         .unwrap();

@@ -686,3 +686,78 @@ fn runs_stopped_early_are_classified_and_left_out_of_the_fits() {
         "a stopped run enters no fit: {laws}"
     );
 }
+
+/// `output.grains` (issue 19): `grains.csv` holds every grain at each sample, with the
+/// hydrodynamic force whose sum over the grains is the time series' total; a stopped and
+/// resumed run writes the same file byte for byte.
+#[test]
+fn grains_csv_holds_every_grain_and_resumes_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = resumable_scenario(dir.path());
+    let text = std::fs::read_to_string(&sc)
+        .unwrap()
+        .replace("[output]", "[output]\ngrains = { every_steps = 387 }");
+    std::fs::write(&sc, text).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&a)
+        .arg("-q")
+        .assert()
+        .success();
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&b)
+        .args(["-q", "--stop-at-step", "1700"])
+        .assert()
+        .success();
+    erosim().arg("resume").arg(&b).arg("-q").assert().success();
+    let grains = std::fs::read_to_string(a.join("grains.csv")).unwrap();
+    assert_eq!(
+        grains,
+        std::fs::read_to_string(b.join("grains.csv")).unwrap()
+    );
+    let rows: Vec<Vec<f64>> = grains
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let times: Vec<f64> = {
+        let mut t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        t.dedup();
+        t
+    };
+    // Samples at steps 0, 387, …, 3096 (with the time series, every 129 steps) and the
+    // last step (3232).
+    assert_eq!(times.len(), 10, "{times:?}");
+    let (header, series) =
+        erosim::run::files::read_numeric_csv(&a.join("time_series.csv")).unwrap();
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| h == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let (tc, fx) = (col("time_s"), col("hydro_force_x_n_m"));
+    let mut compared = 0;
+    for &t in &times {
+        let at: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == t).collect();
+        let mut ids: Vec<u64> = at.iter().map(|r| r[1] as u64).collect();
+        ids.dedup();
+        assert_eq!(ids.len(), at.len(), "an id twice at t = {t}");
+        if let Some(s) = series.iter().find(|s| s[tc] == t) {
+            let sum: f64 = at.iter().map(|r| r[10]).sum();
+            assert!(
+                (sum - s[fx]).abs() <= 1e-9 * s[fx].abs().max(1e-30),
+                "t = {t}: Σ fx = {sum}, series {}",
+                s[fx]
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 10, "samples compared");
+}

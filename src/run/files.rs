@@ -27,6 +27,8 @@ pub const CHECKPOINT: &str = "checkpoint.bin";
 pub const LOCK: &str = "erosim.lock";
 /// `profiles.csv`: the hole-averaged velocity profiles (`erosion.save_profiles`).
 pub const PROFILES: &str = "profiles.csv";
+/// `grains.csv`: every grain at each `output.grains` sample.
+pub const GRAINS_CSV: &str = "grains.csv";
 /// `bond_breaks.csv`: every broken bond, when, where and whether near the hole.
 pub const BOND_BREAKS: &str = "bond_breaks.csv";
 /// `near_grain_dissipation.csv`: the near-grain dissipation curves (coupled grains).
@@ -56,9 +58,10 @@ const DISSIPATION: &str = "dissipation";
 
 /// The extra files a run may write besides the ones every run has, in the order the CLI
 /// lists them.
-pub const OPTIONAL_FILES: [&str; 6] = [
+pub const OPTIONAL_FILES: [&str; 7] = [
     PROFILES,
     BOND_BREAKS,
+    GRAINS_CSV,
     NEAR_GRAIN,
     NEAR_GRAIN_MEAN,
     ENERGY_PNG,
@@ -108,6 +111,8 @@ pub fn is_run_output(name: &str) -> bool {
         GRAINS_PVD,
         SUMMARY,
         PROFILES,
+        BOND_BREAKS,
+        GRAINS_CSV,
         NEAR_GRAIN,
         NEAR_GRAIN_MEAN,
         ENERGY_PNG,

@@ -151,7 +151,12 @@ fn restore<T: Real>(
     dir.truncate_csv(files::TIME_SERIES, |r| {
         r.get(1).is_some_and(|&s| s <= step as f64)
     })?;
-    for name in [files::NEAR_GRAIN, files::PROFILES, files::BOND_BREAKS] {
+    for name in [
+        files::NEAR_GRAIN,
+        files::PROFILES,
+        files::BOND_BREAKS,
+        files::GRAINS_CSV,
+    ] {
         if dir.file(name).exists() {
             dir.truncate_csv(name, |r| r.first().is_some_and(|&x| x <= t * (1.0 + 1e-12)))?;
         }

@@ -27,6 +27,8 @@ pub struct Schedule {
     vtk_every: Option<u64>,
     png_every: Option<u64>,
     checkpoint_every: Option<u64>,
+    /// `grains.csv` (None: off).
+    grains_every: Option<u64>,
     time_series_on: bool,
     vtk_on: bool,
     png_on: bool,
@@ -40,11 +42,12 @@ pub struct Due {
     pub time_series: bool,
     pub vtk: bool,
     pub png: bool,
+    pub grains: bool,
 }
 
 impl Due {
     pub fn any(&self) -> bool {
-        self.time_series || self.vtk || self.png
+        self.time_series || self.vtk || self.png || self.grains
     }
 }
 
@@ -60,6 +63,7 @@ impl Schedule {
             vtk_every: d.vtk_every_steps,
             png_every: d.png_every_steps,
             checkpoint_every: d.checkpoint_every_steps,
+            grains_every: d.grains_every_steps,
             time_series_on: out.time_series.enabled,
             vtk_on: out.vtk.enabled,
             png_on: out.png.enabled,
@@ -76,6 +80,7 @@ impl Schedule {
             self.vtk_every,
             self.png_every,
             self.checkpoint_every,
+            self.grains_every,
             Some(self.report_every),
         ]
         .into_iter()
@@ -90,6 +95,7 @@ impl Schedule {
             time_series: self.time_series_on,
             vtk: self.vtk_on && self.vtk_every.is_some(),
             png: self.png_on && self.png_every.is_some(),
+            grains: self.grains_every.is_some(),
         }
     }
 
@@ -101,6 +107,7 @@ impl Schedule {
                 && (step.is_multiple_of(self.time_series_every) || last),
             vtk: self.vtk_on && (due(step, self.vtk_every) || last),
             png: self.png_on && (due(step, self.png_every) || last),
+            grains: self.grains_every.is_some() && (due(step, self.grains_every) || last),
         }
     }
 
@@ -125,6 +132,31 @@ const BOND_BREAK_COLUMNS: [&str; 8] = [
     "grain_b",
 ];
 
+/// The columns of `grains.csv` (docs/outputs.md): sample time (s), grain id, centre (m),
+/// velocity (m/s), rotation (rad) and angular velocity (rad/s, counter-clockwise), radius
+/// (m), 1 for a fixed grain, the hydrodynamic force (N/m) and torque (N) the fluid exerts
+/// on it (as the DEM applies them over the next substeps, at the motion the fluid saw),
+/// and the total force and torque of the last DEM evaluation (contacts, gravity and the
+/// hydrodynamic ones).
+const GRAIN_COLUMNS: [&str; 16] = [
+    "time_s",
+    "id",
+    "x_m",
+    "y_m",
+    "vx_m_s",
+    "vy_m_s",
+    "theta_rad",
+    "omega_rad_s",
+    "radius_m",
+    "fixed",
+    "fx_hydro_n_m",
+    "fy_hydro_n_m",
+    "torque_hydro_n",
+    "fx_n_m",
+    "fy_n_m",
+    "torque_n",
+];
+
 /// The outputs of a run being written.
 pub struct Outputs {
     pub dir: RunDir,
@@ -135,6 +167,8 @@ pub struct Outputs {
     near_grain: Option<CsvSeries>,
     /// Every broken bond, located against the hole (grains and `[erosion]`).
     bond_breaks: Option<CsvSeries>,
+    /// Every grain at each `output.grains` sample.
+    grains: Option<CsvSeries>,
     /// Their contact points (m) and regions, for the pictures.
     break_points: Vec<([f64; 2], bool)>,
     pub vtk_entries: Vec<(f64, String)>,
@@ -208,12 +242,21 @@ impl Outputs {
             }
             _ => None,
         };
+        let grains = match (&sim.grains, sim.resolved.derived.grains_every_steps) {
+            (Some(_), Some(_)) => {
+                let head: Vec<String> = GRAIN_COLUMNS.iter().map(|c| c.to_string()).collect();
+                files.push(dir.file(files::GRAINS_CSV));
+                Some(open(files::GRAINS_CSV, &head)?)
+            }
+            _ => None,
+        };
         Ok(Outputs {
             header,
             series,
             profiles,
             near_grain,
             bond_breaks,
+            grains,
             break_points,
             vtk_entries: Vec::new(),
             grain_entries: Vec::new(),
@@ -251,6 +294,30 @@ impl Outputs {
         }
         if due.time_series {
             self.sample(sim, fields)?;
+        }
+        if let (true, Some(csv), Some(dem)) = (due.grains, &mut self.grains, &sim.grains) {
+            let hydro = crate::diagnostics::energy::grain_hydrodynamics(dem, sim.coupling.as_ref());
+            let g = &dem.grains;
+            for (k, h) in hydro.iter().enumerate() {
+                csv.push(&[
+                    sim.time_s(),
+                    f64::from(g.id[k]),
+                    g.pos[k][0],
+                    g.pos[k][1],
+                    g.vel[k][0],
+                    g.vel[k][1],
+                    g.theta[k],
+                    g.omega[k],
+                    g.radius[k],
+                    f64::from(u8::from(g.fixed[k])),
+                    h.force[0],
+                    h.force[1],
+                    h.torque,
+                    g.force[k][0],
+                    g.force[k][1],
+                    g.torque[k],
+                ])?;
+            }
         }
         self.fields(sim, due.vtk, due.png, fields)
     }

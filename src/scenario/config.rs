@@ -357,6 +357,16 @@ fn yes() -> bool {
     true
 }
 
+impl Every {
+    /// Off unless asked for.
+    fn off() -> Self {
+        Every {
+            enabled: false,
+            ..Every::default()
+        }
+    }
+}
+
 impl Default for Every {
     fn default() -> Self {
         Every {
@@ -384,6 +394,11 @@ pub struct Output {
     /// 10 % of the run. Ctrl-C (SIGINT) or SIGTERM also writes one before stopping.
     #[serde(default)]
     pub checkpoint: Every,
+    /// `grains.csv`: every grain's id, position, velocity, rotation, hydrodynamic and
+    /// total force and torque, one row per grain per sample. Off by default; on without an
+    /// interval it samples with the time series.
+    #[serde(default = "Every::off")]
+    pub grains: Every,
     /// Steps between evaluations of the volume terms of the energy budget (P_V, P_V^FB,
     /// the fluid's kinetic energy, the body-force power), integrated in time by the
     /// trapezoid rule; ≥ 1. The surface terms (P_F, I_G, moving walls) are evaluated every
@@ -412,6 +427,7 @@ impl Default for Output {
             vtk: Every::default(),
             png: Every::default(),
             checkpoint: Every::default(),
+            grains: Every::off(),
             energy_every_steps: Output::default_energy_every_steps(),
             probes: Vec::new(),
         }

@@ -81,6 +81,9 @@ pub struct Derived {
     pub png_every_steps: Option<u64>,
     /// Steps between checkpoints (None: off).
     pub checkpoint_every_steps: Option<u64>,
+    /// Steps between the rows of `grains.csv` (None: off).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grains_every_steps: Option<u64>,
     /// Steps over which the open sides are ramped up (0: applied as a step).
     pub ramp_steps: u64,
     /// Steps between evaluations of the energy budget's volume terms.
@@ -287,6 +290,7 @@ pub fn resolve(
         vtk_every_steps: schedule.vtk,
         png_every_steps: schedule.png,
         checkpoint_every_steps: schedule.checkpoint,
+        grains_every_steps: schedule.grains,
         ramp_steps,
         energy_every_steps,
         grains: grains.as_ref().map(|g| g.derived.clone()),
@@ -534,6 +538,7 @@ struct OutputSchedule {
     vtk: Option<u64>,
     png: Option<u64>,
     checkpoint: Option<u64>,
+    grains: Option<u64>,
 }
 
 fn output_schedule(sc: &Scenario, dt: f64) -> Result<OutputSchedule, ScenarioError> {
@@ -582,9 +587,15 @@ fn output_schedule(sc: &Scenario, dt: f64) -> Result<OutputSchedule, ScenarioErr
         }
     };
     let out = &sc.output;
+    let time_series = interval("time_series", &out.time_series)?.unwrap_or((steps / 200).max(1));
     Ok(OutputSchedule {
         steps,
-        time_series: interval("time_series", &out.time_series)?.unwrap_or((steps / 200).max(1)),
+        time_series,
+        grains: if out.grains.enabled {
+            Some(interval("grains", &out.grains)?.unwrap_or(time_series))
+        } else {
+            None
+        },
         vtk: interval("vtk", &out.vtk)?,
         png: interval("png", &out.png)?,
         checkpoint: if out.checkpoint.enabled {

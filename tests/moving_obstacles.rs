@@ -11,6 +11,20 @@ use erosim::lbm::{Collision, Kernel, RigidMotion, Solver, SolverConfig, FLUID};
 /// §18). Staircase walls shift the effective radii by O(h): 5 % at R1 = 12 h, R2 = 30 h.
 #[test]
 fn rotating_disk_torque_matches_taylor_couette() {
+    taylor_couette(BoundaryScheme::Halfway, 0.05);
+}
+
+/// The same with interpolated links on both circles (the outer one a solid outside its
+/// circle, `r < 0` in `Solver::set_disks`), held to 1 %. Measured: torque ratio 0.9986
+/// (0.9996 with the outer cylinder halfway; halfway on both: 1.0009): at R1 = 12 h,
+/// R2 = 30 h the staircase errors nearly cancel, and this case does not tell the schemes
+/// apart (Sangani–Acrivos does, tests/interpolated_boundaries.rs).
+#[test]
+fn rotating_disk_with_interpolated_links_matches_taylor_couette() {
+    taylor_couette(BoundaryScheme::Bouzidi, 0.01);
+}
+
+fn taylor_couette(scheme: BoundaryScheme, tolerance: f64) {
     let n = 66usize;
     let c = [32.5, 32.5];
     let (r1, r2) = (12.0, 30.0);
@@ -39,6 +53,8 @@ fn rotating_disk_torque_matches_taylor_couette() {
     cfg.solid = solid.clone();
     cfg.kernel = Kernel::AaPattern;
     let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_boundary_scheme(scheme);
+    s.set_disks(vec![[c[0], c[1], r1], [c[0], c[1], -r2]]);
     s.initialize(|_, _| (1.0, [0.0, 0.0]));
     // The inner disk spins about c; the outer cylinder is at rest (torques about c too).
     let spin = RigidMotion {
@@ -62,10 +78,10 @@ fn rotating_disk_torque_matches_taylor_couette() {
     let expected =
         -4.0 * std::f64::consts::PI * nu * omega * r1 * r1 * r2 * r2 / (r2 * r2 - r1 * r1);
     eprintln!(
-        "rotating disk: torque {torque:e}, Taylor–Couette {expected:e}, ratio {}",
+        "{scheme:?}: rotating disk: torque {torque:e}, Taylor–Couette {expected:e}, ratio {}",
         torque / expected
     );
-    assert!((torque / expected - 1.0).abs() < 0.05);
+    assert!((torque / expected - 1.0).abs() < tolerance);
     // The outer cylinder takes the opposite torque in steady state.
     assert!(
         (s.obstacle_torque(1) / -torque - 1.0).abs() < 1e-3,

@@ -50,7 +50,8 @@ pub(super) struct Dir {
 
 /// What the interpolated links need besides the halfway ones.
 pub(super) struct Interpolated<'a> {
-    /// Per obstacle: centre and radius of its disk, lattice units (r = 0: not a disk).
+    /// Per obstacle: centre and radius of its disk, lattice units (r = 0: not a disk;
+    /// r < 0: the solid lies outside the circle of radius |r|).
     pub(super) disks: &'a [[f64; 3]],
     /// The interior solid map, to tell whether the next node into the fluid is fluid.
     pub(super) solid: &'a [u32],
@@ -65,10 +66,12 @@ impl Interpolated<'_> {
         let Some(&[cx, cy, r]) = self.disks.get(owner) else {
             return 0.5;
         };
-        if r <= 0.0 {
+        if r == 0.0 {
             return 0.5;
         }
-        // |x − t c − centre|² = r², the smaller root: where the ray enters the disk.
+        // |x − t c − centre|² = r²: the smaller root, where the ray enters a disk; for a
+        // solid outside the circle (r < 0: a cylinder holding the fluid) the larger one,
+        // where it leaves the circle.
         let p = [x[0] - cx, x[1] - cy];
         let a = c[0] * c[0] + c[1] * c[1];
         let b = p[0] * c[0] + p[1] * c[1];
@@ -76,7 +79,11 @@ impl Interpolated<'_> {
         if disc < 0.0 {
             return 0.5;
         }
-        let t = (b - disc.sqrt()) / a;
+        let t = if r > 0.0 {
+            (b - disc.sqrt()) / a
+        } else {
+            (b + disc.sqrt()) / a
+        };
         if t > 0.0 && t <= 1.0 {
             t
         } else {

@@ -249,7 +249,8 @@ impl<T: Real> Solver<T> {
     }
 
     /// The disks of the obstacles (owner k: [x, y, r] in lattice units, node (x, y) at
-    /// (x, y); r = 0 where owner k is not a disk), for the interpolated links.
+    /// (x, y); r = 0 where owner k is not a disk, r < 0 for a solid outside the circle of
+    /// radius |r|, as a cylinder around the fluid), for the interpolated links.
     pub fn set_disks(&mut self, disks: Vec<[f64; 3]>) {
         self.disks = disks;
     }

@@ -46,6 +46,8 @@ pub(super) struct Dir {
     /// the node reads it after streaming) and of the node's own f*_i.
     pub(super) next_out_at: isize,
     pub(super) own_out_at: isize,
+    /// 1/|c_i|² (1 or ½; 0 for the rest direction, which has no links).
+    pub(super) inv_c2: f64,
 }
 
 /// What the interpolated links need besides the halfway ones.
@@ -62,7 +64,7 @@ impl Interpolated<'_> {
     /// −c at which the surface of obstacle `owner`'s disk lies; ½ (halfway) where the
     /// owner is not a disk or the solid node is not inside it (bridging nodes).
     #[inline]
-    fn q(&self, owner: usize, x: [f64; 2], c: [f64; 2]) -> f64 {
+    fn q(&self, owner: usize, x: [f64; 2], c: [f64; 2], inv_c2: f64) -> f64 {
         let Some(&[cx, cy, r]) = self.disks.get(owner) else {
             return 0.5;
         };
@@ -72,17 +74,18 @@ impl Interpolated<'_> {
         // |x − t c − centre|² = r²: the smaller root, where the ray enters a disk; for a
         // solid outside the circle (r < 0: a cylinder holding the fluid) the larger one,
         // where it leaves the circle.
+        // (1/|c|² given: no division on the hot path.)
         let p = [x[0] - cx, x[1] - cy];
-        let a = c[0] * c[0] + c[1] * c[1];
         let b = p[0] * c[0] + p[1] * c[1];
+        let a = c[0] * c[0] + c[1] * c[1];
         let disc = b * b - a * (p[0] * p[0] + p[1] * p[1] - r * r);
         if disc < 0.0 {
             return 0.5;
         }
         let t = if r > 0.0 {
-            (b - disc.sqrt()) / a
+            (b - disc.sqrt()) * inv_c2
         } else {
-            (b + disc.sqrt()) / a
+            (b + disc.sqrt()) * inv_c2
         };
         if t > 0.0 && t <= 1.0 {
             t
@@ -235,6 +238,7 @@ impl BoundaryLinks<'_> {
                 in_at: at(layout.incoming(g, base, i)),
                 next_out_at: at(layout.incoming(g, base, OPP[i])),
                 own_out_at: at(layout.outgoing(g, base, i)),
+                inv_c2: if i == 0 { 0.0 } else { 1.0 / (c[0] * c[0] + c[1] * c[1]) },
             }
         });
         let with_exchange = exchange.is_some();
@@ -277,7 +281,7 @@ impl BoundaryLinks<'_> {
             // q: where the surface lies on the link, from the fluid node (halfway: ½).
             let q = match ip {
                 Some(ip) if INTERP && o < self.n_obstacles => {
-                    let q = ip.q(o, [x, yf], c);
+                    let q = ip.q(o, [x, yf], c, d.inv_c2);
                     // Below ½ the rule needs the next node into the fluid.
                     let next_fluid = || {
                         let (nx_, ny_) = (x as isize + c[0] as isize, y as isize + c[1] as isize);

@@ -2,7 +2,7 @@
 //! moving bounce-back with momentum-exchange force and torque, and covering/uncovering of
 //! nodes by translating obstacles. Lattice units.
 
-use erosim::lbm::boundary::BoundaryScheme;
+use erosim::lbm::boundary::{BoundaryScheme, MomentumExchange};
 use erosim::lbm::{Collision, Kernel, RigidMotion, Solver, SolverConfig, FLUID};
 
 /// Cylindrical Couette flow: an inner disk (radius R1) rotating at ω inside a fixed
@@ -126,7 +126,7 @@ fn mean_fluid_velocity(s: &Solver<f64>) -> f64 {
 /// drag (time-averaged over many node crossings) within 1 %. Measured: 0.1 % and 0.08 %.
 #[test]
 fn translating_disk_feels_the_drag_of_the_fixed_one() {
-    translating_disk(BoundaryScheme::Halfway);
+    translating_disk(BoundaryScheme::Halfway, MomentumExchange::Ladd);
 }
 
 /// The same with interpolated links (Bouzidi et al. 2001) on the moving circle, the
@@ -134,10 +134,19 @@ fn translating_disk_feels_the_drag_of_the_fixed_one() {
 /// lab-frame velocity −1.83e-2 of ū, mass drift 9.0e-5 over 3 box lengths.
 #[test]
 fn translating_disk_with_interpolated_links() {
-    translating_disk(BoundaryScheme::Bouzidi);
+    translating_disk(BoundaryScheme::Bouzidi, MomentumExchange::Ladd);
 }
 
-fn translating_disk(scheme: BoundaryScheme) {
+/// Both with the Galilean-invariant momentum exchange (Wen et al. 2014): the force
+/// changes by −u_w (f*_ī − f_i) per link; the drag ratio stays within 0.5 %. Measured:
+/// the same ratios as with Ladd's exchange to 1e-15 (1.00076 for both schemes).
+#[test]
+fn translating_disk_with_the_galilean_invariant_exchange() {
+    translating_disk(BoundaryScheme::Halfway, MomentumExchange::GalileanInvariant);
+    translating_disk(BoundaryScheme::Bouzidi, MomentumExchange::GalileanInvariant);
+}
+
+fn translating_disk(scheme: BoundaryScheme, exchange: MomentumExchange) {
     let n = 40usize;
     let r = 5.5;
     let c0 = [20.0, 20.0];
@@ -152,6 +161,7 @@ fn translating_disk(scheme: BoundaryScheme) {
         cfg.body_force = [force, 0.0];
         let mut s = Solver::<f64>::new(cfg).unwrap();
         s.set_boundary_scheme(scheme);
+        s.set_momentum_exchange(exchange);
         s.set_disks(vec![[c0[0], c0[1], r]]);
         s.initialize(|_, _| (1.0, [0.0, 0.0]));
         s
@@ -209,19 +219,20 @@ fn translating_disk(scheme: BoundaryScheme) {
     // balance on average. Reported and bounded (per fluid node, relative to ρ₀ = 1).
     let drift = (b.total_mass() - mass0) / mass0;
     eprintln!(
-        "{scheme:?}: moving disk: relative fluid mass drift over {total} steps ({:.0} box lengths): {drift:e}",
+        "{scheme:?}, {exchange:?}: moving disk: relative fluid mass drift over {total} steps ({:.0} box lengths): {drift:e}",
         (v * total as f64).abs() / n as f64
     );
     assert!(drift.abs() < 1e-3, "mass drift {drift:e}");
     let drag_b = drag_sum / (total - total / 2) as f64;
-    eprintln!("{scheme:?}: fixed: ū = {u_a:e}, drag {drag_a:e}; moving at −ū: lab mean velocity {u_b:e} ({:.2e} of ū), drag {drag_b:e} (ratio {})", u_b / u_a, drag_b / drag_a);
+    eprintln!("{scheme:?}, {exchange:?}: fixed: ū = {u_a:e}, drag {drag_a:e}; moving at −ū: lab mean velocity {u_b:e} ({:.2e} of ū), drag {drag_b:e} (ratio {})", u_b / u_a, drag_b / drag_a);
     // Halfway: 1 % on both. Interpolated: the drag within 0.5 % (issue 19's goal); the
     // lab-frame fluid velocity is off by 1.8 % of ū (measured), against 0.1 % with halfway
     // links: Ladd's momentum exchange is not Galilean invariant on interpolated links
     // (issue 19, item 3, not built yet), and the mass drift is 9e-5 instead of 4e-7.
-    let (velocity_tol, drag_tol) = match scheme {
-        BoundaryScheme::Halfway => (0.01, 0.01),
-        BoundaryScheme::Bouzidi => (0.025, 0.005),
+    let (velocity_tol, drag_tol) = match (scheme, exchange) {
+        (BoundaryScheme::Halfway, MomentumExchange::Ladd) => (0.01, 0.01),
+        (BoundaryScheme::Halfway, _) => (0.01, 0.005),
+        (BoundaryScheme::Bouzidi, _) => (0.025, 0.005),
     };
     assert!(
         u_b.abs() < velocity_tol * u_a,
@@ -233,4 +244,62 @@ fn translating_disk(scheme: BoundaryScheme) {
         "drag ratio {}",
         drag_b / drag_a
     );
+}
+
+/// Galilean invariance at rest relative to the fluid: a disk carried by a uniform flow at
+/// its own velocity U (Ma 0.09) feels no force, with halfway or interpolated links and
+/// either momentum exchange (the covering and refilling impulses included). Tolerance
+/// 1e-12 ρU²D (round-off over 400 steps); measured 7e-15 in all four cases. (The
+/// Galilean-invariant exchange of Wen et al. 2014 changes nothing measurable here, nor in
+/// the translating-disk tests: its term −u_w (f*_ī − f_i) sums to round-off over the
+/// closed surface of a disk in these flows.)
+#[test]
+fn a_disk_carried_at_the_flow_velocity_feels_no_force() {
+    let (n, r, u) = (48usize, 8.3, 0.05);
+    let collision = Collision::Trt {
+        tau: 0.8,
+        magic: 3.0 / 16.0,
+    };
+    for scheme in [BoundaryScheme::Halfway, BoundaryScheme::Bouzidi] {
+        for exchange in [MomentumExchange::Ladd, MomentumExchange::GalileanInvariant] {
+            let mut c = [20.3, 24.1];
+            let mut cfg = SolverConfig::periodic(n, n, collision);
+            cfg.solid = disk(n, c, r);
+            let mut s = Solver::<f64>::new(cfg).unwrap();
+            s.set_boundary_scheme(scheme);
+            s.set_momentum_exchange(exchange);
+            s.initialize(|_, _| (1.0, [u, 0.0]));
+            let mut sum = 0.0;
+            let steps = 400;
+            for _ in 0..steps {
+                c[0] += u;
+                s.set_disks(vec![[c[0], c[1], r]]);
+                let impulse = s
+                    .update_obstacles(
+                        disk(n, c, r),
+                        vec![RigidMotion {
+                            center: c,
+                            velocity: [u, 0.0],
+                            omega: 0.0,
+                            prescribed: false,
+                        }],
+                    )
+                    .unwrap();
+                s.step();
+                sum += s.obstacle_force(0)[0] + impulse[0][0];
+            }
+            let mean = sum / steps as f64;
+            // ρU² over the diameter: the scale of a spurious force.
+            let scale = u * u * 2.0 * r;
+            eprintln!(
+                "{scheme:?}, {exchange:?}: mean force {mean:e} = {:.3e} ρU²D",
+                mean / scale
+            );
+            assert!(
+                (mean / scale).abs() < 1e-12,
+                "{scheme:?}, {exchange:?}: {:e} ρU²D",
+                mean / scale
+            );
+        }
+    }
 }

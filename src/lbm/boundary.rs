@@ -166,6 +166,19 @@ pub enum BoundaryScheme {
     Bouzidi,
 }
 
+/// How a link's momentum exchange with its owner is counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MomentumExchange {
+    /// (f*_ī + f_i) c_ī per link (Ladd 1994; the paper's engine).
+    #[default]
+    Ladd,
+    /// (c_ī − u_w) f*_ī − (c_i − u_w) f_i per link, u_w the surface velocity there
+    /// (Wen, Zhang, Tang, Wang & Fang 2014, J. Comput. Phys. 266, 161): Ladd's plus
+    /// −u_w (f*_ī − f_i), which makes the force on a moving surface Galilean invariant.
+    GalileanInvariant,
+}
+
 /// A halfway bounce-back link: incoming direction `dir` at fluid node `cell` comes from a
 /// solid node owned by `owner`. The wall's velocity, for Ladd's moving term, is that of its
 /// owner's [`RigidMotion`] (obstacles) or of its side (walls), looked up at each step.

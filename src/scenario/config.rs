@@ -496,6 +496,10 @@ pub struct GrainsSpec {
     /// (the paper's engine; see `coupling::HydroForce`).
     #[serde(default)]
     pub hydrodynamic_force: crate::coupling::HydroForce,
+    /// How the momentum the links exchange with moving grains is counted: `ladd` (the
+    /// paper's engine) or `galilean_invariant` (Wen et al. 2014).
+    #[serde(default)]
+    pub momentum_exchange: crate::lbm::boundary::MomentumExchange,
     /// Stop the run when a grain moves more than this many lattice spacings in one fluid
     /// step (the moving boundary would skip nodes), in (0, 1].
     #[serde(default = "GrainsSpec::default_max_step")]

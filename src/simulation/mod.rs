@@ -121,6 +121,9 @@ impl<T: Real> Simulation<T> {
     pub fn new(resolved: Resolved) -> anyhow::Result<Self> {
         let mut fluid = Solver::<T>::new(resolved.solver_config())?;
         fluid.set_boundary_scheme(resolved.scenario.numerics.boundary);
+        if let Some(g) = &resolved.grains {
+            fluid.set_momentum_exchange(g.spec.momentum_exchange);
+        }
         if !resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
             // Fixed disks only: their circles, in lattice units (a coupled run's fixed disks
             // are grains, whose circles the coupling gives at every remap).

@@ -128,6 +128,8 @@ pub(super) struct BoundaryLinks<'a> {
     pub(super) ramp: OpenRamp,
     /// Set for [`crate::lbm::boundary::BoundaryScheme::Bouzidi`].
     pub(super) interpolated: Option<Interpolated<'a>>,
+    /// [`crate::lbm::boundary::MomentumExchange::GalileanInvariant`].
+    pub(super) galilean_invariant: bool,
 }
 
 /// Scaling of the open-boundary targets while they are ramped up: density
@@ -238,7 +240,11 @@ impl BoundaryLinks<'_> {
                 in_at: at(layout.incoming(g, base, i)),
                 next_out_at: at(layout.incoming(g, base, OPP[i])),
                 own_out_at: at(layout.outgoing(g, base, i)),
-                inv_c2: if i == 0 { 0.0 } else { 1.0 / (c[0] * c[0] + c[1] * c[1]) },
+                inv_c2: if i == 0 {
+                    0.0
+                } else {
+                    1.0 / (c[0] * c[0] + c[1] * c[1])
+                },
             }
         });
         let with_exchange = exchange.is_some();
@@ -337,7 +343,13 @@ impl BoundaryLinks<'_> {
                 // no net force on a closed surface, but would push grains whose surfaces are
                 // partly hidden by neighbours in contact; only the gauge pressure acts.
                 let m = out + incoming;
-                let force = [-m * c[0], -m * c[1]];
+                let mut force = [-m * c[0], -m * c[1]];
+                if self.galilean_invariant && owner.moves {
+                    // −u_w (f*_ī − f_i): the deviations from w differ as the populations do.
+                    let d = out - incoming;
+                    force[0] -= uw[0] * d;
+                    force[1] -= uw[1] * d;
+                }
                 run[0] += force[0];
                 run[1] += force[1];
                 if o < self.n_obstacles {

@@ -26,8 +26,8 @@ mod tests;
 
 use crate::counters::SolverTimes;
 use crate::lbm::boundary::{
-    check_side_rules, BounceLink, BoundaryScheme, PeriodicLink, RigidMotion, Side, SideCondition,
-    SideRuleError, Sides, ZouHeNode,
+    check_side_rules, BounceLink, BoundaryScheme, MomentumExchange, PeriodicLink, RigidMotion,
+    Side, SideCondition, SideRuleError, Sides, ZouHeNode,
 };
 use crate::lbm::collide::{Collision, Model, Variant};
 use crate::lbm::grid::Grid;
@@ -154,6 +154,8 @@ pub struct Solver<T: Real> {
     /// Centre and radius of each obstacle's disk, lattice units ([x, y, r]; r = 0: not a
     /// disk, halfway), for [`BoundaryScheme::Bouzidi`].
     disks: Vec<[f64; 3]>,
+    /// How the links' momentum exchange is counted (not part of the state).
+    exchange: MomentumExchange,
     steps: u64,
     /// Wall time spent in the stages of the steps so far (not part of the state).
     times: SolverTimes,
@@ -224,6 +226,7 @@ impl<T: Real> Solver<T> {
             ramp: OpenRamp::FULL,
             scheme: BoundaryScheme::Halfway,
             disks: Vec::new(),
+            exchange: MomentumExchange::Ladd,
             steps: 0,
             times: SolverTimes::default(),
         };
@@ -246,6 +249,11 @@ impl<T: Real> Solver<T> {
 
     pub fn boundary_scheme(&self) -> BoundaryScheme {
         self.scheme
+    }
+
+    /// Sets how the links' momentum exchange with moving owners is counted.
+    pub fn set_momentum_exchange(&mut self, exchange: MomentumExchange) {
+        self.exchange = exchange;
     }
 
     /// The disks of the obstacles (owner k: [x, y, r] in lattice units, node (x, y) at

@@ -82,6 +82,8 @@ impl<T: Real> Solver<T> {
             n_obstacles: self.n_obstacles,
             body_force: self.body_force,
             ramp: self.ramp,
+            galilean_invariant: self.exchange
+                == crate::lbm::boundary::MomentumExchange::GalileanInvariant,
             interpolated: (self.scheme == BoundaryScheme::Bouzidi).then_some(Interpolated {
                 disks: &self.disks,
                 solid: &self.solid,

@@ -761,3 +761,100 @@ fn grains_csv_holds_every_grain_and_resumes_exactly() {
     }
     assert_eq!(compared, 10, "samples compared");
 }
+
+/// Issue 21's command-line habits: `erosim --overwrite` without a subcommand is
+/// `erosim run --overwrite` (before: "unexpected argument"); `check` of a campaign file
+/// says what it is and what to run (before: "unknown field `base`"); `pack` does not
+/// overwrite without `--overwrite`; `--version` names the commit; and
+/// `output.keep_checkpoint = false` deletes the checkpoint of a finished run, whose resume
+/// then still says it finished.
+#[test]
+fn command_line_habits() {
+    let dir = tempfile::tempdir().unwrap();
+    let quick = ["-q", "--stop-at-step", "5"];
+    erosim()
+        .current_dir(dir.path())
+        .args(quick)
+        .assert()
+        .success();
+    erosim()
+        .current_dir(dir.path())
+        .args(quick)
+        .assert()
+        .code(1)
+        .stderr(predicate::str::contains("pass --overwrite"));
+    erosim()
+        .current_dir(dir.path())
+        .arg("--overwrite")
+        .args(quick)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("stopped at step 5"));
+    erosim()
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["check", "scenarios/campaign_small.toml"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "is a campaign file (it has `base` and `vary`/`set`), not a scenario: run it with `erosim campaign scenarios/campaign_small.toml`",
+        ));
+    let csv = dir.path().join("a.csv");
+    std::fs::write(&csv, "keep me").unwrap();
+    let pack = |extra: &[&str]| {
+        erosim()
+            .args(["pack", "--width", "0.002", "--height", "0.002", "--out"])
+            .arg(&csv)
+            .args(extra)
+            .assert()
+    };
+    pack(&[])
+        .code(1)
+        .stderr(predicate::str::contains("pass --overwrite"));
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "keep me");
+    pack(&["--overwrite"]).success();
+    assert!(std::fs::read_to_string(&csv)
+        .unwrap()
+        .starts_with("id,x_m,y_m,r_m"));
+    erosim().arg("--version").assert().success().stdout(
+        predicate::str::contains("erosim 0.1.0 (").and(
+            predicate::str::contains("commit").or(predicate::str::contains("no git checkout")),
+        ),
+    );
+    let sc = dir.path().join("tiny.toml");
+    std::fs::write(
+        &sc,
+        std::fs::read_to_string(tiny())
+            .unwrap()
+            .replace(
+                "csv = \"tiny_disks.csv\"",
+                &format!(
+                    "csv = \"{}\"",
+                    Path::new(env!("CARGO_MANIFEST_DIR"))
+                        .join("scenarios/ci/tiny_disks.csv")
+                        .display()
+                ),
+            )
+            .replace(
+                "[output]",
+                "[output]\nkeep_checkpoint = false\ncheckpoint = { every_steps = 100 }",
+            ),
+    )
+    .unwrap();
+    let out = dir.path().join("tiny");
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&out)
+        .arg("-q")
+        .assert()
+        .success();
+    assert!(!out.join("checkpoint.bin").exists());
+    assert!(out.join("summary.json").exists());
+    erosim()
+        .arg("resume")
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("already finished"));
+}

@@ -11,18 +11,30 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use crate::scenario::config::Precision;
 use crate::scenario::{resolve, Resolved, Scenario};
 
+/// `erosim --version`: the crate's version and the git commit it was built from.
+const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("EROSIM_GIT_COMMIT"),
+    ")"
+);
+
 /// erosim — grain-scale simulation of internal erosion: discrete elements for the grains
 /// coupled with a lattice Boltzmann fluid. Scenario files are TOML in SI units
 /// (docs/scenario.md); outputs are CSV, VTK (ParaView) and PNG (docs/outputs.md).
 #[derive(Parser, Debug)]
 #[command(
     name = "erosim",
-    version,
-    after_help = "Examples:\n  erosim                                   run the built-in default scenario into out/default\n  erosim run scenarios/channel_disks.toml --out out/channel\n  erosim check scenarios/channel_disks.toml  validate and print the derived quantities\n  erosim bench lbm --threads 2 --precision f32\n\nDocumentation: docs/scenario.md (keys and units), docs/outputs.md (files and columns)."
+    version = VERSION,
+    after_help = "Examples:\n  erosim                                   run the built-in default scenario into out/default\n  erosim --overwrite                       the same, replacing an earlier run there\n  erosim run scenarios/channel_disks.toml --out out/channel\n  erosim check scenarios/channel_disks.toml  validate and print the derived quantities\n  erosim bench lbm --threads 2 --precision f32\n\nDocumentation: docs/scenario.md (keys and units), docs/outputs.md (files and columns)."
 )]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Without a subcommand, `erosim [SCENARIO] [--overwrite] …` is `erosim run …`.
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 #[derive(Subcommand, Debug)]
@@ -166,6 +178,9 @@ pub struct PackArgs {
     /// Output CSV file.
     #[arg(long, default_value = "assembly.csv")]
     pub out: PathBuf,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    pub overwrite: bool,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -399,7 +414,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
             return Err(UsageError(text.to_string()).into());
         }
     };
-    match cli.command.unwrap_or(Command::Run(RunArgs::default())) {
+    match cli.command.unwrap_or(Command::Run(cli.run)) {
         Command::Run(a) => runs::cmd_run(a),
         Command::Resume(a) => runs::cmd_resume(a),
         Command::Check(a) => runs::cmd_check(a),
@@ -413,6 +428,25 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Reproduce(a) => study::cmd_reproduce(a),
         Command::Lab(a) => study::cmd_lab(a),
     }
+}
+
+/// For a scenario that does not parse: if the file is a campaign file (a `base` and what
+/// campaigns vary), the error that says so and what to run instead.
+fn campaign_file_hint(path: &Path) -> Option<anyhow::Error> {
+    let table: toml::Table = toml::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+    let campaign = table.contains_key("base")
+        && ["vary", "set", "replicates"]
+            .iter()
+            .any(|k| table.contains_key(*k));
+    campaign.then(|| {
+        crate::scenario::error::InvalidInput(format!(
+            "{} is a campaign file (it has `base` and `vary`/`set`), not a scenario: run it \
+             with `erosim campaign {}` (docs/campaign.md)",
+            path.display(),
+            path.display()
+        ))
+        .into()
+    })
 }
 
 /// A command line clap refused (its message without clap's "error: ").
@@ -465,7 +499,7 @@ pub fn exit_code(e: &anyhow::Error) -> u8 {
 pub(crate) fn load(path: Option<&Path>, threads: Option<usize>) -> anyhow::Result<Resolved> {
     let (scenario, base) = match path {
         Some(p) => (
-            Scenario::from_file(p)?,
+            Scenario::from_file(p).map_err(|e| campaign_file_hint(p).unwrap_or(e.into()))?,
             p.parent().map(Path::to_path_buf).unwrap_or_default(),
         ),
         None => (Scenario::builtin_default(), PathBuf::from(".")),

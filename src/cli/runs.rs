@@ -162,6 +162,12 @@ pub(super) fn cmd_check(a: CheckArgs) -> anyhow::Result<()> {
 }
 
 pub(super) fn cmd_pack(a: PackArgs) -> anyhow::Result<()> {
+    if a.out.exists() && !a.overwrite {
+        anyhow::bail!(
+            "{} exists: pass --overwrite to replace it, or choose another file with --out",
+            a.out.display()
+        );
+    }
     for (name, v) in [
         ("--width", a.width),
         ("--height", a.height),

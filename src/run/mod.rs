@@ -16,6 +16,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::counters::TimeBreakdown;
@@ -357,6 +358,14 @@ fn run_typed<T: Real>(
         checkpoint::checkpoint_id(&dir.file(files::CHECKPOINT)),
     )?;
     out.files.push(dir.file(files::STATUS));
+    if !sim.resolved.scenario.output.keep_checkpoint {
+        let path = dir.file(files::CHECKPOINT);
+        if path.exists() {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("cannot delete {}", path.display()))?;
+        }
+        out.files.retain(|f| f != &path);
+    }
     Ok(RunSummary {
         steps,
         simulated_s: sim.time_s(),

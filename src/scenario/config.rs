@@ -394,6 +394,10 @@ pub struct Output {
     /// 10 % of the run. Ctrl-C (SIGINT) or SIGTERM also writes one before stopping.
     #[serde(default)]
     pub checkpoint: Every,
+    /// Keep `checkpoint.bin` once the run has finished (false: delete it then; a finished
+    /// run needs it only to be rewound by hand).
+    #[serde(default = "yes")]
+    pub keep_checkpoint: bool,
     /// `grains.csv`: every grain's id, position, velocity, rotation, hydrodynamic and
     /// total force and torque, one row per grain per sample. Off by default; on without an
     /// interval it samples with the time series.
@@ -427,6 +431,7 @@ impl Default for Output {
             vtk: Every::default(),
             png: Every::default(),
             checkpoint: Every::default(),
+            keep_checkpoint: true,
             grains: Every::off(),
             energy_every_steps: Output::default_energy_every_steps(),
             probes: Vec::new(),

@@ -691,7 +691,11 @@ fn analyze_skips_unusable_runs_and_refuses_duplicates() {
                 .and(predicate::str::contains(
                     "outcome `stopped`: listed with it, left out of the fits",
                 )),
-        );
+        )
+        // Issue 21: a missing law says what it needs and what it has.
+        .stdout(predicate::str::contains(
+            "no flow-power law: needs ≥ 4 finished runs, ≥ 3 of them eroding; C/d = 0.506 has 1 finished",
+        ));
     let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(table.lines().count(), 3, "{table}");
     erosim()

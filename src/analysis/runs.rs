@@ -515,6 +515,30 @@ pub fn write_report(rows: &[RunRow], laws: &Laws, out: &Path) -> anyhow::Result<
     Ok(files)
 }
 
+/// Why the laws of one cohesion that could not be fitted are missing: what each fit needs
+/// and what the cohesion has (the table's cells and `analyze`'s report say it).
+pub fn missing_law_reasons(c: &CohesionLaws) -> Vec<String> {
+    let mut out = Vec::new();
+    if c.shear_law.is_none() {
+        out.push(format!(
+            "shear-stress law: needs ≥ 2 eroding runs with a valid τ_s at distinct τ_s; C/d = {} has {} eroding of {} finished runs",
+            c.cohesion_n_over_d_n_m, c.eroding_runs, c.runs
+        ));
+    }
+    for (name, fit) in [
+        ("flow-power law", &c.flow_power_law),
+        ("boundary-dissipation law", &c.boundary_dissipation_law),
+    ] {
+        if fit.is_none() {
+            out.push(format!(
+                "{name}: needs ≥ 4 finished runs, ≥ 3 of them eroding; C/d = {} has {} finished, {} eroding",
+                c.cohesion_n_over_d_n_m, c.runs, c.eroding_runs
+            ));
+        }
+    }
+    out
+}
+
 fn laws_markdown(laws: &Laws) -> String {
     let mut s = String::from("# Erosion laws\n\nPer cohesion C/d (N/m). Shear-stress law ε̇ = k_d (τ_s − τ_c) over the eroding runs (ε̇ in kg/(m²·s), τ in Pa); runs that did not erode bound τ_c from below. Power laws ṁ = a (P − P*)^α (ṁ in kg/(m·s), P in W/m). ± one standard error.\n\n| C/d | runs | eroding | k_d | τ_c | τ_c > | R² | P_F* | α_F | R² | P_V^FB* | α_V | R² |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let pm = |v: f64, e: f64| format!("{v:.3e} ± {e:.1e}");
@@ -522,7 +546,11 @@ fn laws_markdown(laws: &Laws) -> String {
         // A fit outside its physical range is flagged, not printed as a law.
         let not_a_law = |flags: &[String]| format!("not a law ({})", flags.join(", "));
         let (kd, tc, r2) = match &c.shear_law {
-            None => ("–".into(), "–".into(), "–".into()),
+            None => (
+                format!("– (needs ≥ 2 eroding runs, has {})", c.eroding_runs),
+                "–".into(),
+                "–".into(),
+            ),
             Some(f) if !f.is_law() => ("–".into(), not_a_law(&f.flags), format!("{:.3}", f.r2)),
             Some(f) => (
                 pm(f.slope, f.slope_err),
@@ -531,7 +559,14 @@ fn laws_markdown(laws: &Laws) -> String {
             ),
         };
         let power = |f: &Option<PowerLawFit>| match f {
-            None => ("–".into(), "–".into(), "–".into()),
+            None => (
+                format!(
+                    "– (needs ≥ 4 runs, ≥ 3 eroding; has {}, {})",
+                    c.runs, c.eroding_runs
+                ),
+                "–".into(),
+                "–".into(),
+            ),
             Some(f) if !f.is_law() => (not_a_law(&f.flags), "–".into(), format!("{:.3}", f.r2)),
             Some(f) => (
                 pm(f.threshold, f.threshold_err),

@@ -118,6 +118,11 @@ pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
     files.push(crate::analysis::reproduce::write_ensemble_curves(
         &dirs, &a.out,
     )?);
+    for c in &laws.per_cohesion {
+        for why in crate::analysis::runs::missing_law_reasons(c) {
+            outln!("no {why}");
+        }
+    }
     outln!("{} runs analysed; written:", rows.len());
     for f in files {
         outln!("  {}", f.display());

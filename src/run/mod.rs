@@ -205,20 +205,28 @@ impl Progress {
         self.lattice_nodes * (step - self.first_step) as f64 / elapsed / 1e6
     }
 
-    fn report(&mut self, step: u64, time_s: f64) {
+    /// Reports `step` at `time_s`; `state` is what the run shows of its physics (eroded
+    /// fraction, intact bonds, max Ma), possibly empty.
+    fn report(&mut self, step: u64, time_s: f64, state: impl FnOnce() -> String) {
         let elapsed = self.start.elapsed().as_secs_f64().max(1e-9);
         let mlups = self.mlups(step, elapsed);
         if let Some(pb) = &self.bar {
             pb.set_position(step);
             pb.set_message(format!(
-                "{:.0} steps/s  {mlups:.0} MLUPS  t = {time_s:.4} s",
-                step as f64 / elapsed,
+                "t = {time_s:.4} s  {}  {mlups:.0} MLUPS",
+                state()
             ));
         } else if self.plain && (step >= self.next_line || step == self.steps) {
+            let done = (step - self.first_step).max(1) as f64;
+            let left_s = elapsed / done * (self.steps - step) as f64;
             eprintln!(
-                "step {step}/{} ({:.0} %), t = {time_s:.4} s, {mlups:.0} MLUPS, {elapsed:.1} s elapsed",
+                "step {step}/{} ({:.0} %), t = {time_s:.4} s, {}{mlups:.0} MLUPS, {elapsed:.1} s elapsed, ~{left_s:.0} s left",
                 self.steps,
                 100.0 * step as f64 / self.steps as f64,
+                {
+                    let s = state();
+                    if s.is_empty() { s } else { format!("{s}, ") }
+                },
             );
             self.next_line += self.steps.div_ceil(10);
         }
@@ -409,6 +417,27 @@ fn write_status_at(
     )
 }
 
+/// What the progress shows of a run's physics: M_e/M_0 and the intact bonds of an erosion
+/// run, the max Mach number of the last sample.
+fn run_state<T: Real>(sim: &Simulation<T>, mach: Option<f64>) -> String {
+    let mut parts = Vec::new();
+    if let (Some(e), Some(dem)) = (&sim.erosion, &sim.grains) {
+        parts.push(format!(
+            "M_e/M_0 = {:.3}",
+            e.eroded_mass_kg_m / e.initial_mass_kg_m.max(1e-300)
+        ));
+        parts.push(format!(
+            "bonds {}/{}",
+            dem.contact_counts().bonded,
+            sim.initial_bonds
+        ));
+    }
+    if let Some(m) = mach {
+        parts.push(format!("Ma {m:.3}"));
+    }
+    parts.join(", ")
+}
+
 /// Advances from event to event (the next output, checkpoint or progress report), so the
 /// solver can fuse pairs of steps in between; writes what falls due, checkpoints, stops on
 /// a signal or at `opts.stop_at_step`.
@@ -436,6 +465,7 @@ fn time_loop<T: Real>(
         .write(&checkpoint_path)
     };
     let mut step = sim.steps();
+    let mut last_mach = None;
     while step < steps {
         let mut target = schedule.next_event(step);
         if let Some(stop) = opts.stop_at_step.filter(|&s| s > step) {
@@ -473,6 +503,7 @@ fn time_loop<T: Real>(
             };
             out.write(sim, due, &fields, &breaks)?;
             let mach = mach(fields.max_speed());
+            last_mach = Some(mach);
             if mach > stop_mach {
                 return Err(EarlyStop::MachLimit {
                     mach,
@@ -491,7 +522,7 @@ fn time_loop<T: Real>(
         if stop {
             return Ok(RunEnd::Stopped(step));
         }
-        progress.report(step, sim.time_s());
+        progress.report(step, sim.time_s(), || run_state(sim, last_mach));
     }
     Ok(RunEnd::Finished)
 }

@@ -858,3 +858,25 @@ fn command_line_habits() {
         .success()
         .stderr(predicate::str::contains("already finished"));
 }
+
+/// Issue 21: the progress of a hole erosion run shows what matters: simulated time, M_e/M_0,
+/// the intact bonds, the max Mach number, and the time left (plain lines off a terminal).
+#[test]
+fn progress_shows_the_erosion_state() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = resumable_scenario(dir.path());
+    erosim()
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(dir.path().join("p"))
+        .assert()
+        .success()
+        .stderr(
+            predicate::str::contains("t = ")
+                .and(predicate::str::contains("M_e/M_0 = "))
+                .and(predicate::str::contains("bonds "))
+                .and(predicate::str::contains("Ma 0."))
+                .and(predicate::str::contains("s left")),
+        );
+}

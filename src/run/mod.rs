@@ -212,10 +212,7 @@ impl Progress {
         let mlups = self.mlups(step, elapsed);
         if let Some(pb) = &self.bar {
             pb.set_position(step);
-            pb.set_message(format!(
-                "t = {time_s:.4} s  {}  {mlups:.0} MLUPS",
-                state()
-            ));
+            pb.set_message(format!("t = {time_s:.4} s  {}  {mlups:.0} MLUPS", state()));
         } else if self.plain && (step >= self.next_line || step == self.steps) {
             let done = (step - self.first_step).max(1) as f64;
             let left_s = elapsed / done * (self.steps - step) as f64;

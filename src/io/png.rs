@@ -389,7 +389,8 @@ pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::R
                 .configure_mesh()
                 .x_desc(xd)
                 .y_desc(yd)
-                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .x_label_formatter(&|v| tick_label(*v, x0, x1))
+                .y_label_formatter(&|v| tick_label(*v, y0 - pad, y1 + pad))
                 .label_style(("sans-serif", 11))
                 .draw()?;
             for (k, (name, pts)) in lines.iter().enumerate() {
@@ -419,4 +420,71 @@ pub fn write_panels_png(path: &Path, title: &str, panels: &[Panel]) -> anyhow::R
     }
     let img = image_rgb(img_w, img_h, buf)?;
     write_atomic(path, |w| Ok(w.write_all(&img)?))
+}
+
+/// A tick label for `v` on an axis spanning [`lo`, `hi`]: plain decimals where the axis's
+/// magnitude allows (0.001 to 10 000), scientific notation otherwise, with as many digits
+/// as the tick spacing (about a tenth of the span) needs to tell the ticks apart; no
+/// negative zero.
+pub fn tick_label(v: f64, lo: f64, hi: f64) -> String {
+    let span = (hi - lo).abs().max(f64::MIN_POSITIVE);
+    let step = span / 10.0;
+    let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
+    let magnitude = lo.abs().max(hi.abs());
+    if (1e-3..1e4).contains(&magnitude) {
+        let decimals = (-step.log10().floor()).max(0.0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        // Mantissa digits: enough for the step relative to the largest value.
+        let digits = ((magnitude / step).log10().ceil()).clamp(1.0, 6.0) as usize;
+        let text = format!("{v:.digits$e}");
+        if v == 0.0 {
+            "0".into()
+        } else {
+            text
+        }
+    }
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::tick_label;
+
+    /// Ticks every tenth of the span, as plotters places them at most.
+    fn ticks(lo: f64, hi: f64) -> Vec<String> {
+        (0..=10)
+            .map(|k| tick_label(lo + (hi - lo) * k as f64 / 10.0, lo, hi))
+            .collect()
+    }
+
+    /// Issue 21: the law plots labelled every x tick "0.0". Distinct ticks get distinct
+    /// labels on axes of every magnitude, zero is "0" or "0.0…" and never negative.
+    #[test]
+    fn tick_labels_tell_ticks_apart() {
+        for (lo, hi) in [
+            (0.0, 1e-7),
+            (0.0, 2.5e-22),
+            (-3e-4, 3e-4),
+            (0.0, 1.0),
+            (0.4, 0.6),
+            (100.0, 5000.0),
+            (0.0, 3e6),
+            (1.0, 1.0 + 1e-6),
+            (-2.12e-22, 5e-20),
+        ] {
+            let t = ticks(lo, hi);
+            let mut unique = t.clone();
+            unique.sort();
+            unique.dedup();
+            assert_eq!(unique.len(), t.len(), "[{lo}, {hi}]: {t:?}");
+            assert!(
+                t.iter()
+                    .all(|s| !s.starts_with("-0") || s.len() > 2 && s != "-0.0"),
+                "{t:?}"
+            );
+        }
+        assert_eq!(tick_label(0.5, 0.0, 1.0), "0.5");
+        assert_eq!(tick_label(-1e-30, -1.0, 1.0), "0.0");
+        assert!(!tick_label(-2.12e-22, -2.12e-22, 1e-9).starts_with('-'));
+    }
 }

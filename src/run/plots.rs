@@ -7,7 +7,8 @@ use crate::io::png::Panel;
 /// A panel against time: title, y label, and (legend, time-series column) per line.
 type TimePanel<'a> = (&'a str, &'a str, &'a [(&'a str, &'a str)]);
 
-/// Panels against time from the time-series columns; columns the series lacks are left out.
+/// Panels against time from the time-series columns; columns the series lacks are left
+/// out, and so are panels left without any.
 fn time_panels(header: &[String], rows: &[Vec<f64>], panels: &[TimePanel<'_>]) -> Vec<Panel> {
     let t = column(header, rows, "time_s").unwrap_or_default();
     panels
@@ -25,6 +26,8 @@ fn time_panels(header: &[String], rows: &[Vec<f64>], panels: &[TimePanel<'_>]) -
                 .collect(),
             ..Default::default()
         })
+        // A panel without a line is left out, not drawn empty.
+        .filter(|p| !p.series.is_empty())
         .collect()
 }
 
@@ -56,9 +59,14 @@ pub fn energy_panels(header: &[String], rows: &[Vec<f64>]) -> Vec<Panel> {
                 ],
             ),
             (
-                "balance error",
-                "(E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R)",
+                "balance error (E_in − E_G − E_V − ΔE_k)/E_in",
+                "relative error (-)",
                 &[("error", "energy_balance_error")],
+            ),
+            (
+                "complete balance error (with the fluxes through the sides)",
+                "relative error (-)",
+                &[("error", "complete_energy_balance_error")],
             ),
         ],
     )

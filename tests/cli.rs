@@ -6,7 +6,7 @@ use std::path::Path;
 use predicates::prelude::*;
 
 mod common;
-use common::erosim;
+use common::{erosim, run_quiet};
 
 fn tiny() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/tiny.toml")
@@ -482,21 +482,8 @@ fn resume_continues_bit_identically() {
     let dir = tempfile::tempdir().unwrap();
     let sc = resumable_scenario(dir.path());
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&a)
-        .arg("-q")
-        .assert()
-        .success();
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&b)
-        .args(["-q", "--stop-at-step", "2000"])
-        .assert()
+    run_quiet(&sc, &a, &[]).success();
+    run_quiet(&sc, &b, &["--stop-at-step", "2000"])
         .success()
         .stderr(predicate::str::contains("stopped at step 2000"));
     let stopped = std::fs::read(b.join("checkpoint.bin")).unwrap();
@@ -699,22 +686,8 @@ fn grains_csv_holds_every_grain_and_resumes_exactly() {
         .replace("[output]", "[output]\ngrains = { every_steps = 387 }");
     std::fs::write(&sc, text).unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&a)
-        .arg("-q")
-        .assert()
-        .success();
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&b)
-        .args(["-q", "--stop-at-step", "1700"])
-        .assert()
-        .success();
+    run_quiet(&sc, &a, &[]).success();
+    run_quiet(&sc, &b, &["--stop-at-step", "1700"]).success();
     erosim().arg("resume").arg(&b).arg("-q").assert().success();
     let grains = std::fs::read_to_string(a.join("grains.csv")).unwrap();
     assert_eq!(

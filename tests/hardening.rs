@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use predicates::prelude::*;
 
 mod common;
-use common::erosim;
+use common::{erosim, run_quiet};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -72,22 +72,8 @@ fn resume_refuses_changed_scenarios_and_leaves_finished_runs_alone() {
         )],
     );
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&a)
-        .arg("-q")
-        .assert()
-        .success();
-    erosim()
-        .arg("run")
-        .arg(&sc)
-        .arg("--out")
-        .arg(&b)
-        .args(["-q", "--stop-at-step", "150"])
-        .assert()
-        .success();
+    run_quiet(&sc, &a, &[]).success();
+    run_quiet(&sc, &b, &["--stop-at-step", "150"]).success();
     let written = std::fs::read_to_string(b.join("scenario.toml")).unwrap();
     for (from, to, key) in [
         (

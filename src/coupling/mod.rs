@@ -189,13 +189,16 @@ impl Coupling {
             return Ok(vec![[0.0; 2]; grains.len()]);
         }
         let motion = self.rigid_motions(grains, &centers);
-        // The circles the interpolated links see (the halfway ones ignore them).
-        fluid.set_disks(
-            stamps
-                .iter()
-                .map(|s| [s.center[0], s.center[1], s.radius])
-                .collect(),
-        );
+        // The circles the interpolated links see (halfway links ignore them: not built
+        // at every remap for nothing).
+        if fluid.boundary_scheme() == crate::lbm::boundary::BoundaryScheme::Bouzidi {
+            fluid.set_disks(
+                stamps
+                    .iter()
+                    .map(|s| [s.center[0], s.center[1], s.radius])
+                    .collect(),
+            );
+        }
         let impulse = if full {
             fluid.update_obstacles(edit.map.clone(), motion)
         } else {

@@ -10,6 +10,22 @@ pub fn erosim() -> assert_cmd::Command {
     assert_cmd::Command::cargo_bin("erosim").unwrap()
 }
 
+/// `erosim run SCENARIO --out OUT -q` plus `extra` arguments.
+pub fn run_quiet(
+    scenario: &std::path::Path,
+    out: &std::path::Path,
+    extra: &[&str],
+) -> assert_cmd::assert::Assert {
+    erosim()
+        .arg("run")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .arg("-q")
+        .args(extra)
+        .assert()
+}
+
 /// A solid map of `nx` × `ny` nodes with disks (centre x, y and radius, lattice units):
 /// disk k owns the nodes strictly inside it.
 pub fn disk_map(nx: usize, ny: usize, disks: &[(f64, f64, f64)]) -> Vec<u32> {

@@ -3,6 +3,7 @@
 //! ensembles with confidence intervals ([`ensemble`]), and laboratory tests read with the
 //! same energy terms ([`lab`]).
 
+pub mod engine_comparison;
 pub mod ensemble;
 pub mod fit;
 pub mod lab;

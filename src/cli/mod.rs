@@ -3,6 +3,7 @@
 mod bench;
 mod runs;
 mod study;
+mod yade;
 
 use std::path::{Path, PathBuf};
 
@@ -68,6 +69,34 @@ pub enum Command {
     /// Laboratory tests read with the energy terms: `lab TESTS.csv` (P_F, P_k, P_t and their
     /// ratio per test), `lab fit SERIES.csv` (erosion rate against flow power).
     Lab(LabArgs),
+    /// The paper's engine (YADE-LBM) side by side: run an export of
+    /// `../shared/yade/hole_erosion.py` with the engine-compatible coupling and compare
+    /// (`yade held DIR`).
+    #[command(subcommand)]
+    Yade(YadeCommand),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum YadeCommand {
+    /// The harness's held ramp (discs held, ΔP ramped over `RAMP` LB steps) on the export in
+    /// DIR with the engine-compatible coupling: writes `held_forces.csv` in the harness's
+    /// format to --out and, where DIR has the engine's own `held_forces.csv` (and its saved
+    /// `lbm-nodes/Vx_*`), compares per-disc force, torque, total F_x and flow rate.
+    Held(YadeHeldArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct YadeHeldArgs {
+    /// The harness's output folder (setup.json, LBM.log, assembly.csv, bonds.csv).
+    pub dir: PathBuf,
+    /// Where to write erosim's `held_forces.csv` and `comparison.json` (default:
+    /// DIR/erosim_engine).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Switch one of the engine's rules off (repeatable): shell_density, crowded_switch_off,
+    /// absolute_pressure, two_step_mean.
+    #[arg(long = "without", value_name = "RULE")]
+    pub without: Vec<String>,
 }
 
 #[derive(Args, Debug)]
@@ -437,6 +466,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Analyze(a) => study::cmd_analyze(a),
         Command::Reproduce(a) => study::cmd_reproduce(a),
         Command::Lab(a) => study::cmd_lab(a),
+        Command::Yade(YadeCommand::Held(a)) => yade::cmd_held(a),
     }
 }
 

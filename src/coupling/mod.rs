@@ -23,6 +23,7 @@
 mod motion;
 mod removal;
 mod stamp;
+pub mod yade_lbm;
 
 pub use motion::{FluidVelocity, HydroForce};
 

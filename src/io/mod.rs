@@ -7,3 +7,4 @@ pub mod figure;
 pub mod table;
 pub mod time_series;
 pub mod vtk;
+pub mod yade;

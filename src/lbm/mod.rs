@@ -7,6 +7,7 @@ pub mod grid;
 pub mod lattice;
 pub mod macroscopic;
 pub mod real;
+pub mod shell;
 pub mod solver;
 
 pub use boundary::{RigidMotion, Side, SideCondition, Sides};

@@ -83,6 +83,29 @@ pub enum YadeCommand {
     /// format to --out and, where DIR has the engine's own `held_forces.csv` (and its saved
     /// `lbm-nodes/Vx_*`), compares per-disc force, torque, total F_x and flow rate.
     Held(YadeHeldArgs),
+    /// The harness's coupled run (its RAMP, HOLD, LBSTEPS, SAMPLES, ERODE_EVERY) on the export
+    /// in DIR with erosim's DEM under the engine-compatible coupling: writes `free.csv`
+    /// (intact bonds, eroded mass, max speed and Mach over time) to --out and, where DIR has
+    /// the engine's `eroded_mass.csv`, prints both side by side.
+    Free(YadeFreeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct YadeFreeArgs {
+    /// The harness's output folder.
+    pub dir: PathBuf,
+    /// Where to write `free.csv` (default: DIR/erosim_engine).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// LB steps of the free phase (default: the export's LBSTEPS).
+    #[arg(long)]
+    pub lb_steps: Option<u64>,
+    /// Switch one of the engine's rules off (repeatable), as for `yade held`.
+    #[arg(long = "without", value_name = "RULE")]
+    pub without: Vec<String>,
+    /// No progress lines.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Args, Debug)]
@@ -467,6 +490,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Reproduce(a) => study::cmd_reproduce(a),
         Command::Lab(a) => study::cmd_lab(a),
         Command::Yade(YadeCommand::Held(a)) => yade::cmd_held(a),
+        Command::Yade(YadeCommand::Free(a)) => yade::cmd_free(a),
     }
 }
 

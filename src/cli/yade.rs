@@ -2,9 +2,9 @@
 
 use anyhow::bail;
 
-use super::YadeHeldArgs;
+use super::{YadeFreeArgs, YadeHeldArgs};
 use crate::analysis::engine_comparison::compare_forces;
-use crate::coupling::yade_lbm::held_ramp;
+use crate::coupling::yade_lbm::{free_run, held_ramp, FreeSample};
 use crate::io::yade::{read_held_forces, read_velocity_field, write_held_forces, YadeExport};
 use crate::lbm::shell::ShellRules;
 
@@ -125,5 +125,78 @@ pub(super) fn cmd_held(a: YadeHeldArgs) -> anyhow::Result<()> {
         serde_json::to_writer_pretty(&mut *w, &report)?;
         Ok(())
     })?;
+    Ok(())
+}
+
+/// The engine's own samples (`eroded_mass.csv`): (LB step, intact bonds, M_e/M_0).
+fn engine_samples(path: &std::path::Path) -> anyhow::Result<Vec<(u64, usize, f64)>> {
+    let t = crate::io::table::Table::read(path, &["lb_step", "intact_bonds", "Me_over_M0"])?;
+    (0..t.rows.len())
+        .map(|k| {
+            Ok((
+                t.required(k, "lb_step", |v| v >= 0.0, "must be ≥ 0")? as u64,
+                t.required(k, "intact_bonds", |v| v >= 0.0, "must be ≥ 0")? as usize,
+                t.required(k, "Me_over_M0", |_| true, "")?,
+            ))
+        })
+        .collect()
+}
+
+pub(super) fn cmd_free(a: YadeFreeArgs) -> anyhow::Result<()> {
+    let e = YadeExport::read(&a.dir)?;
+    let (rules, mean) = rules_without(&a.without)?;
+    let out = a.out.unwrap_or_else(|| a.dir.join("erosim_engine"));
+    std::fs::create_dir_all(&out)?;
+    let t0 = std::time::Instant::now();
+    let quiet = a.quiet;
+    let samples = free_run(&e, rules, mean, a.lb_steps, |s: &FreeSample| {
+        if !quiet {
+            eprintln!(
+                "  LB {:7}  t_rel = {:.4} s  bonds {:5}  eroded {:4}  M_e/M_0 = {:.4}  v_max {:.3e} m/s  Ma {:.3}  ({:.0} s)",
+                s.lb_step,
+                s.time_since_release_s,
+                s.intact_bonds,
+                s.n_eroded,
+                s.me_over_m0,
+                s.max_speed_m_s,
+                s.max_mach,
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    })?;
+    let wall = t0.elapsed().as_secs_f64();
+    let path = out.join("free.csv");
+    crate::io::atomic::write_atomic(&path, |w| {
+        let mut wr = csv::Writer::from_writer(w);
+        for s in &samples {
+            wr.serialize(s)?;
+        }
+        wr.flush()?;
+        Ok(())
+    })?;
+    let last = samples.last().expect("at least the first sample");
+    outln!(
+        "engine-compatible run: {} LB steps in {wall:.1} s ({:.3} ms per LB step with the DEM); {}",
+        last.lb_step,
+        1e3 * wall / last.lb_step.max(1) as f64,
+        path.display()
+    );
+    let reference = e.dir.join("eroded_mass.csv");
+    if reference.exists() {
+        let yade = engine_samples(&reference)?;
+        outln!("LB step   intact bonds (erosim, YADE)   M_e/M_0 (erosim, YADE)");
+        for s in &samples {
+            if let Some(y) = yade.iter().find(|y| y.0 == s.lb_step) {
+                outln!(
+                    "{:7}   {:6} {:6}   {:.4} {:.4}",
+                    s.lb_step,
+                    s.intact_bonds,
+                    y.1,
+                    s.me_over_m0,
+                    y.2
+                );
+            }
+        }
+    }
     Ok(())
 }

@@ -14,7 +14,8 @@
 //! ramp of ΔP over `RAMP` LB steps set by a runner every `ratio` DEM iterations after the
 //! engine, discs held during it, the held forces after one more DEM iteration.
 
-use crate::io::yade::{HeldForce, YadeExport};
+use crate::dem::{ContactLaw, Dem, Grains, ListedBond, Wall};
+use crate::io::yade::{BondEnd, HeldForce, YadeExport};
 use crate::lbm::shell::{ShellDisc, ShellLattice, ShellRules, SI_FORCE_FACTOR};
 
 /// The engine's coupling state, SI at the interface.
@@ -28,7 +29,7 @@ pub struct EngineCoupling {
     pub rad_factor: f64,
     /// Average the force over the last two LB steps (the engine) or not.
     pub two_step_mean: bool,
-    /// Last LB step's lattice sums per disc (force, torque), for the two-step mean.
+    /// Last LB step's lattice sums per disc id (force, torque), for the two-step mean.
     last: Vec<([f64; 2], f64)>,
     /// The force (N/m) and torque (N) applied to each disc at every DEM iteration.
     pub force: Vec<[f64; 2]>,
@@ -38,6 +39,8 @@ pub struct EngineCoupling {
 /// A disc in SI: centre (m), DEM radius (m), velocity (m/s), angular velocity (rad/s).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DiscState {
+    /// The disc's id (the engine's body id): the two-step mean follows it across removals.
+    pub id: u32,
     pub pos: [f64; 2],
     pub radius: f64,
     pub vel: [f64; 2],
@@ -100,21 +103,23 @@ impl EngineCoupling {
         self.lattice.step(&seen);
         let f_si = SI_FORCE_FACTOR * self.rho_f * c * c * self.dx;
         let n = discs.len();
-        if self.last.len() != n {
+        let ids = discs.iter().map(|d| d.id as usize + 1).max().unwrap_or(0);
+        if self.last.len() < ids {
             // The engine's first mean is with a zero previous step.
-            self.last = vec![([0.0; 2], 0.0); n];
+            self.last.resize(ids, ([0.0; 2], 0.0));
         }
         self.force.resize(n, [0.0; 2]);
         self.torque.resize(n, 0.0);
-        for k in 0..n {
+        for (k, d) in discs.iter().enumerate() {
             let (f, m) = (self.lattice.disc_force(k), self.lattice.disc_torque(k));
+            let id = d.id as usize;
             let (fm, mm) = if self.two_step_mean {
-                let (fp, mp) = self.last[k];
+                let (fp, mp) = self.last[id];
                 ([0.5 * (f[0] + fp[0]), 0.5 * (f[1] + fp[1])], 0.5 * (m + mp))
             } else {
                 (f, m)
             };
-            self.last[k] = (f, m);
+            self.last[id] = (f, m);
             self.force[k] = [f_si * fm[0], f_si * fm[1]];
             self.torque[k] = f_si * self.dx * mm;
         }
@@ -175,6 +180,7 @@ pub fn held_ramp(
         .discs
         .iter()
         .map(|d| DiscState {
+            id: d.id,
             pos: d.pos,
             radius: d.radius,
             ..Default::default()
@@ -218,6 +224,196 @@ pub fn held_ramp(
         flow_step,
         wall_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// The DEM of an export: its discs (density `RHOS`), the walls the harness's discs touch
+/// (bottom y = t, top y = t + H, inlet x = t: walls 0, 1, 2), the contact law of its keys
+/// (`KND`, `KSKN`, `FRIC`; no damping, no rolling resistance), exactly its bonds.
+pub fn dem_of_export(e: &YadeExport) -> anyhow::Result<Dem> {
+    let mut grains = Grains::new();
+    let rho_s = e.param("RHOS")?;
+    for (k, d) in e.discs.iter().enumerate() {
+        if d.id as usize != k {
+            anyhow::bail!(
+                "{}: assembly.csv ids must be 0, 1, 2, … in order (row {} has id {})",
+                e.dir.display(),
+                k + 1,
+                d.id
+            );
+        }
+        grains.push(d.pos, d.radius, rho_s, false);
+    }
+    let t = e.t_wall;
+    let walls = vec![
+        Wall::new([0.0, t], [0.0, 1.0]),
+        Wall::new([0.0, t + e.height], [0.0, -1.0]),
+        Wall::new([t, 0.0], [1.0, 0.0]),
+    ];
+    let law = ContactLaw {
+        kn_per_d: e.param("KND")?,
+        ks_over_kn: e.param("KSKN")?,
+        tan_friction: e.param("FRIC")?.to_radians().tan(),
+        cohesion_n_per_d: 0.0,
+        cohesion_s_per_d: 0.0,
+        damping_ratio: 0.0,
+        bond_rolling_ratio: 0.0,
+        wall_cohesion_per_d: None,
+    };
+    let r_max = e.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
+    let mut dem = Dem::new(grains, walls, law);
+    dem.dt = e.dem_dt;
+    let listed: Vec<ListedBond> = e
+        .bonds
+        .iter()
+        .map(|b| {
+            let (other, wall) = match b.b {
+                BondEnd::Disc(id) => (id, false),
+                BondEnd::BottomWall => (0, true),
+                BondEnd::TopWall => (1, true),
+            };
+            ListedBond {
+                a: b.a,
+                b: other,
+                wall,
+                cohesion: b.cohesion_n,
+            }
+        })
+        .collect();
+    // The harness bonds pairs with a gap below 10⁻³ (r₁ + r₂).
+    let missing = dem.bond_listed(&listed, 2e-3 * r_max * 1.01);
+    if !missing.is_empty() {
+        anyhow::bail!(
+            "{}: {} bonds of bonds.csv join discs that are not within the harness's gap (first: {:?})",
+            e.dir.display(),
+            missing.len(),
+            missing[0]
+        );
+    }
+    Ok(dem)
+}
+
+/// One sample of a free run, as the harness's `eroded_mass.csv` has it.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct FreeSample {
+    pub lb_step: u64,
+    pub time_s: f64,
+    /// Time since the discs were released, s.
+    pub time_since_release_s: f64,
+    pub dp_pa: f64,
+    pub n_eroded: usize,
+    pub me_over_m0: f64,
+    pub intact_bonds: usize,
+    pub max_speed_m_s: f64,
+    /// Largest |u|/c_s over the fluid nodes of the last LB step.
+    pub max_mach: f64,
+}
+
+/// The harness's coupled run on its export (`RAMP`, `HOLD`, `LBSTEPS`, `SAMPLES`,
+/// `ERODE_EVERY`, `DP` from `setup.json`, `lb_steps` overriding `LBSTEPS` when given), with
+/// erosim's DEM under the engine-compatible coupling: the ramp (discs held with `HOLD` = 1),
+/// then the free phase; discs past the removal line are removed every `ERODE_EVERY` LB
+/// steps. Returns a sample at the end of the ramp and every `LBSTEPS/SAMPLES` LB steps.
+pub fn free_run(
+    e: &YadeExport,
+    rules: ShellRules,
+    two_step_mean: bool,
+    lb_steps: Option<u64>,
+    mut progress: impl FnMut(&FreeSample),
+) -> anyhow::Result<Vec<FreeSample>> {
+    let mut cpl = EngineCoupling::from_export(e, rules)?;
+    cpl.two_step_mean = two_step_mean;
+    let mut dem = dem_of_export(e)?;
+    let ramp = e.ramp_lb_steps()?;
+    let hold = e.param("HOLD")? != 0.0;
+    let free_steps = match lb_steps {
+        Some(n) => n,
+        None => e.param("LBSTEPS")? as u64,
+    };
+    let samples = (e.param("SAMPLES")? as u64).max(1);
+    let erode_every = e.param("ERODE_EVERY")? as u64 * e.ratio;
+    let dp_full = e.param("DP")?;
+    let r = e.ratio;
+    let mass0 = e.mass0_kg_per_m;
+    let mut dp = if ramp > 0 { 0.0 } else { dp_full };
+    let mut eroded = (0usize, 0.0f64);
+    let mut out = Vec::new();
+    let chunk = (free_steps / samples).max(1);
+    let mut release: Option<(u64, f64)> = if ramp == 0 { Some((0, 0.0)) } else { None };
+    let mut next_sample = if ramp == 0 { chunk } else { ramp + 1 };
+    let end = if ramp > 0 { ramp + 1 } else { 0 } + free_steps;
+    let mut max_mach = 0.0;
+    let mut iter = 0u64;
+    let dem_dt = e.dem_dt;
+    loop {
+        let lb_done = lb_steps_before(iter, r);
+        if lb_done >= next_sample.min(end) {
+            let t = iter as f64 * dem_dt;
+            let g = &dem.grains;
+            let s = FreeSample {
+                lb_step: lb_done,
+                time_s: t,
+                time_since_release_s: release.map_or(0.0, |(_, t0)| t - t0),
+                dp_pa: dp,
+                n_eroded: eroded.0,
+                me_over_m0: eroded.1 / mass0,
+                intact_bonds: dem.contact_counts().bonded,
+                max_speed_m_s: g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
+                max_mach,
+            };
+            progress(&s);
+            out.push(s);
+            if release.is_none() {
+                release = Some((lb_done, t));
+                dp = dp_full;
+                next_sample = lb_done + chunk;
+            } else {
+                next_sample += chunk;
+            }
+            if lb_done >= end {
+                break;
+            }
+        }
+        let held = release.is_none() && hold;
+        if lb_step_at(iter, r) {
+            let g = &dem.grains;
+            let discs: Vec<DiscState> = (0..g.len())
+                .map(|k| DiscState {
+                    id: g.id[k],
+                    pos: g.pos[k],
+                    radius: g.radius[k],
+                    vel: g.vel[k],
+                    omega: g.omega[k],
+                })
+                .collect();
+            cpl.lb_step(&discs, dp);
+            max_mach = cpl.lattice.max_fluid_speed() * 3f64.sqrt();
+            for k in 0..discs.len() {
+                dem.set_external(k, cpl.force[k], cpl.torque[k]);
+            }
+        }
+        if !held {
+            dem.step();
+        }
+        if iter > 0 && iter.is_multiple_of(erode_every) {
+            let gone: Vec<u32> = (0..dem.grains.len())
+                .filter(|&k| dem.grains.pos[k][0] > e.removal_x)
+                .map(|k| dem.grains.id[k])
+                .collect();
+            for id in &gone {
+                let k = dem.grains.index(*id).expect("present");
+                eroded.0 += 1;
+                eroded.1 += dem.grains.mass[k];
+            }
+            if !gone.is_empty() {
+                dem.remove_grains(&gone);
+            }
+        }
+        if release.is_none() && ramp > 0 && iter > 0 && iter.is_multiple_of(r) {
+            dp = dp_full * (lb_steps_before(iter, r) as f64 / ramp as f64).min(1.0);
+        }
+        iter += 1;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -14,5 +14,5 @@ pub mod walls;
 pub use contact::{ContactLaw, ContactState};
 pub use grains::Grains;
 pub use pairs::{Pair, PairEnds, PairTable};
-pub use system::{ContactCounts, Dem, Dissipation, DEFAULT_DT_FRACTION};
+pub use system::{ContactCounts, Dem, Dissipation, ListedBond, DEFAULT_DT_FRACTION};
 pub use walls::Wall;

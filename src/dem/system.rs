@@ -27,6 +27,16 @@ pub struct Dissipation {
     pub local_damping: f64,
 }
 
+/// A pair to bond ([`Dem::bond_listed`]): grain ids a and b, or grain a and wall b.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ListedBond {
+    pub a: u32,
+    pub b: u32,
+    pub wall: bool,
+    /// Tensile and shear strength, N/m.
+    pub cohesion: f64,
+}
+
 /// Contact counts: N_c (active contacts) and N_cφ (frictional, i.e. not bonded).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ContactCounts {
@@ -420,6 +430,55 @@ impl Dem {
         self.skin = skin.max(gap_tolerance * 1.01);
         self.forces_valid = false;
         bonds
+    }
+
+    /// Bonds exactly the listed pairs, stress-free at their present separation, each with
+    /// its own strength (N/m: tensile and shear cohesion alike), whatever their gap up to
+    /// `gap_tolerance` (m); no other pair is bonded. A pair is (grain id, grain id) or
+    /// (grain id, wall index) with `wall`. Returns the listed pairs not found within the
+    /// tolerance (none when every pair was bonded).
+    pub fn bond_listed(&mut self, bonds: &[ListedBond], gap_tolerance: f64) -> Vec<ListedBond> {
+        let skin = self.skin;
+        self.skin = self.skin.max(gap_tolerance * 1.01);
+        self.rebuild();
+        self.pairs
+            .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
+        let index = |id: u32| self.grains.index(id).map(|i| i as u32);
+        let mut wanted: std::collections::HashMap<(u32, u32, bool), usize> = Default::default();
+        for (n, b) in bonds.iter().enumerate() {
+            let (Some(a), Some(o)) = (index(b.a), if b.wall { Some(b.b) } else { index(b.b) })
+            else {
+                continue;
+            };
+            wanted.insert((a, o, b.wall), n);
+            if !b.wall {
+                wanted.insert((o, a, false), n);
+            }
+        }
+        let mut found = vec![false; bonds.len()];
+        for k in 0..self.pairs.len() {
+            let e = self.pairs.ends()[k];
+            let Some(&n) = wanted.get(&(e.a, e.b, e.wall)) else {
+                continue;
+            };
+            let kin = self.pairs.kinematics(k, &self.grains);
+            if -kin.overlap >= gap_tolerance {
+                continue;
+            }
+            let mut bond = ContactState::bond(&self.law, kin.d_ij, kin.overlap);
+            bond.cn = bonds[n].cohesion;
+            bond.cs = bonds[n].cohesion;
+            self.pairs.set_state(k, &bond);
+            found[n] = true;
+        }
+        self.skin = skin.max(gap_tolerance * 1.01);
+        self.forces_valid = false;
+        bonds
+            .iter()
+            .zip(found)
+            .filter(|(_, f)| !f)
+            .map(|(b, _)| *b)
+            .collect()
     }
 
     /// The bonds broken since the last call, in the order they broke.

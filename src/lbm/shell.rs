@@ -187,6 +187,14 @@ impl ShellLattice {
         (0..self.ny).map(|j| self.vel[j * self.nx + i][0]).sum()
     }
 
+    /// Largest |u| over the fluid nodes outside the discs in the last step (lattice units).
+    pub fn max_fluid_speed(&self) -> f64 {
+        (0..self.nx * self.ny)
+            .filter(|&k| self.owner[k] == Owner::None)
+            .map(|k| self.vel[k][0].hypot(self.vel[k][1]))
+            .fold(0.0, f64::max)
+    }
+
     /// Total mass Σρ of the last step's collision (the engine's `RhoTot`).
     pub fn total_mass(&self) -> f64 {
         self.rho.iter().sum()
@@ -477,4 +485,3 @@ impl ShellLattice {
         }
     }
 }
-

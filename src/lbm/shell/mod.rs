@@ -24,7 +24,12 @@
 //! links are hidden by a touching neighbour ([`ShellRules::absolute_pressure`] switches
 //! that off for comparisons).
 
-use crate::lbm::lattice::{C, OPP, W};
+mod fast;
+mod reference;
+#[cfg(test)]
+mod tests;
+
+use crate::lbm::lattice::W;
 
 /// The engine's rules that can be switched one at a time (the engine: [`Self::ENGINE`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -60,6 +65,16 @@ pub struct ShellDisc {
     pub omega: f64,
 }
 
+/// Which implementation of the step a lattice runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShellKernel {
+    /// Row by row: collide a row into a buffer, stream it into the second lattice with
+    /// shifted row copies, then the boundary links; the map is updated where the discs are.
+    Fast,
+    /// The engine's loops written plainly (every node, every link), for testing.
+    Reference,
+}
+
 /// Who owns a solid node.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Owner {
@@ -90,15 +105,28 @@ pub struct ShellLattice {
     /// Rows of the solid walls: j ≤ `wall_rows[0]` and j ≥ `wall_rows[1]` (the engine's
     /// thresholds in lattice units).
     wall_rows: [f64; 2],
-    /// Populations, direction-major: f[d·n + node].
+    /// Which kernel [`Self::step`] runs.
+    kernel: ShellKernel,
+    /// Length of one direction's array: the nodes and one padding value at each end (the
+    /// fast kernel's shifted row writes at the lattice's two ends land there).
+    stride: usize,
+    /// Populations, direction-major: f[d·stride + 1 + node].
     f: Vec<f64>,
-    /// Post-collision populations of the step.
+    /// The second lattice: post-collision populations (reference kernel) or the streamed
+    /// populations of the step (fast kernel, swapped with `f` at its end).
     post: Vec<f64>,
     rho: Vec<f64>,
-    vel: Vec<[f64; 2]>,
+    ux: Vec<f64>,
+    uy: Vec<f64>,
     solid: Vec<bool>,
     owner: Vec<Owner>,
     fluid_boundary: Vec<bool>,
+    /// Nodes the discs covered in the last map (fast kernel: reset at the next).
+    marked: Vec<u32>,
+    /// Per node: closer than r − √2 to the centre of a disc covering it (fast kernel).
+    deep: Vec<bool>,
+    /// The discs of the present map (fast kernel).
+    mapped: Option<Vec<ShellDisc>>,
     links: Vec<Link>,
     /// Momentum exchanged in the last step per disc (engine's sum, before ×2) and torque.
     forces: Vec<[f64; 2]>,
@@ -114,30 +142,72 @@ impl ShellLattice {
     /// and j ≥ `wall_rows[1]` (lattice units; the engine's `j ≤ (y_wall + t/2)/h`).
     pub fn new(nx: usize, ny: usize, tau: f64, wall_rows: [f64; 2], rules: ShellRules) -> Self {
         let n = nx * ny;
-        let mut f = vec![0.0; 9 * n];
+        let stride = n + 2;
+        let mut f = vec![0.0; 9 * stride];
         for d in 0..9 {
-            f[d * n..(d + 1) * n].fill(W[d]);
+            f[d * stride..(d + 1) * stride].fill(W[d]);
         }
-        ShellLattice {
+        let mut s = ShellLattice {
             nx,
             ny,
             omega: 1.0 / tau,
             rules,
             wall_rows,
+            kernel: ShellKernel::Fast,
+            stride,
+            post: f.clone(),
             f,
-            post: vec![0.0; 9 * n],
             rho: vec![1.0; n],
-            vel: vec![[0.0; 2]; n],
+            ux: vec![0.0; n],
+            uy: vec![0.0; n],
             solid: vec![false; n],
             owner: vec![Owner::None; n],
             fluid_boundary: vec![false; n],
+            marked: Vec::new(),
+            deep: Vec::new(),
+            mapped: None,
             links: Vec::new(),
             forces: Vec::new(),
             torques: Vec::new(),
             wall_force: [0.0; 2],
             inlet_density: 1.0,
             steps: 0,
+        };
+        for k in 0..n {
+            s.solid[k] = s.is_wall_row(k / nx);
+            s.owner[k] = if s.solid[k] { Owner::Wall } else { Owner::None };
         }
+        s
+    }
+
+    /// Chooses the kernel (default [`ShellKernel::Fast`]); both give the same step.
+    pub fn set_kernel(&mut self, kernel: ShellKernel) {
+        self.kernel = kernel;
+    }
+
+    /// Whether row j is a wall row (the engine's `j ≤ (y_Ym + t/2)/h`, `j ≥ (y_Yp − t/2)/h`).
+    fn is_wall_row(&self, j: usize) -> bool {
+        (j as f64) >= self.wall_rows[1] || (j as f64) <= self.wall_rows[0]
+    }
+
+    /// One step of the engine with the discs where they are now (their nodes remapped
+    /// first, as the engine does at every LB step).
+    pub fn step(&mut self, discs: &[ShellDisc]) {
+        match self.kernel {
+            ShellKernel::Fast => {
+                // The map is a function of the discs alone: unchanged discs, unchanged map.
+                if self.mapped.as_deref() != Some(discs) {
+                    self.map(discs);
+                    self.mapped = Some(discs.to_vec());
+                }
+                self.step_fast(discs.len());
+            }
+            ShellKernel::Reference => {
+                self.map_reference(discs);
+                self.step_reference(discs.len());
+            }
+        }
+        self.steps += 1;
     }
 
     pub fn rules(&self) -> ShellRules {
@@ -171,8 +241,8 @@ impl ShellLattice {
 
     /// Density and velocity of node (i, j) as the last step's collision saw them.
     pub fn node(&self, i: usize, j: usize) -> (f64, [f64; 2]) {
-        let k = j * self.nx + i;
-        (self.rho[k], self.vel[k])
+        let (rho, ux, uy) = self.macroscopic(j * self.nx + i);
+        (rho, [ux, uy])
     }
 
     /// Whether node (i, j) was solid (wall or shell) in the last step.
@@ -184,231 +254,52 @@ impl ShellLattice {
     /// velocities of the last step's collision (the engine's saved `Vx` field), solid nodes
     /// included as the engine saves them.
     pub fn column_flow_rate(&self, i: usize) -> f64 {
-        (0..self.ny).map(|j| self.vel[j * self.nx + i][0]).sum()
+        (0..self.ny)
+            .map(|j| self.macroscopic(j * self.nx + i).1)
+            .sum()
     }
 
     /// Largest |u| over the fluid nodes outside the discs in the last step (lattice units).
     pub fn max_fluid_speed(&self) -> f64 {
         (0..self.nx * self.ny)
             .filter(|&k| self.owner[k] == Owner::None)
-            .map(|k| self.vel[k][0].hypot(self.vel[k][1]))
+            .map(|k| {
+                let (_, ux, uy) = self.macroscopic(k);
+                ux.hypot(uy)
+            })
             .fold(0.0, f64::max)
     }
 
     /// Total mass Σρ of the last step's collision (the engine's `RhoTot`).
     pub fn total_mass(&self) -> f64 {
-        self.rho.iter().sum()
+        (0..self.nx * self.ny).map(|k| self.macroscopic(k).0).sum()
     }
 
-    /// The solid map of the present step: walls, then each disc's nodes within its radius,
-    /// then the shells (a disc's interior returns to the fluid).
-    fn map(&mut self, discs: &[ShellDisc]) {
-        let (nx, ny) = (self.nx, self.ny);
-        for j in 0..ny {
-            let wall = (j as f64) >= self.wall_rows[1] || (j as f64) <= self.wall_rows[0];
-            for i in 0..nx {
-                let k = j * nx + i;
-                self.solid[k] = wall;
-                self.owner[k] = if wall { Owner::Wall } else { Owner::None };
-                self.fluid_boundary[k] = false;
-            }
+    /// ρ, u_x, u_y of node k as the last step's collision saw them: stored by the reference
+    /// kernel and on the wall rows, computed from the lattice the fast kernel collided
+    /// (kept, as the second lattice, until the next step) elsewhere, with the same
+    /// arithmetic.
+    fn macroscopic(&self, k: usize) -> (f64, f64, f64) {
+        let j = k / self.nx;
+        if self.kernel == ShellKernel::Reference || self.steps == 0 || j == 0 || j == self.ny - 1 {
+            return (self.rho[k], self.ux[k], self.uy[k]);
         }
-        // The engine marks wall nodes as boundary nodes from the start: they stay solid.
-        let mut shell: Vec<bool> = self.solid.clone();
-        for (id, d) in discs.iter().enumerate() {
-            let r = d.radius;
-            // The engine's box: from (int)(x − r − 1) to (int)(x + r + 1), truncated.
-            let (i0, i1) = (
-                (d.centre[0] - r - 1.0) as i64,
-                (d.centre[0] + r + 1.0) as i64,
-            );
-            let (j0, j1) = (
-                (d.centre[1] - r - 1.0) as i64,
-                (d.centre[1] + r + 1.0) as i64,
-            );
-            for jj in j0.max(0)..=j1.min(ny as i64 - 1) {
-                for ii in i0.max(0)..=i1.min(nx as i64 - 1) {
-                    let (dx, dy) = (ii as f64 - d.centre[0], jj as f64 - d.centre[1]);
-                    if (dx * dx + dy * dy).sqrt() < r {
-                        let k = jj as usize * nx + ii as usize;
-                        self.solid[k] = true;
-                        self.owner[k] = Owner::Disc(id as u32);
-                    }
-                }
-            }
-        }
-        self.links.clear();
-        for j in 0..ny {
-            for i in 0..nx {
-                let k = j * nx + i;
-                if !self.solid[k] {
-                    continue;
-                }
-                for n in 1..9 {
-                    let (ii, jj) = (i as i64 + C[n][0] as i64, j as i64 + C[n][1] as i64);
-                    if ii < 0 || jj < 0 || ii >= nx as i64 || jj >= ny as i64 {
-                        continue;
-                    }
-                    let k2 = jj as usize * nx + ii as usize;
-                    if self.solid[k2] {
-                        continue;
-                    }
-                    shell[k] = true;
-                    self.fluid_boundary[k2] = true;
-                    let sigma = OPP[n];
-                    let (arm, velocity) = match self.owner[k] {
-                        Owner::Disc(id) => {
-                            let d = &discs[id as usize];
-                            // Midpoint: the solid node less half of e_σ, from the centre.
-                            let arm = [
-                                i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
-                                j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
-                            ];
-                            let v = [
-                                d.velocity[0] - d.omega * arm[1],
-                                d.velocity[1] + d.omega * arm[0],
-                            ];
-                            (arm, v)
-                        }
-                        _ => ([0.0; 2], [0.0; 2]),
-                    };
-                    self.links.push(Link {
-                        fluid: k2 as u32,
-                        solid: k as u32,
-                        sigma: sigma as u8,
-                        owner: self.owner[k],
-                        arm,
-                        velocity,
-                    });
-                }
-            }
-        }
-        for (s, sh) in self.solid.iter_mut().zip(&shell) {
-            *s &= *sh;
-        }
-    }
-
-    /// One step of the engine with the discs where they are now (their nodes remapped
-    /// first, as the engine does at every LB step).
-    pub fn step(&mut self, discs: &[ShellDisc]) {
-        self.map(discs);
-        let (nx, ny) = (self.nx, self.ny);
-        let n = nx * ny;
-        self.forces.clear();
-        self.forces.resize(discs.len(), [0.0; 2]);
-        self.torques.clear();
-        self.torques.resize(discs.len(), 0.0);
-        self.wall_force = [0.0; 2];
-        // Node pass: the open columns' unknowns (Zou–He), ρ and u, the collision. Serial
-        // in node order, as the engine runs on one thread: a left corner reads the density
-        // of its right neighbour from the last step, a right corner that of its left
-        // neighbour from this one.
-        let mut crowded = vec![0u8; n];
-        for k in 0..n {
-            let (i, j) = (k % nx, k / nx);
-            if i == 0 || i == nx - 1 || j == 0 || j == ny - 1 {
-                self.open_boundary(k, i, j);
-            }
-            let mut fk = [0.0; 9];
-            for (d, v) in fk.iter_mut().enumerate() {
-                *v = self.f[d * n + k];
-            }
-            let rho: f64 = fk.iter().sum();
-            let mut u = [0.0; 2];
-            for d in 0..9 {
-                u[0] += C[d][0] as f64 * fk[d];
-                u[1] += C[d][1] as f64 * fk[d];
-            }
-            u = [u[0] / rho, u[1] / rho];
-            self.rho[k] = rho;
-            self.vel[k] = u;
-            let usq = 1.5 * (u[0] * u[0] + u[1] * u[1]);
-            for d in 0..9 {
-                let cu = 3.0 * (C[d][0] as f64 * u[0] + C[d][1] as f64 * u[1]);
-                let feq = rho * W[d] * (1.0 + cu + 0.5 * cu * cu - usq);
-                self.post[d * n + k] = fk[d] - self.omega * (fk[d] - feq);
-            }
-            if self.fluid_boundary[k] {
-                let open = (1..9)
-                    .filter(|&d| {
-                        let (ii, jj) = (i as i64 + C[d][0] as i64, j as i64 + C[d][1] as i64);
-                        ii >= 0
-                            && jj >= 0
-                            && ii < nx as i64
-                            && jj < ny as i64
-                            && !self.solid[jj as usize * nx + ii as usize]
-                    })
-                    .count();
-                crowded[k] = (8 - open) as u8;
-            }
-        }
-        // Streaming along every link (push): a population whose source lies outside keeps
-        // its last value (the engine's), the open columns overwrite their unknowns next step.
-        self.f[..n].copy_from_slice(&self.post[..n]);
-        for d in 1..9 {
-            let (cx, cy) = (C[d][0] as i64, C[d][1] as i64);
-            for j in 0..ny {
-                let jj = j as i64 + cy;
-                if jj < 0 || jj >= ny as i64 {
-                    continue;
-                }
-                for i in 0..nx {
-                    let ii = i as i64 + cx;
-                    if ii < 0 || ii >= nx as i64 {
-                        continue;
-                    }
-                    let (src, dst) = (j * nx + i, jj as usize * nx + ii as usize);
-                    self.f[d * n + dst] = self.post[d * n + src];
-                }
-            }
-        }
-        // Boundary links: momentum exchange, then the bounce-back with Ladd's term.
-        for l in &self.links {
-            let (kf, ks, s) = (l.fluid as usize, l.solid as usize, l.sigma as usize);
-            let rho_b = if self.rules.shell_density {
-                self.rho[ks]
-            } else {
-                1.0
-            };
-            let e = [C[s][0] as f64, C[s][1] as f64];
-            let mut ct = 3.0 * W[s] * rho_b * (e[0] * l.velocity[0] + e[1] * l.velocity[1]);
-            let rest = if self.rules.absolute_pressure {
-                0.0
-            } else {
-                W[s]
-            };
-            let q = self.post[s * n + kf] - rest - ct;
-            let force = [e[0] * q, e[1] * q];
-            match l.owner {
-                Owner::Disc(id) => {
-                    let id = id as usize;
-                    self.forces[id][0] += force[0];
-                    self.forces[id][1] += force[1];
-                    self.torques[id] += l.arm[0] * force[1] - l.arm[1] * force[0];
-                }
-                Owner::Wall => {
-                    self.wall_force[0] += force[0];
-                    self.wall_force[1] += force[1];
-                }
-                Owner::None => {}
-            }
-            if self.rules.crowded_switch_off && crowded[kf] >= 5 {
-                ct = 0.0;
-            }
-            self.f[OPP[s] * n + kf] = self.post[s * n + kf] - 2.0 * ct;
-            self.f[s * n + ks] = self.post[OPP[s] * n + ks] + 2.0 * ct;
-        }
-        self.steps += 1;
+        let st = self.stride;
+        let p: [f64; 9] = std::array::from_fn(|d| self.post[d * st + 1 + k]);
+        let rho = p[0] + p[1] + p[2] + p[3] + p[4] + p[5] + p[6] + p[7] + p[8];
+        let mx = p[1] - p[3] + p[5] - p[6] - p[7] + p[8];
+        let my = p[2] - p[4] + p[5] + p[6] - p[7] - p[8];
+        (rho, mx / rho, my / rho)
     }
 
     /// The engine's `MixteBC` on an edge node: Zou–He pressure at the inlet (i = 0) and
     /// outlet (i = nx − 1) columns, zero velocity on the bottom and top rows (wall nodes),
     /// the corners at the density of their row neighbour.
     fn open_boundary(&mut self, k: usize, i: usize, j: usize) {
-        let n = self.nx * self.ny;
+        let st = self.stride;
         let mut f = [0.0; 9];
         for (d, v) in f.iter_mut().enumerate() {
-            *v = self.f[d * n + k];
+            *v = self.f[d * st + 1 + k];
         }
         let (nx, ny) = (self.nx, self.ny);
         let corner = (i == 0 || i == nx - 1) && (j == 0 || j == ny - 1);
@@ -481,7 +372,7 @@ impl ShellLattice {
             f[8] = f[6] - 0.5 * (f[1] - f[3]);
         }
         for (d, v) in f.iter().enumerate() {
-            self.f[d * n + k] = *v;
+            self.f[d * st + 1 + k] = *v;
         }
     }
 }

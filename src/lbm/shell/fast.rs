@@ -1,0 +1,338 @@
+//! The fast kernel: the same step as the reference kernel (tested equal), organised for
+//! speed.
+//!
+//! * The map is edited where the discs are: last step's disc nodes are reset, the discs
+//!   stamped, links made from the disc nodes and from the wall rows next to the fluid.
+//! * Row by row, the populations are collided into a row buffer (the edge nodes' Zou–He
+//!   first), and the buffer is streamed into the second lattice by shifted row copies (the
+//!   push streaming of the engine's link loop). A population whose source lies outside
+//!   keeps its value, as in the engine.
+//! * The boundary links then read the streamed values: the fluid node's f*(σ) arrived at
+//!   the shell node, the shell node's f*(σ̄) at the fluid node; they are exchanged with
+//!   Ladd's term, which is the engine's bounce-back.
+
+use super::{Link, Owner, ShellDisc, ShellLattice};
+use crate::lbm::lattice::{C, OPP, W};
+
+/// BGK collision of one node's populations (the engine's formula term by term): returns
+/// ρ, u_x, u_y and writes the post-collision populations into `out`.
+#[inline(always)]
+fn collide(f: &[f64; 9], omega: f64, out: &mut [f64; 9]) -> (f64, f64, f64) {
+    let rho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    let mx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    let my = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    let (ux, uy) = (mx / rho, my / rho);
+    let usq = 1.5 * (ux * ux + uy * uy);
+    for d in 0..9 {
+        let cu = 3.0 * (C[d][0] as f64 * ux + C[d][1] as f64 * uy);
+        let feq = rho * W[d] * (1.0 + cu + 0.5 * cu * cu - usq);
+        out[d] = f[d] - omega * (f[d] - feq);
+    }
+    (rho, ux, uy)
+}
+
+/// `collide` over a row of nodes: the same arithmetic term by term, written out per
+/// direction so that the loop vectorises (c·u of each direction is exact either way).
+fn collide_slices(f: [&[f64]; 9], o: [&mut [f64]; 9], omega: f64) {
+    let n = f[0].len();
+    let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|s| &s[..n]);
+    let [o0, o1, o2, o3, o4, o5, o6, o7, o8] = o;
+    let (o0, o1, o2, o3, o4) = (
+        &mut o0[..n],
+        &mut o1[..n],
+        &mut o2[..n],
+        &mut o3[..n],
+        &mut o4[..n],
+    );
+    let (o5, o6, o7, o8) = (&mut o5[..n], &mut o6[..n], &mut o7[..n], &mut o8[..n]);
+    let w = W;
+    for i in 0..n {
+        let p = [
+            f0[i], f1[i], f2[i], f3[i], f4[i], f5[i], f6[i], f7[i], f8[i],
+        ];
+        let r = p[0] + p[1] + p[2] + p[3] + p[4] + p[5] + p[6] + p[7] + p[8];
+        let mx = p[1] - p[3] + p[5] - p[6] - p[7] + p[8];
+        let my = p[2] - p[4] + p[5] + p[6] - p[7] - p[8];
+        let (vx, vy) = (mx / r, my / r);
+        let usq = 1.5 * (vx * vx + vy * vy);
+        let relax = |fd: f64, wd: f64, cu: f64| {
+            let feq = r * wd * (1.0 + cu + 0.5 * cu * cu - usq);
+            fd - omega * (fd - feq)
+        };
+        o0[i] = relax(p[0], w[0], 0.0);
+        o1[i] = relax(p[1], w[1], 3.0 * vx);
+        o2[i] = relax(p[2], w[2], 3.0 * vy);
+        o3[i] = relax(p[3], w[3], 3.0 * -vx);
+        o4[i] = relax(p[4], w[4], 3.0 * -vy);
+        o5[i] = relax(p[5], w[5], 3.0 * (vx + vy));
+        o6[i] = relax(p[6], w[6], 3.0 * (-vx + vy));
+        o7[i] = relax(p[7], w[7], 3.0 * (-vx - vy));
+        o8[i] = relax(p[8], w[8], 3.0 * (vx - vy));
+    }
+}
+
+impl ShellLattice {
+    /// ρ of node k from the populations the present step collides (`f` before the swap).
+    fn density_now(&self, k: usize) -> f64 {
+        let st = self.stride;
+        let p: [f64; 9] = std::array::from_fn(|d| self.f[d * st + 1 + k]);
+        p[0] + p[1] + p[2] + p[3] + p[4] + p[5] + p[6] + p[7] + p[8]
+    }
+
+    /// The map of the present step, edited where the discs were and are.
+    #[inline(never)]
+    pub(super) fn map(&mut self, discs: &[ShellDisc]) {
+        let (nx, ny) = (self.nx, self.ny);
+        for &k in &self.marked {
+            let k = k as usize;
+            let wall = self.is_wall_row(k / nx);
+            self.solid[k] = wall;
+            self.owner[k] = if wall { Owner::Wall } else { Owner::None };
+        }
+        self.marked.clear();
+        // A node closer than r − √2 to a centre has its eight neighbours within r: it is
+        // interior whichever disc owns it, and needs no test for links.
+        let mut deep = std::mem::take(&mut self.deep);
+        deep.resize(nx * ny, false);
+        for (id, d) in discs.iter().enumerate() {
+            let r = d.radius;
+            let (r2, rim2) = (r * r, (r - std::f64::consts::SQRT_2).max(0.0).powi(2));
+            // The engine's box: from (int)(x − r − 1) to (int)(x + r + 1), truncated.
+            let (i0, i1) = (
+                (d.centre[0] - r - 1.0) as i64,
+                (d.centre[0] + r + 1.0) as i64,
+            );
+            let (j0, j1) = (
+                (d.centre[1] - r - 1.0) as i64,
+                (d.centre[1] + r + 1.0) as i64,
+            );
+            for jj in j0.max(0)..=j1.min(ny as i64 - 1) {
+                let dy = jj as f64 - d.centre[1];
+                for ii in i0.max(0)..=i1.min(nx as i64 - 1) {
+                    let dx = ii as f64 - d.centre[0];
+                    let q = dx * dx + dy * dy;
+                    // The engine's test is |x − X| < r; the squares decide it except within
+                    // rounding of the circle, where the root is taken as the engine does.
+                    let inside = if (q - r2).abs() > 1e-9 * r2 {
+                        q < r2
+                    } else {
+                        q.sqrt() < r
+                    };
+                    if inside {
+                        let k = jj as usize * nx + ii as usize;
+                        if !matches!(self.owner[k], Owner::Disc(_)) {
+                            self.marked.push(k as u32);
+                            deep[k] = false;
+                        }
+                        deep[k] |= q < rim2 * (1.0 - 1e-12);
+                        self.solid[k] = true;
+                        self.owner[k] = Owner::Disc(id as u32);
+                    }
+                }
+            }
+        }
+        self.links.clear();
+        // Links of the disc nodes; a disc node without one is interior.
+        let mut interior = Vec::new();
+        for m in 0..self.marked.len() {
+            let k = self.marked[m] as usize;
+            let linked = !deep[k] && self.push_links(k, discs);
+            if !linked && !self.is_wall_row(k / nx) {
+                interior.push(k);
+            }
+        }
+        self.deep = deep;
+        // Links of the wall rows that face the fluid.
+        let faces = [
+            (self.wall_rows[0] >= 0.0).then(|| self.wall_rows[0].floor() as usize),
+            (self.wall_rows[1] <= (ny - 1) as f64).then(|| self.wall_rows[1].ceil() as usize),
+        ];
+        for j in faces.into_iter().flatten().filter(|&j| j < ny) {
+            for i in 0..nx {
+                let k = j * nx + i;
+                if self.owner[k] == Owner::Wall {
+                    self.push_links(k, discs);
+                }
+            }
+        }
+        for k in interior {
+            self.solid[k] = false;
+        }
+    }
+
+    /// The links of solid node k to its fluid neighbours; whether it has any.
+    fn push_links(&mut self, k: usize, discs: &[ShellDisc]) -> bool {
+        let (nx, ny) = (self.nx, self.ny);
+        let (i, j) = (k % nx, k / nx);
+        let mut any = false;
+        for n in 1..9 {
+            let (ii, jj) = (i as i64 + C[n][0] as i64, j as i64 + C[n][1] as i64);
+            if ii < 0 || jj < 0 || ii >= nx as i64 || jj >= ny as i64 {
+                continue;
+            }
+            let k2 = jj as usize * nx + ii as usize;
+            if self.solid[k2] {
+                continue;
+            }
+            any = true;
+            let sigma = OPP[n];
+            let (arm, velocity) = match self.owner[k] {
+                Owner::Disc(id) => {
+                    let d = &discs[id as usize];
+                    let arm = [
+                        i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
+                        j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
+                    ];
+                    let v = [
+                        d.velocity[0] - d.omega * arm[1],
+                        d.velocity[1] + d.omega * arm[0],
+                    ];
+                    (arm, v)
+                }
+                _ => ([0.0; 2], [0.0; 2]),
+            };
+            self.links.push(Link {
+                fluid: k2 as u32,
+                solid: k as u32,
+                sigma: sigma as u8,
+                owner: self.owner[k],
+                arm,
+                velocity,
+            });
+        }
+        any
+    }
+
+    /// Solid or outside neighbours of node k (the engine's `IsolNb`).
+    fn solid_neighbours(&self, k: usize) -> usize {
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let (i, j) = ((k % self.nx) as i64, (k / self.nx) as i64);
+        (1..9)
+            .filter(|&d| {
+                let (ii, jj) = (i + C[d][0] as i64, j + C[d][1] as i64);
+                ii < 0 || jj < 0 || ii >= nx || jj >= ny || self.solid[(jj * nx + ii) as usize]
+            })
+            .count()
+    }
+
+    /// Collides row j and streams it into the second lattice (the edge nodes' Zou–He
+    /// first, in node order).
+    #[inline(never)]
+    fn collide_stream_row(&mut self, j: usize) {
+        let (nx, ny) = (self.nx, self.ny);
+        let st = self.stride;
+        let base = j * nx;
+        let omega = self.omega;
+        if j == 0 || j == ny - 1 {
+            // Wall rows: the corners read their row neighbour's density, so node by node,
+            // and the rows beyond the lattice are skipped.
+            for i in 0..nx {
+                let k = base + i;
+                self.open_boundary(k, i, j);
+                let f: [f64; 9] = std::array::from_fn(|d| self.f[d * st + 1 + k]);
+                let mut out = [0.0; 9];
+                let (rho, ux, uy) = collide(&f, omega, &mut out);
+                (self.rho[k], self.ux[k], self.uy[k]) = (rho, ux, uy);
+                for (d, v) in out.iter().enumerate() {
+                    let (ii, jj) = (i as i64 + C[d][0] as i64, j as i64 + C[d][1] as i64);
+                    if ii >= 0 && jj >= 0 && ii < nx as i64 && jj < ny as i64 {
+                        self.post[d * st + 1 + jj as usize * nx + ii as usize] = *v;
+                    }
+                }
+            }
+            return;
+        }
+        self.open_boundary(base, 0, j);
+        self.open_boundary(base + nx - 1, nx - 1, j);
+        let f: [&[f64]; 9] =
+            std::array::from_fn(|d| &self.f[d * st + 1 + base..d * st + 1 + base + nx]);
+        // Direction d of node i goes to node i + c_x of row j + c_y: a row slice shifted by
+        // c_x. The values that leave the row through its ends land on the neighbouring row's
+        // end node in a direction coming from outside (overwritten by `keep` afterwards), or
+        // on the padding at the ends of the array.
+        let mut blocks = self.post.chunks_exact_mut(st);
+        let out: [&mut [f64]; 9] = std::array::from_fn(|d| {
+            let block = blocks.next().expect("nine directions");
+            let start =
+                (1 + (base as i64) + (C[d][1] as i64) * nx as i64 + C[d][0] as i64) as usize;
+            &mut block[start..start + nx]
+        });
+        // ρ and u of these rows are not stored: `macroscopic` computes them from the
+        // lattice when asked (the links need ρ at the shell nodes only).
+        collide_slices(f, out, omega);
+    }
+
+    /// The fast step on the map of [`Self::map`].
+    pub(super) fn step_fast(&mut self, n_discs: usize) {
+        let (nx, ny) = (self.nx, self.ny);
+        self.forces.clear();
+        self.forces.resize(n_discs, [0.0; 2]);
+        self.torques.clear();
+        self.torques.resize(n_discs, 0.0);
+        self.wall_force = [0.0; 2];
+        for j in 0..ny {
+            self.collide_stream_row(j);
+        }
+        // Populations from outside keep their values (after this step's Zou–He).
+        let st = self.stride;
+        let keep = |post: &mut [f64], f: &[f64], d: usize, k: usize| {
+            post[d * st + 1 + k] = f[d * st + 1 + k]
+        };
+        for j in 0..ny {
+            for d in [1, 5, 8] {
+                keep(&mut self.post, &self.f, d, j * nx);
+            }
+            for d in [3, 6, 7] {
+                keep(&mut self.post, &self.f, d, j * nx + nx - 1);
+            }
+        }
+        for i in 0..nx {
+            for d in [2, 5, 6] {
+                keep(&mut self.post, &self.f, d, i);
+            }
+            for d in [4, 7, 8] {
+                keep(&mut self.post, &self.f, d, (ny - 1) * nx + i);
+            }
+        }
+        let links = std::mem::take(&mut self.links);
+        for l in &links {
+            let (kf, ks, s) = (l.fluid as usize, l.solid as usize, l.sigma as usize);
+            let from_fluid = self.post[s * st + 1 + ks];
+            let from_shell = self.post[OPP[s] * st + 1 + kf];
+            let rho_b = if self.rules.shell_density {
+                self.density_now(ks)
+            } else {
+                1.0
+            };
+            let e = [C[s][0] as f64, C[s][1] as f64];
+            let mut ct = 3.0 * W[s] * rho_b * (e[0] * l.velocity[0] + e[1] * l.velocity[1]);
+            let rest = if self.rules.absolute_pressure {
+                0.0
+            } else {
+                W[s]
+            };
+            let q = from_fluid - rest - ct;
+            let force = [e[0] * q, e[1] * q];
+            match l.owner {
+                Owner::Disc(id) => {
+                    let id = id as usize;
+                    self.forces[id][0] += force[0];
+                    self.forces[id][1] += force[1];
+                    self.torques[id] += l.arm[0] * force[1] - l.arm[1] * force[0];
+                }
+                Owner::Wall => {
+                    self.wall_force[0] += force[0];
+                    self.wall_force[1] += force[1];
+                }
+                Owner::None => {}
+            }
+            if self.rules.crowded_switch_off && ct != 0.0 && self.solid_neighbours(kf) >= 5 {
+                ct = 0.0;
+            }
+            self.post[OPP[s] * st + 1 + kf] = from_fluid - 2.0 * ct;
+            self.post[s * st + 1 + ks] = from_shell + 2.0 * ct;
+        }
+        self.links = links;
+        std::mem::swap(&mut self.f, &mut self.post);
+    }
+}

@@ -245,6 +245,16 @@ impl ShellLattice {
         (rho, [ux, uy])
     }
 
+    /// Population d of node (i, j) now (after the last step).
+    pub fn population(&self, i: usize, j: usize, d: usize) -> f64 {
+        self.f[d * self.stride + 1 + j * self.nx + i]
+    }
+
+    /// Sets population d of node (i, j) (initial states, tests).
+    pub fn set_population(&mut self, i: usize, j: usize, d: usize, value: f64) {
+        self.f[d * self.stride + 1 + j * self.nx + i] = value;
+    }
+
     /// Whether node (i, j) was solid (wall or shell) in the last step.
     pub fn is_solid(&self, i: usize, j: usize) -> bool {
         self.solid[j * self.nx + i]

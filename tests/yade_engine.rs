@@ -1,0 +1,166 @@
+//! The engine-compatible coupling against the paper's engine itself (YADE's
+//! `HydrodynamicsLawLBM`, Lominé et al. 2013) on the same assembly.
+//!
+//! `tests/data/yade/tiny_rf*` are exports of `../shared/yade/hole_erosion.py` (YADE 2023.02a,
+//! Debian) with `L=0.003 H=0.003 DH=0.001 DP=0.05 RADFACTOR=… LBSTEPS=0 SAVE=velXY
+//! ITERSAVE=1088`: 19 discs on 157 × 111 nodes, ΔP ramped over 1088 LB steps with the discs
+//! held, the engine's per-disc forces after it (`held_forces.csv`) and its x-velocity field
+//! at LB step 1088. The engine computes in double precision, as erosim's engine lattice
+//! does, with the same operations: the forces agree to rounding (1e-12 measured), the flow
+//! rate to the 6 digits the engine prints its velocities with.
+//!
+//! `held_comparison_with_yade_itself` runs the harness when `yade` is on the PATH
+//! (`scripts/compare_yade.sh` installs it) and is skipped, saying so, when it is not.
+
+mod common;
+
+use std::path::Path;
+
+use erosim::analysis::engine_comparison::compare_forces;
+use erosim::coupling::yade_lbm::held_ramp;
+use erosim::io::yade::{read_held_forces, read_velocity_field, YadeExport};
+use erosim::lbm::shell::ShellRules;
+
+fn data(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/yade")
+        .join(name)
+}
+
+/// Held ramp of an export with the engine's rules; per-disc forces and flow rate against
+/// the engine's.
+fn check_against_engine(dir: &Path) {
+    let e = YadeExport::read(dir).unwrap();
+    let vx = read_velocity_field(&dir.join("lbm-nodes/Vx_0000005440")).unwrap();
+    let run = held_ramp(&e, ShellRules::ENGINE, true, 1088).unwrap();
+    assert_eq!(run.lb_steps, 1089);
+    let yade = read_held_forces(&dir.join("held_forces.csv")).unwrap();
+    let c = compare_forces(&run.forces, &yade);
+    assert_eq!(c.discs, e.discs.len());
+    assert!(c.median_relative_force_difference < 1e-9, "{c:?}");
+    assert!(c.p90_relative_force_difference < 1e-9, "{c:?}");
+    assert!(c.total_fx_relative_difference.abs() < 1e-9, "{c:?}");
+    assert!(c.median_relative_torque_difference < 1e-9, "{c:?}");
+    // The flow rate behind the assembly (the harness's removal line).
+    let i = (e.removal_x / e.dx).round() as usize;
+    let q_yade: f64 = vx.iter().map(|row| row[i]).sum::<f64>() * e.dx;
+    let q = run.flow_rate[i];
+    assert!(((q - q_yade) / q_yade).abs() < 1e-5, "{q} vs {q_yade}");
+}
+
+#[test]
+fn held_forces_equal_the_engines_at_radfactor_1() {
+    check_against_engine(&data("tiny_rf1.0"));
+}
+
+#[test]
+fn held_forces_equal_the_engines_at_radfactor_0_6() {
+    check_against_engine(&data("tiny_rf0.6"));
+}
+
+#[test]
+fn the_absolute_pressure_is_what_makes_touching_discs_feel_thousands_of_times_the_flow() {
+    // At RadFactor 1 the discs' shells touch; the engine's forces are ~2000× those at 0.6
+    // (median 7.4e-3 against 3.4e-6 N/m). Counted from f − w, they fall back to the flow's.
+    let e = YadeExport::read(&data("tiny_rf1.0")).unwrap();
+    let rules = ShellRules {
+        absolute_pressure: false,
+        ..ShellRules::ENGINE
+    };
+    let engine = held_ramp(&e, ShellRules::ENGINE, true, 0).unwrap();
+    let excess = held_ramp(&e, rules, true, 0).unwrap();
+    let yade = read_held_forces(&data("tiny_rf1.0/held_forces.csv")).unwrap();
+    let (c_engine, c_excess) = (
+        compare_forces(&engine.forces, &yade),
+        compare_forces(&excess.forces, &yade),
+    );
+    assert!(c_engine.median_force[0] > 1e-3, "{c_engine:?}");
+    assert!(
+        c_excess.median_force[0] < 1e-2 * c_engine.median_force[0],
+        "{c_excess:?}"
+    );
+    // The flow does not change: the rule acts on the forces only.
+    assert_eq!(engine.lb_steps, excess.lb_steps);
+}
+
+#[test]
+fn the_held_command_writes_the_harness_format_and_the_comparison() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("engine");
+    let assert = common::erosim()
+        .args(["yade", "held"])
+        .arg(data("tiny_rf0.6"))
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&assert.get_output().stdout).to_string();
+    assert!(text.contains("against the engine (19 discs)"), "{text}");
+    assert!(text.contains("flow rate at LB step 1088"), "{text}");
+    let forces = read_held_forces(&out.join("held_forces.csv")).unwrap();
+    assert_eq!(forces.len(), 19);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("comparison.json")).unwrap())
+            .unwrap();
+    assert!(
+        report["forces"]["median_relative_force_difference"]
+            .as_f64()
+            .unwrap()
+            < 1e-9
+    );
+    // A rule that does not exist is refused, naming the allowed ones.
+    common::erosim()
+        .args(["yade", "held"])
+        .arg(data("tiny_rf0.6"))
+        .args(["--out"])
+        .arg(&out)
+        .args(["--without", "refill"])
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains(
+            "--without `refill`: not a rule; allowed: shell_density",
+        ));
+}
+
+#[test]
+fn held_comparison_with_yade_itself() {
+    let Ok(yade) = which_yade() else {
+        eprintln!("skipped: `yade` is not on the PATH (scripts/compare_yade.sh installs it)");
+        return;
+    };
+    let harness = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/yade/hole_erosion.py");
+    if !harness.exists() {
+        eprintln!("skipped: {} is not there", harness.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rf0.8");
+    let status = std::process::Command::new(yade)
+        .args(["-j1", "-n", "-x"])
+        .arg(&harness)
+        .arg(&out)
+        .args([
+            "L=0.003",
+            "H=0.003",
+            "DH=0.001",
+            "DP=0.05",
+            "RADFACTOR=0.8",
+            "LBSTEPS=0",
+            "SAVE=velXY",
+            "ITERSAVE=1088",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    check_against_engine(&out);
+}
+
+fn which_yade() -> Result<std::path::PathBuf, ()> {
+    let path = std::env::var_os("PATH").ok_or(())?;
+    std::env::split_paths(&path)
+        .map(|p| p.join("yade"))
+        .find(|p| p.is_file())
+        .ok_or(())
+}

@@ -304,7 +304,8 @@ pub struct FreeSample {
     pub me_over_m0: f64,
     pub intact_bonds: usize,
     pub max_speed_m_s: f64,
-    /// Largest |u|/c_s over the fluid nodes of the last LB step.
+    /// Largest |u|/c_s over the fluid nodes of the last LB step before the sample (the
+    /// engine's own "Mach" is |u|/c, √3 times smaller).
     pub max_mach: f64,
 }
 
@@ -341,7 +342,6 @@ pub fn free_run(
     let mut release: Option<(u64, f64)> = if ramp == 0 { Some((0, 0.0)) } else { None };
     let mut next_sample = if ramp == 0 { chunk } else { ramp + 1 };
     let end = if ramp > 0 { ramp + 1 } else { 0 } + free_steps;
-    let mut max_mach = 0.0;
     let mut iter = 0u64;
     let dem_dt = e.dem_dt;
     loop {
@@ -358,7 +358,7 @@ pub fn free_run(
                 me_over_m0: eroded.1 / mass0,
                 intact_bonds: dem.contact_counts().bonded,
                 max_speed_m_s: g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
-                max_mach,
+                max_mach: cpl.lattice.max_fluid_speed() * 3f64.sqrt(),
             };
             progress(&s);
             out.push(s);
@@ -386,7 +386,6 @@ pub fn free_run(
                 })
                 .collect();
             cpl.lb_step(&discs, dp);
-            max_mach = cpl.lattice.max_fluid_speed() * 3f64.sqrt();
             for k in 0..discs.len() {
                 dem.set_external(k, cpl.force[k], cpl.torque[k]);
             }

@@ -275,9 +275,10 @@ impl ShellLattice {
             .filter(|&k| self.owner[k] == Owner::None)
             .map(|k| {
                 let (_, ux, uy) = self.macroscopic(k);
-                ux.hypot(uy)
+                ux * ux + uy * uy
             })
             .fold(0.0, f64::max)
+            .sqrt()
     }
 
     /// Total mass Σρ of the last step's collision (the engine's `RhoTot`).

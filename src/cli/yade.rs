@@ -152,7 +152,7 @@ pub(super) fn cmd_free(a: YadeFreeArgs) -> anyhow::Result<()> {
     let samples = free_run(&e, rules, mean, a.lb_steps, |s: &FreeSample| {
         if !quiet {
             eprintln!(
-                "  LB {:7}  t_rel = {:.4} s  bonds {:5}  eroded {:4}  M_e/M_0 = {:.4}  v_max {:.3e} m/s  Ma {:.3}  ({:.0} s)",
+                "  LB {:7}  t_rel = {:.4} s  bonds {:5}  eroded {:4}  M_e/M_0 = {:.4}  v_max {:.3e} m/s  Ma {:.3}  Q/ν {:.3}  ({:.0} s)",
                 s.lb_step,
                 s.time_since_release_s,
                 s.intact_bonds,
@@ -160,6 +160,7 @@ pub(super) fn cmd_free(a: YadeFreeArgs) -> anyhow::Result<()> {
                 s.me_over_m0,
                 s.max_speed_m_s,
                 s.max_mach,
+                s.reynolds_q,
                 t0.elapsed().as_secs_f64()
             );
         }

@@ -307,6 +307,13 @@ pub struct FreeSample {
     /// Largest |u|/c_s over the fluid nodes of the last LB step before the sample (the
     /// engine's own "Mach" is |u|/c, √3 times smaller).
     pub max_mach: f64,
+    /// Flow rate through the removal line (the middle of the particle-free buffer), m²/s
+    /// (m³/s per metre of depth).
+    pub flow_rate_m2_s: f64,
+    /// Reynolds numbers Q/ν and u_max·d_h/ν (u_max the largest fluid speed, d_h the
+    /// clear hole's initial width).
+    pub reynolds_q: f64,
+    pub reynolds_umax_dh: f64,
 }
 
 /// The harness's coupled run on its export (`RAMP`, `HOLD`, `LBSTEPS`, `SAMPLES`,
@@ -344,6 +351,9 @@ pub fn free_run(
     let end = if ramp > 0 { ramp + 1 } else { 0 } + free_steps;
     let mut iter = 0u64;
     let dem_dt = e.dem_dt;
+    let i_removal = ((e.removal_x / e.dx).round() as usize).min(e.nx - 1);
+    let nu = e.param("NU")?;
+    let d_h = e.hole_y[1] - e.hole_y[0];
     loop {
         let lb_done = lb_steps_before(iter, r);
         if lb_done >= next_sample.min(end) {
@@ -359,6 +369,9 @@ pub fn free_run(
                 intact_bonds: dem.contact_counts().bonded,
                 max_speed_m_s: g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
                 max_mach: cpl.lattice.max_fluid_speed() * 3f64.sqrt(),
+                flow_rate_m2_s: cpl.column_flow_rate(i_removal),
+                reynolds_q: cpl.column_flow_rate(i_removal) / nu,
+                reynolds_umax_dh: cpl.lattice.max_fluid_speed() * cpl.c() * d_h / nu,
             };
             progress(&s);
             out.push(s);

@@ -65,6 +65,8 @@ pub struct YadeExport {
     pub fluid_length: f64,
     pub assembly_corner: [f64; 2],
     pub removal_x: f64,
+    /// The clear hole's lower and upper edges (y, m).
+    pub hole_y: [f64; 2],
     pub mass0_kg_per_m: f64,
     pub discs: Vec<ExportDisc>,
     pub bonds: Vec<ExportBond>,
@@ -200,6 +202,7 @@ impl YadeExport {
             fluid_length: num("fluid_length_m")?,
             assembly_corner: corner,
             removal_x: num("removal_x_m")?,
+            hole_y: pair("hole_y_m")?,
             mass0_kg_per_m: num("mass0_kg_per_m")?,
             discs,
             bonds,

@@ -131,7 +131,10 @@ impl ShellLattice {
                 }
             }
         }
-        self.links.clear();
+        self.row_links.resize_with(ny, Vec::new);
+        for r in &mut self.row_links {
+            r.clear();
+        }
         // Links of the disc nodes; a disc node without one is interior.
         let mut interior = Vec::new();
         for m in 0..self.marked.len() {
@@ -191,7 +194,7 @@ impl ShellLattice {
                 }
                 _ => ([0.0; 2], [0.0; 2]),
             };
-            self.links.push(Link {
+            self.row_links[k2 / nx].push(Link {
                 fluid: k2 as u32,
                 solid: k as u32,
                 sigma: sigma as u8,
@@ -270,10 +273,19 @@ impl ShellLattice {
         self.torques.clear();
         self.torques.resize(n_discs, 0.0);
         self.wall_force = [0.0; 2];
+        // The links of fluid row j − 1 once row j is streamed: the populations they exchange
+        // (from rows j − 2 … j) have all arrived, and are still in cache.
+        let rows = std::mem::take(&mut self.row_links);
         for j in 0..ny {
             self.collide_stream_row(j);
+            if j > 0 {
+                self.bounce(&rows[j - 1]);
+            }
         }
-        // Populations from outside keep their values (after this step's Zou–He).
+        self.bounce(&rows[ny - 1]);
+        self.row_links = rows;
+        // Populations from outside keep their values (after this step's Zou–He; no link
+        // reads or writes them: their sources lie outside).
         let st = self.stride;
         let keep = |post: &mut [f64], f: &[f64], d: usize, k: usize| {
             post[d * st + 1 + k] = f[d * st + 1 + k]
@@ -294,8 +306,13 @@ impl ShellLattice {
                 keep(&mut self.post, &self.f, d, (ny - 1) * nx + i);
             }
         }
-        let links = std::mem::take(&mut self.links);
-        for l in &links {
+        std::mem::swap(&mut self.f, &mut self.post);
+    }
+
+    /// Momentum exchange and bounce-back of `links` on the streamed populations.
+    fn bounce(&mut self, links: &[Link]) {
+        let st = self.stride;
+        for l in links {
             let (kf, ks, s) = (l.fluid as usize, l.solid as usize, l.sigma as usize);
             let from_fluid = self.post[s * st + 1 + ks];
             let from_shell = self.post[OPP[s] * st + 1 + kf];
@@ -332,7 +349,5 @@ impl ShellLattice {
             self.post[OPP[s] * st + 1 + kf] = from_fluid - 2.0 * ct;
             self.post[s * st + 1 + ks] = from_shell + 2.0 * ct;
         }
-        self.links = links;
-        std::mem::swap(&mut self.f, &mut self.post);
     }
 }

@@ -128,6 +128,8 @@ pub struct ShellLattice {
     /// The discs of the present map (fast kernel).
     mapped: Option<Vec<ShellDisc>>,
     links: Vec<Link>,
+    /// The fast kernel's links, by the row of their fluid node.
+    row_links: Vec<Vec<Link>>,
     /// Momentum exchanged in the last step per disc (engine's sum, before ×2) and torque.
     forces: Vec<[f64; 2]>,
     torques: Vec<f64>,
@@ -167,6 +169,7 @@ impl ShellLattice {
             deep: Vec::new(),
             mapped: None,
             links: Vec::new(),
+            row_links: Vec::new(),
             forces: Vec::new(),
             torques: Vec::new(),
             wall_force: [0.0; 2],

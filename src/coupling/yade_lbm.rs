@@ -303,6 +303,10 @@ pub struct FreeSample {
     pub n_eroded: usize,
     pub me_over_m0: f64,
     pub intact_bonds: usize,
+    /// Active contacts N_c (bonded or frictional) and frictional ones N_cφ (paper Fig 8:
+    /// N_cφ/N_c).
+    pub contacts: usize,
+    pub frictional_contacts: usize,
     pub max_speed_m_s: f64,
     /// Largest |u|/c_s over the fluid nodes of the last LB step before the sample (the
     /// engine's own "Mach" is |u|/c, √3 times smaller).
@@ -359,6 +363,7 @@ pub fn free_run(
         if lb_done >= next_sample.min(end) {
             let t = iter as f64 * dem_dt;
             let g = &dem.grains;
+            let counts = dem.contact_counts();
             let s = FreeSample {
                 lb_step: lb_done,
                 time_s: t,
@@ -366,7 +371,9 @@ pub fn free_run(
                 dp_pa: dp,
                 n_eroded: eroded.0,
                 me_over_m0: eroded.1 / mass0,
-                intact_bonds: dem.contact_counts().bonded,
+                intact_bonds: counts.bonded,
+                contacts: counts.contacts,
+                frictional_contacts: counts.frictional,
                 max_speed_m_s: g.vel.iter().map(|v| v[0].hypot(v[1])).fold(0.0, f64::max),
                 max_mach: cpl.lattice.max_fluid_speed() * 3f64.sqrt(),
                 flow_rate_m2_s: cpl.column_flow_rate(i_removal),

@@ -164,3 +164,77 @@ fn which_yade() -> Result<std::path::PathBuf, ()> {
         .find(|p| p.is_file())
         .ok_or(())
 }
+
+#[test]
+fn import_writes_a_scenario_of_the_same_case_and_erosims_model_runs_it() {
+    // `erosim import yade`: the engine's lattice, the discs and exactly the bonds.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("case.toml");
+    common::erosim()
+        .args(["import", "yade"])
+        .arg(data("tiny_rf0.6"))
+        .arg("--out")
+        .arg(&file)
+        .assert()
+        .success();
+    let check = common::erosim().arg("check").arg(&file).assert().success();
+    let text = String::from_utf8_lossy(&check.get_output().stdout).to_string();
+    let e = YadeExport::read(&data("tiny_rf0.6")).unwrap();
+    let (jb, jt) = e.wall_rows();
+    assert!(
+        text.contains(&format!("{} × {} nodes", e.nx, jt - jb - 1)),
+        "{text}"
+    );
+    assert!(
+        text.contains(&format!("{} per fluid step", e.ratio)),
+        "{text}"
+    );
+    let sc = erosim::scenario::Scenario::from_file(&file).unwrap();
+    let resolved = erosim::scenario::resolve(&sc, dir.path(), Some(1)).unwrap();
+    let sim = erosim::simulation::Simulation::<f64>::new(resolved).unwrap();
+    let dem = sim.grains.as_ref().unwrap();
+    assert_eq!(dem.grains.len(), e.discs.len());
+    assert_eq!(dem.contact_counts().bonded, e.bonds.len());
+    assert_eq!(sim.initial_bonds, e.bonds.len());
+    // Held, erosim's own model feels the engine's forces at RadFactor 0.6 (no touching
+    // shells there): measured 6e-4 median on the small case.
+    let out = dir.path().join("model");
+    let assert = common::erosim()
+        .args(["yade", "held"])
+        .arg(data("tiny_rf0.6"))
+        .args(["--model", "erosim", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let _ = assert;
+    let erosim_model = read_held_forces(&out.join("held_forces.csv")).unwrap();
+    let yade = read_held_forces(&data("tiny_rf0.6/held_forces.csv")).unwrap();
+    let c = compare_forces(&erosim_model, &yade);
+    assert!(c.median_relative_force_difference < 1e-2, "{c:?}");
+    assert!(c.total_fx_relative_difference.abs() < 5e-3, "{c:?}");
+}
+
+#[test]
+fn a_bond_list_naming_an_unknown_grain_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("case.toml");
+    common::erosim()
+        .args(["import", "yade"])
+        .arg(data("tiny_rf0.6"))
+        .arg("--out")
+        .arg(&file)
+        .assert()
+        .success();
+    std::fs::write(
+        dir.path().join("case.bonds.csv"),
+        "id1,id2,cohesion_n\n0,999,1e-4\n",
+    )
+    .unwrap();
+    common::erosim()
+        .arg("check")
+        .arg(&file)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("grains.bonds_csv"))
+        .stderr(predicates::str::contains("`id2` = `999` is not an id"));
+}

@@ -74,6 +74,24 @@ pub enum Command {
     /// (`yade held DIR`).
     #[command(subcommand)]
     Yade(YadeCommand),
+    /// Write a scenario from another code's case (`import yade DIR --out FILE`).
+    #[command(subcommand)]
+    Import(ImportCommand),
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ImportCommand {
+    /// A scenario that runs the YADE harness's export in DIR with erosim's own coupling
+    /// model: the same lattice, walls, discs (ids as in assembly.csv), exactly its bonds
+    /// with their strengths, the same DEM Δt, ramp and hold, RadFactor as r_h/r, removal at
+    /// the harness's line. Copies assembly.csv and bonds.csv beside the scenario.
+    Yade {
+        /// The harness's output folder.
+        dir: PathBuf,
+        /// The scenario file to write (default: DIR/erosim.toml).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 #[derive(Subcommand, Debug)]
@@ -120,6 +138,10 @@ pub struct YadeHeldArgs {
     /// absolute_pressure, two_step_mean.
     #[arg(long = "without", value_name = "RULE")]
     pub without: Vec<String>,
+    /// Which coupling: `engine` (the engine-compatible one) or `erosim` (erosim's own model
+    /// on the imported case, `erosim import yade`; forces at the end of the held ramp).
+    #[arg(long, default_value = "engine")]
+    pub model: String,
 }
 
 #[derive(Args, Debug)]
@@ -491,6 +513,7 @@ pub fn main_with_args(args: impl IntoIterator<Item = String>) -> anyhow::Result<
         Command::Lab(a) => study::cmd_lab(a),
         Command::Yade(YadeCommand::Held(a)) => yade::cmd_held(a),
         Command::Yade(YadeCommand::Free(a)) => yade::cmd_free(a),
+        Command::Import(ImportCommand::Yade { dir, out }) => yade::cmd_import(&dir, out),
     }
 }
 

@@ -49,10 +49,63 @@ fn saved_velocity(e: &YadeExport) -> Option<(u64, std::path::PathBuf)> {
     })
 }
 
+/// erosim's own model on the imported case: the held ramp (its RAMP + 1 LB steps), then
+/// each grain's hydrodynamic force and torque as the DEM receives them, and the flow rate
+/// through column i at LB step `flow_step` (erosim's lattice is the engine's).
+fn held_with_erosim_model(
+    e: &YadeExport,
+    out: &std::path::Path,
+    flow_step: u64,
+) -> anyhow::Result<crate::coupling::yade_lbm::HeldRamp> {
+    let scenario = out.join("imported.toml");
+    e.write_erosim_scenario(&scenario)?;
+    let resolved = super::load(Some(&scenario), Some(1))?;
+    let mut sim = crate::simulation::Simulation::<f64>::new(resolved)?;
+    let ramp = e.ramp_lb_steps()?;
+    let t0 = std::time::Instant::now();
+    let mut flow_rate = Vec::new();
+    for n in 1..=ramp + 1 {
+        sim.advance(1)?;
+        if n == flow_step {
+            // erosim's column i is the engine's column i (x = i h from the inlet node).
+            let u = sim.resolved.units;
+            flow_rate = (0..e.nx)
+                .map(|i| u.flow_rate_to_si(sim.fluid.column_flux(i).flow_rate))
+                .collect();
+        }
+    }
+    let dem = sim.grains.as_ref().expect("the import has grains");
+    let g = &dem.grains;
+    let forces = (0..g.len())
+        .map(|k| crate::io::yade::HeldForce {
+            id: g.id[k],
+            force: g.ext_force[k],
+            torque: g.ext_torque[k],
+        })
+        .collect();
+    Ok(crate::coupling::yade_lbm::HeldRamp {
+        forces,
+        lb_steps: sim.steps(),
+        flow_rate,
+        flow_step,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
 pub(super) fn cmd_held(a: YadeHeldArgs) -> anyhow::Result<()> {
     let e = YadeExport::read(&a.dir)?;
     let (rules, mean) = rules_without(&a.without)?;
-    let out = a.out.unwrap_or_else(|| a.dir.join("erosim_engine"));
+    let erosim_model = match a.model.as_str() {
+        "engine" => false,
+        "erosim" => true,
+        other => bail!("--model `{other}`: allowed: engine, erosim"),
+    };
+    let default_out = if erosim_model {
+        "erosim_model"
+    } else {
+        "erosim_engine"
+    };
+    let out = a.out.unwrap_or_else(|| a.dir.join(default_out));
     std::fs::create_dir_all(&out)?;
     let saved = saved_velocity(&e);
     let flow_step = saved.as_ref().map_or(0, |s| s.0);
@@ -67,11 +120,20 @@ pub(super) fn cmd_held(a: YadeHeldArgs) -> anyhow::Result<()> {
         e.rad_factor()?,
         e.ramp_lb_steps()?
     );
-    let run = held_ramp(&e, rules, mean, flow_step)?;
+    let run = if erosim_model {
+        held_with_erosim_model(&e, &out, flow_step)?
+    } else {
+        held_ramp(&e, rules, mean, flow_step)?
+    };
     let path = out.join("held_forces.csv");
     write_held_forces(&path, &run.forces)?;
     outln!(
-        "engine-compatible held ramp: {} LB steps in {:.2} s ({:.3} ms per LB step); {}",
+        "{} held ramp: {} LB steps in {:.2} s ({:.3} ms per LB step); {}",
+        if erosim_model {
+            "erosim's model:"
+        } else {
+            "engine-compatible"
+        },
         run.lb_steps,
         run.wall_s,
         1e3 * run.wall_s / run.lb_steps as f64,
@@ -199,5 +261,25 @@ pub(super) fn cmd_free(a: YadeFreeArgs) -> anyhow::Result<()> {
             }
         }
     }
+    Ok(())
+}
+
+pub(super) fn cmd_import(
+    dir: &std::path::Path,
+    out: Option<std::path::PathBuf>,
+) -> anyhow::Result<()> {
+    let e = YadeExport::read(dir)?;
+    let path = out.unwrap_or_else(|| dir.join("erosim.toml"));
+    e.write_erosim_scenario(&path)?;
+    outln!(
+        "{}: {} discs, {} bonds, lattice {} × {} (h = {:.4e} m); run it with `erosim run {}`",
+        path.display(),
+        e.discs.len(),
+        e.bonds.len(),
+        e.nx,
+        e.wall_rows().1 - e.wall_rows().0 - 1,
+        e.dx,
+        path.display()
+    );
     Ok(())
 }

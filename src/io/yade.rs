@@ -321,3 +321,182 @@ pub fn read_velocity_field(path: &Path) -> anyhow::Result<Vec<Vec<f64>>> {
         })
         .collect()
 }
+
+impl YadeExport {
+    /// Rows of the engine's walls: the bottom wall's top row and the top wall's bottom row
+    /// (the engine: solid where j ≤ t/h and j ≥ (t + H)/h).
+    pub fn wall_rows(&self) -> (usize, usize) {
+        (
+            (self.t_wall / self.dx).floor() as usize,
+            ((self.t_wall + self.height) / self.dx).ceil() as usize,
+        )
+    }
+
+    /// y of erosim's frame less y of the harness's: erosim's walls (halfway between the
+    /// engine's wall rows and the first fluid rows) at y = 0 and the domain height.
+    pub fn erosim_y_offset(&self) -> f64 {
+        (self.wall_rows().0 as f64 + 0.5) * self.dx
+    }
+
+    /// A scenario that runs this export's case with erosim's own coupling: the same
+    /// lattice (h, τ, the engine's fluid rows between its walls, the inlet and outlet
+    /// columns on the open sides), the same discs (`assembly`, the file name of a copy of
+    /// `assembly.csv` beside the scenario) and exactly the bonds of `bonds` (a copy of
+    /// `bonds.csv`), the DEM Δt of the engine, RadFactor as `hydrodynamic_radius_ratio`, the
+    /// ramp (`RAMP` LB steps, discs held with `HOLD`), then `LBSTEPS` LB steps, removal at the
+    /// harness's line. What erosim does not have stays erosim's (stated in the file).
+    pub fn erosim_scenario(&self, assembly: &str, bonds: &str) -> anyhow::Result<String> {
+        let p = |k: &str| self.param(k);
+        let (jb, jt) = self.wall_rows();
+        let ny = jt - jb - 1;
+        let dy = self.erosim_y_offset();
+        let ramp = self.ramp_lb_steps()?;
+        let lb = p("LBSTEPS")? as u64;
+        let samples = (p("SAMPLES")? as u64).max(1);
+        let r_max = self.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
+        let r_min = self
+            .discs
+            .iter()
+            .map(|d| d.radius)
+            .fold(f64::INFINITY, f64::min);
+        let d_mean =
+            2.0 * self.discs.iter().map(|d| d.radius).sum::<f64>() / self.discs.len() as f64;
+        // erosim's DEM step: the fluid step over ceil(Δt/(dt_fraction·√(m_min/k_n))) substeps;
+        // this fraction gives the engine's `ratio` substeps, i.e. its DEM Δt.
+        let (rho_s, knd) = (p("RHOS")?, p("KND")?);
+        let critical = (rho_s * std::f64::consts::PI * 2.0 * r_min / (4.0 * knd)).sqrt();
+        let dt_fraction = self.dt_lb / (self.ratio as f64 * critical) * (1.0 + 1e-9);
+        let hold = p("HOLD")? != 0.0 && ramp > 0;
+        Ok(format!(
+            r#"# Imported by `erosim import yade {dir}` from the YADE-LBM harness's export
+# (../shared/yade/hole_erosion.py): the same case with erosim's own coupling model.
+#
+# Kept from the engine's case: the lattice (h = {dx:e} m, tau, the {nx} x {ny} fluid nodes
+# between the engine's wall rows, the inlet and outlet columns on the open sides), the discs
+# and exactly their bonds (with their strengths), the DEM time step ({dem_dt:e} s, {ratio}
+# substeps per LB step), RadFactor as `hydrodynamic_radius_ratio`, the two-step mean of the
+# force, the pressure drop ({ramp} LB steps of ramp{held}, then {lb} LB steps), removal at
+# the harness's line (x = {removal:e} m).
+# erosim's frame: y = the harness's y - {dy:e} m (erosim's walls lie halfway between the
+# engine's wall rows and its first fluid rows); x is the harness's.
+# Not the engine's (erosim's model, docs/reproduction.md, "erosim against the paper's
+# engine"): solid disc interiors, the refill of uncovered nodes, no >= 5-neighbour
+# switch-off, Ladd's term with rho_0, the momentum exchange from f - w, no lag of the LB clock,
+# erosim's ramp ((step + 1)/ramp instead of the harness's runner), no DEM wall at the inlet.
+name = "yade export {name}"
+
+[domain]
+length_m = {length:e}
+height_m = {height:e}
+
+[resolution]
+h_m = {dx:e}
+
+[fluid]
+density_kg_m3 = {rhof}
+kinematic_viscosity_m2_s = {nu:e}
+
+[numerics]
+collision = "bgk"
+tau = {tau}
+precision = "f64"
+
+[boundaries]
+left = {{ type = "pressure", pressure_pa = {dp} }}
+right = {{ type = "pressure", pressure_pa = 0.0 }}
+bottom = {{ type = "wall" }}
+top = {{ type = "wall" }}
+ramp_s = {ramp_s:e}
+
+[grains]
+density_kg_m3 = {rho_s}
+dt_fraction = {dt_fraction:e}
+bond_at_start = true
+remove_rattlers = false
+bond_gap_over_d = {gap:e}
+bonds_csv = "{bonds}"
+hydrodynamic_radius_ratio = {rf}
+hydrodynamic_force = "two_step_mean"
+hold_during_ramp = {hold}
+contact = {{ kn_over_d_n_m2 = {knd:e}, ks_over_kn = {kskn}, friction_angle_deg = {fric}, cohesion_n_over_d_n_m = {cd}, cohesion_s_over_d_n_m = {cd} }}
+assembly = {{ x_m = {ax:e}, y_m = {ay:e}, width_m = {aw:e}, height_m = {ah:e}, csv = "{assembly}" }}
+
+[erosion]
+removal_plane_x_m = {removal:e}
+
+[run]
+duration_s = {duration:e}
+
+[output]
+time_series = {{ every_steps = {every} }}
+vtk = {{ enabled = false }}
+png = {{ enabled = false }}
+"#,
+            dir = self.dir.display(),
+            name = self
+                .dir
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default(),
+            dx = self.dx,
+            nx = self.nx,
+            ny = ny,
+            dem_dt = self.dem_dt,
+            ratio = self.ratio,
+            ramp = ramp,
+            held = if hold { ", discs held" } else { "" },
+            lb = lb,
+            removal = self.removal_x,
+            dy = dy,
+            length = (self.nx - 1) as f64 * self.dx,
+            height = ny as f64 * self.dx,
+            rhof = p("RHOF")?,
+            nu = p("NU")?,
+            tau = p("TAU")?,
+            dp = p("DP")?,
+            ramp_s = ramp as f64 * self.dt_lb,
+            rho_s = rho_s,
+            dt_fraction = dt_fraction,
+            gap = 2e-3 * r_max / d_mean * 1.01,
+            bonds = bonds,
+            rf = self.rad_factor()?,
+            hold = hold,
+            knd = knd,
+            kskn = p("KSKN")?,
+            fric = p("FRIC")?,
+            cd = p("CD")?,
+            ax = self.assembly_corner[0],
+            ay = self.assembly_corner[1] - dy,
+            aw = self.assembly_length,
+            ah = self.height,
+            assembly = assembly,
+            duration = (ramp + lb) as f64 * self.dt_lb,
+            every = (lb / samples).max(1),
+        ))
+    }
+
+    /// Writes [`Self::erosim_scenario`] to `path`, with copies of `assembly.csv` and
+    /// `bonds.csv` beside it (`<stem>.assembly.csv`, `<stem>.bonds.csv`).
+    pub fn write_erosim_scenario(&self, path: &Path) -> anyhow::Result<()> {
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "imported".into());
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir)?;
+        let (a, b) = (format!("{stem}.assembly.csv"), format!("{stem}.bonds.csv"));
+        std::fs::copy(self.dir.join("assembly.csv"), dir.join(&a))
+            .with_context(|| format!("copying {}", self.dir.join("assembly.csv").display()))?;
+        std::fs::copy(self.dir.join("bonds.csv"), dir.join(&b))
+            .with_context(|| format!("copying {}", self.dir.join("bonds.csv").display()))?;
+        let text = self.erosim_scenario(&a, &b)?;
+        crate::io::atomic::write_atomic(path, |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())?;
+            Ok(())
+        })
+    }
+}

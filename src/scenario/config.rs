@@ -516,6 +516,12 @@ pub struct GrainsSpec {
     /// step (the moving boundary would skip nodes), in (0, 1].
     #[serde(default = "GrainsSpec::default_max_step")]
     pub max_step_displacement_h: f64,
+    /// With `bond_at_start` and an assembly file: the pairs to bond instead of those
+    /// closer than `bond_gap_over_d` (CSV `id1,id2,cohesion_n`: ids of the assembly file,
+    /// −1 the bottom wall, −2 the top wall; the bond's strength C in N per metre of depth,
+    /// tensile and shear alike), as the YADE harness exports them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bonds_csv: Option<String>,
     pub assembly: AssemblySpec,
 }
 

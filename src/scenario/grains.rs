@@ -43,6 +43,9 @@ pub struct ResolvedGrains {
     pub source: AssemblySource,
     /// Domain walls the grains feel (the sides of the domain that are walls).
     pub walls: Vec<Wall>,
+    /// `grains.bonds_csv`: the pairs to bond, by row of the assembly file (b: the row, or
+    /// with `wall` the index in `walls`), with their strengths (N/m).
+    pub bonds: Option<Vec<crate::dem::ListedBond>>,
 }
 
 fn check_range(key: &str, v: f64, ok: bool, allowed: &str) -> Result<f64, ScenarioError> {
@@ -158,13 +161,100 @@ pub fn resolve_grains(
             time_step_s: dt_fluid / substeps as f64,
             substeps,
         },
+        bonds: None,
         source,
         walls,
     };
+    let mut resolved = resolved;
+    if let Some(file) = &spec.bonds_csv {
+        resolved.bonds = Some(listed_bonds(spec, file, &resolved.walls, base_dir)?);
+    }
     if let AssemblySource::Loaded(p) = &resolved.source {
         check_fixed_overlaps(&resolved, p, disks)?;
     }
     Ok(resolved)
+}
+
+/// `grains.bonds_csv` read against the assembly file: each pair by the rows of its grains,
+/// −1 and −2 the bottom and top walls.
+fn listed_bonds(
+    spec: &GrainsSpec,
+    file: &str,
+    walls: &[Wall],
+    base_dir: &Path,
+) -> Result<Vec<crate::dem::ListedBond>, ScenarioError> {
+    use crate::io::table::Table;
+    let key = "grains.bonds_csv";
+    let Some(assembly) = &spec.assembly.csv else {
+        return Err(invalid(
+            key,
+            file,
+            "needs an assembly file (`grains.assembly.csv`), whose ids it names",
+        ));
+    };
+    if !spec.bond_at_start {
+        return Err(invalid(
+            key,
+            file,
+            "bonds at the start: set `grains.bond_at_start = true` too",
+        ));
+    }
+    if spec.assembly.remove_band.is_some() {
+        return Err(invalid(key, file, "names the grains of the assembly file as it is: leave out `grains.assembly.remove_band`"));
+    }
+    let grains = Table::read(&base_dir.join(assembly), &["id"])
+        .map_err(|e| invalid(key, file, format!("{e:#}")))?;
+    let rows: std::collections::HashMap<String, u32> = (0..grains.rows.len())
+        .map(|k| (grains.text(k, "id").to_string(), k as u32))
+        .collect();
+    let wall = |up: bool| {
+        walls
+            .iter()
+            .position(|w| (w.normal[1] < 0.0) == up && w.normal[1] != 0.0)
+    };
+    let t = Table::read(&base_dir.join(file), &["id1", "id2", "cohesion_n"])
+        .map_err(|e| invalid(key, file, format!("{e:#}")))?;
+    let mut out = Vec::with_capacity(t.rows.len());
+    for k in 0..t.rows.len() {
+        let end = |col: &str| -> Result<(u32, bool), ScenarioError> {
+            let text = t.text(k, col);
+            match text {
+                "-1" | "-2" => wall(text == "-2").map(|w| (w as u32, true)).ok_or_else(|| {
+                    invalid(key, file, format!("row {}: `{col}` = {text} names the {} wall, which this domain does not have", k + 1, if text == "-1" { "bottom" } else { "top" }))
+                }),
+                _ => rows.get(text).map(|&r| (r, false)).ok_or_else(|| {
+                    invalid(key, file, format!("row {}: `{col}` = `{text}` is not an id of {assembly}, nor −1/−2 (a wall)", k + 1))
+                }),
+            }
+        };
+        let ((a, wa), (b, wb)) = (end("id1")?, end("id2")?);
+        let cohesion = t
+            .required(
+                k,
+                "cohesion_n",
+                |v| v > 0.0,
+                "must be > 0 (N per metre of depth)",
+            )
+            .map_err(|e| invalid(key, file, format!("{e:#}")))?;
+        let (a, b, wall) = match (wa, wb) {
+            (false, w) => (a, b, w),
+            (true, false) => (b, a, true),
+            (true, true) => {
+                return Err(invalid(
+                    key,
+                    file,
+                    format!("row {}: a bond between two walls", k + 1),
+                ))
+            }
+        };
+        out.push(crate::dem::ListedBond {
+            a,
+            b,
+            wall,
+            cohesion,
+        });
+    }
+    Ok(out)
 }
 
 /// The cohesions of grain–wall bonds, [C_n/d, C_s/d] (N/m), where either key is set (the

@@ -52,7 +52,35 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
     dem.dt = r.derived.time_step_s;
     dem.gravity = r.spec.gravity_m_s2;
     dem.local_damping = r.spec.local_damping;
-    if r.spec.bond_at_start {
+    if let Some(bonds) = &r.bonds {
+        // The listed pairs: grains after the fixed disks, in the assembly file's order.
+        let n = disks.len() as u32;
+        let listed: Vec<crate::dem::ListedBond> = bonds
+            .iter()
+            .map(|b| crate::dem::ListedBond {
+                a: b.a + n,
+                b: if b.wall { b.b } else { b.b + n },
+                ..*b
+            })
+            .collect();
+        let missing = dem.bond_listed(&listed, r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
+        if let Some(m) = missing.first() {
+            let what = if m.wall {
+                format!("grain row {} and wall {}", m.a - n, m.b)
+            } else {
+                format!("rows {} and {}", m.a - n, m.b - n)
+            };
+            return Err(invalid(
+                "grains.bonds_csv",
+                r.spec.bonds_csv.clone().unwrap_or_default(),
+                format!("{} of its pairs are farther apart than `grains.bond_gap_over_d` mean diameters (the first: {what})", missing.len()),
+            )
+            .into());
+        }
+        if r.spec.remove_rattlers {
+            dem.remove_loose_grains();
+        }
+    } else if r.spec.bond_at_start {
         dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
         if r.spec.remove_rattlers {
             dem.remove_loose_grains();

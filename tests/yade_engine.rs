@@ -27,6 +27,19 @@ fn data(name: &str) -> std::path::PathBuf {
         .join(name)
 }
 
+/// `erosim import yade` of the RadFactor 0.6 export into `dir/case.toml`.
+fn import_tiny(dir: &Path) -> std::path::PathBuf {
+    let file = dir.join("case.toml");
+    common::erosim()
+        .args(["import", "yade"])
+        .arg(data("tiny_rf0.6"))
+        .arg("--out")
+        .arg(&file)
+        .assert()
+        .success();
+    file
+}
+
 /// Held ramp of an export with the engine's rules; per-disc forces and flow rate against
 /// the engine's.
 fn check_against_engine(dir: &Path) {
@@ -169,14 +182,7 @@ fn which_yade() -> Result<std::path::PathBuf, ()> {
 fn import_writes_a_scenario_of_the_same_case_and_erosims_model_runs_it() {
     // `erosim import yade`: the engine's lattice, the discs and exactly the bonds.
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("case.toml");
-    common::erosim()
-        .args(["import", "yade"])
-        .arg(data("tiny_rf0.6"))
-        .arg("--out")
-        .arg(&file)
-        .assert()
-        .success();
+    let file = import_tiny(dir.path());
     let check = common::erosim().arg("check").arg(&file).assert().success();
     let text = String::from_utf8_lossy(&check.get_output().stdout).to_string();
     let e = YadeExport::read(&data("tiny_rf0.6")).unwrap();
@@ -217,14 +223,7 @@ fn import_writes_a_scenario_of_the_same_case_and_erosims_model_runs_it() {
 #[test]
 fn a_bond_list_naming_an_unknown_grain_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("case.toml");
-    common::erosim()
-        .args(["import", "yade"])
-        .arg(data("tiny_rf0.6"))
-        .arg("--out")
-        .arg(&file)
-        .assert()
-        .success();
+    let file = import_tiny(dir.path());
     std::fs::write(
         dir.path().join("case.bonds.csv"),
         "id1,id2,cohesion_n\n0,999,1e-4\n",

@@ -29,7 +29,7 @@ mod reference;
 #[cfg(test)]
 mod tests;
 
-use crate::lbm::lattice::W;
+use crate::lbm::lattice::{C, W};
 
 /// The engine's rules that can be switched one at a time (the engine: [`Self::ENGINE`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -93,6 +93,84 @@ struct Link {
     owner: Owner,
     arm: [f64; 2],
     velocity: [f64; 2],
+}
+
+impl Link {
+    /// The link from fluid node `fluid` to solid node `solid` = (i, j) in direction σ, with
+    /// the lever arm to the link midpoint (the solid node less half of e_σ, from the disc's
+    /// centre) and the disc's velocity there; at rest for a wall.
+    fn new(
+        fluid: usize,
+        solid: usize,
+        (i, j): (usize, usize),
+        sigma: usize,
+        owner: Owner,
+        discs: &[ShellDisc],
+    ) -> Self {
+        let (arm, velocity) = match owner {
+            Owner::Disc(id) => {
+                let d = &discs[id as usize];
+                let arm = [
+                    i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
+                    j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
+                ];
+                (
+                    arm,
+                    [
+                        d.velocity[0] - d.omega * arm[1],
+                        d.velocity[1] + d.omega * arm[0],
+                    ],
+                )
+            }
+            _ => ([0.0; 2], [0.0; 2]),
+        };
+        Link {
+            fluid: fluid as u32,
+            solid: solid as u32,
+            sigma: sigma as u8,
+            owner,
+            arm,
+            velocity,
+        }
+    }
+}
+
+/// What a link gives: the momentum it exchanged (the engine's sum) and the two
+/// populations the bounce-back leaves, f_f(σ̄) at the fluid node and f_s(σ) at the shell.
+struct Exchange {
+    force: [f64; 2],
+    to_fluid: f64,
+    to_shell: f64,
+}
+
+impl ShellRules {
+    /// The engine's link rule: `from_fluid` = f*_f(σ), `from_shell` = f*_s(σ̄), `rho_shell`
+    /// the shell node's density, `crowded` whether the fluid node has ≥ 5 solid or outside
+    /// neighbours (asked only where Ladd's term is not zero).
+    fn exchange(
+        &self,
+        l: &Link,
+        from_fluid: f64,
+        from_shell: f64,
+        rho_shell: f64,
+        crowded: impl Fn() -> bool,
+    ) -> Exchange {
+        let s = l.sigma as usize;
+        let rho_b = if self.shell_density { rho_shell } else { 1.0 };
+        let e = [C[s][0] as f64, C[s][1] as f64];
+        let mut ct = 3.0 * W[s] * rho_b * (e[0] * l.velocity[0] + e[1] * l.velocity[1]);
+        let rest = if self.absolute_pressure { 0.0 } else { W[s] };
+        let q = from_fluid - rest - ct;
+        // The switch-off comes after the force was summed, as in the engine.
+        if self.crowded_switch_off && ct != 0.0 && crowded() {
+            ct = 0.0;
+        }
+        Exchange {
+            force: [e[0] * q, e[1] * q],
+            to_fluid: from_fluid - 2.0 * ct,
+            to_shell: from_shell + 2.0 * ct,
+        }
+    }
 }
 
 /// The engine's lattice: `nx × ny` nodes, node (i, j) at (i, j).
@@ -186,6 +264,23 @@ impl ShellLattice {
     /// Chooses the kernel (default [`ShellKernel::Fast`]); both give the same step.
     pub fn set_kernel(&mut self, kernel: ShellKernel) {
         self.kernel = kernel;
+    }
+
+    /// Adds a link's momentum exchange to its owner's force and torque.
+    fn book(&mut self, l: &Link, force: [f64; 2]) {
+        match l.owner {
+            Owner::Disc(id) => {
+                let id = id as usize;
+                self.forces[id][0] += force[0];
+                self.forces[id][1] += force[1];
+                self.torques[id] += l.arm[0] * force[1] - l.arm[1] * force[0];
+            }
+            Owner::Wall => {
+                self.wall_force[0] += force[0];
+                self.wall_force[1] += force[1];
+            }
+            Owner::None => {}
+        }
     }
 
     /// Whether row j is a wall row (the engine's `j ≤ (y_Ym + t/2)/h`, `j ≥ (y_Yp − t/2)/h`).

@@ -60,31 +60,8 @@ impl ShellLattice {
                     }
                     shell[k] = true;
                     self.fluid_boundary[k2] = true;
-                    let sigma = OPP[n];
-                    let (arm, velocity) = match self.owner[k] {
-                        Owner::Disc(id) => {
-                            let d = &discs[id as usize];
-                            // Midpoint: the solid node less half of e_σ, from the centre.
-                            let arm = [
-                                i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
-                                j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
-                            ];
-                            let v = [
-                                d.velocity[0] - d.omega * arm[1],
-                                d.velocity[1] + d.omega * arm[0],
-                            ];
-                            (arm, v)
-                        }
-                        _ => ([0.0; 2], [0.0; 2]),
-                    };
-                    self.links.push(Link {
-                        fluid: k2 as u32,
-                        solid: k as u32,
-                        sigma: sigma as u8,
-                        owner: self.owner[k],
-                        arm,
-                        velocity,
-                    });
+                    self.links
+                        .push(Link::new(k2, k, (i, j), OPP[n], self.owner[k], discs));
                 }
             }
         }
@@ -168,40 +145,20 @@ impl ShellLattice {
             }
         }
         // Boundary links: momentum exchange, then the bounce-back with Ladd's term.
-        for l in &self.links {
+        let links = std::mem::take(&mut self.links);
+        for l in &links {
             let (kf, ks, s) = (l.fluid as usize, l.solid as usize, l.sigma as usize);
-            let rho_b = if self.rules.shell_density {
-                self.rho[ks]
-            } else {
-                1.0
-            };
-            let e = [C[s][0] as f64, C[s][1] as f64];
-            let mut ct = 3.0 * W[s] * rho_b * (e[0] * l.velocity[0] + e[1] * l.velocity[1]);
-            let rest = if self.rules.absolute_pressure {
-                0.0
-            } else {
-                W[s]
-            };
-            let q = self.post[s * st + 1 + kf] - rest - ct;
-            let force = [e[0] * q, e[1] * q];
-            match l.owner {
-                Owner::Disc(id) => {
-                    let id = id as usize;
-                    self.forces[id][0] += force[0];
-                    self.forces[id][1] += force[1];
-                    self.torques[id] += l.arm[0] * force[1] - l.arm[1] * force[0];
-                }
-                Owner::Wall => {
-                    self.wall_force[0] += force[0];
-                    self.wall_force[1] += force[1];
-                }
-                Owner::None => {}
-            }
-            if self.rules.crowded_switch_off && crowded[kf] >= 5 {
-                ct = 0.0;
-            }
-            self.f[OPP[s] * st + 1 + kf] = self.post[s * st + 1 + kf] - 2.0 * ct;
-            self.f[s * st + 1 + ks] = self.post[OPP[s] * st + 1 + ks] + 2.0 * ct;
+            let x = self.rules.exchange(
+                l,
+                self.post[s * st + 1 + kf],
+                self.post[OPP[s] * st + 1 + ks],
+                self.rho[ks],
+                || crowded[kf] >= 5,
+            );
+            self.book(l, x.force);
+            self.f[OPP[s] * st + 1 + kf] = x.to_fluid;
+            self.f[s * st + 1 + ks] = x.to_shell;
         }
+        self.links = links;
     }
 }

@@ -522,6 +522,13 @@ pub struct GrainsSpec {
     /// tensile and shear alike), as the YADE harness exports them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bonds_csv: Option<String>,
+    /// With `bond_at_start`: before bonding, shrink each grain by what it needs for no
+    /// overlap to remain (half its largest overlap with another grain, all of its overlap
+    /// with a wall or a fixed disk), as the YADE harness prepares its assemblies. A bond
+    /// hides the overlap it was made at; when it breaks, the contact made again carries
+    /// k_n·δ₀ (≫ C for the generator's ~10⁻⁴ d): see docs/reproduction.md.
+    #[serde(default)]
+    pub remove_overlaps_before_bonding: bool,
     pub assembly: AssemblySpec,
 }
 

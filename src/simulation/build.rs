@@ -33,6 +33,13 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
         packing.remove_band(b.y_m - a.y_m, b.width_m);
     }
     check_fixed_overlaps(r, &packing, disks)?;
+    if r.spec.bond_at_start && r.spec.remove_overlaps_before_bonding {
+        let offset = [a.x_m, a.y_m];
+        let cut = overlap_reductions(&packing, offset, &r.walls, disks);
+        for (rad, c) in packing.radius.iter_mut().zip(cut) {
+            *rad -= c;
+        }
+    }
     let mut grains = Grains::new();
     // The fixed disks come first, as fixed grains: the grains collide with them, and a
     // coupled run sees them through the same machinery (they keep indices 0..n_disks:
@@ -87,6 +94,64 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
         }
     }
     Ok((dem, packing))
+}
+
+/// How much each grain of `packing` (placed at `offset`) must shrink for no overlap to
+/// remain: half its largest overlap with another grain, all of its overlap with a wall or a
+/// fixed disk (the YADE harness's preparation), with a margin of 10⁻⁴ of it so that the
+/// grains are left just apart. Neighbours by a cell list of two largest radii.
+pub fn overlap_reductions(
+    packing: &Packing,
+    offset: [f64; 2],
+    walls: &[crate::dem::Wall],
+    disks: &[Disk],
+) -> Vec<f64> {
+    let n = packing.len();
+    let pos: Vec<[f64; 2]> = packing
+        .pos
+        .iter()
+        .map(|p| [p[0] + offset[0], p[1] + offset[1]])
+        .collect();
+    let r = &packing.radius;
+    let cell = 2.0 * r.iter().cloned().fold(0.0, f64::max);
+    let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+    for (k, p) in pos.iter().enumerate() {
+        grid.entry(key(*p)).or_default().push(k);
+    }
+    let margin = 1.0 + 1e-4;
+    let mut cut = vec![0.0f64; n];
+    for k in 0..n {
+        let (cx, cy) = key(pos[k]);
+        for gx in cx - 1..=cx + 1 {
+            for gy in cy - 1..=cy + 1 {
+                for &m in grid.get(&(gx, gy)).map_or(&[][..], |v| &v[..]) {
+                    if m <= k {
+                        continue;
+                    }
+                    let d = (pos[k][0] - pos[m][0]).hypot(pos[k][1] - pos[m][1]);
+                    let overlap = r[k] + r[m] - d;
+                    if overlap > 0.0 {
+                        cut[k] = cut[k].max(0.5 * overlap * margin);
+                        cut[m] = cut[m].max(0.5 * overlap * margin);
+                    }
+                }
+            }
+        }
+        for w in walls {
+            let overlap = r[k] - w.distance(pos[k]);
+            if overlap > 0.0 {
+                cut[k] = cut[k].max(overlap * margin);
+            }
+        }
+        for d in disks {
+            let overlap = r[k] + d.radius_m - (pos[k][0] - d.x_m).hypot(pos[k][1] - d.y_m);
+            if overlap > 0.0 {
+                cut[k] = cut[k].max(overlap * margin);
+            }
+        }
+    }
+    cut
 }
 
 /// The grain–fluid coupling, when the grains are coupled. The fixed disks are the first

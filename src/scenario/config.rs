@@ -527,7 +527,7 @@ pub struct GrainsSpec {
     /// with a wall or a fixed disk), as the YADE harness prepares its assemblies. A bond
     /// hides the overlap it was made at; when it breaks, the contact made again carries
     /// k_n·δ₀ (≫ C for the generator's ~10⁻⁴ d): see docs/reproduction.md.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub remove_overlaps_before_bonding: bool,
     pub assembly: AssemblySpec,
 }

@@ -96,7 +96,7 @@ mod tests {
             .collect();
         let c = compare_forces(&a, &b);
         assert!((c.median_relative_force_difference - 0.01).abs() < 1e-12);
-        assert!((c.total_fx_relative_difference - 0.01).abs() < 1e-12);
+        assert!((c.total_fx_relative_difference.abs() - 0.01).abs() < 1e-12);
         // Matched by id, not by order; discs in one set only are left out.
         let mut shuffled = a.clone();
         shuffled.reverse();

@@ -6,7 +6,8 @@
 # Installs YADE (Debian package `yade`) if it is missing, builds erosim, then on the small
 # case of issue 28 (L = H = 6 mm, ΔP = 0.1 Pa, the paper's gradient):
 #   * discs held: the harness's ramp at RadFactor 1.0, 0.8 and 0.6 in YADE, the same ramp
-#     with `erosim yade held` on each export: per-disc force, torque, total F_x, flow rate;
+#     with `erosim yade held` on each export (the engine-compatible coupling, then erosim's
+#     own model): per-disc force, torque, total F_x, flow rate;
 #   * with --free: 1 s of free runs at RadFactor 0.6, C/d = 0.152 and 1.52 N/m, ΔP as a step
 #     and as a ramp, packings (SEED) 1-3, in YADE and with `erosim yade free` on each export,
 #     then the table of scripts/yade_table.py (about 40 min of YADE on one core).
@@ -40,6 +41,7 @@ for rf in 1.0 0.8 0.6; do
   harness held_rf$rf $SMALL RADFACTOR=$rf LBSTEPS=0 SAVE=velXY ITERSAVE=1829
   grep "RESULT time_per_LB_step" "$OUT/held_rf$rf.log" | sed "s/^/  YADE RadFactor $rf: /"
   "$EROSIM" yade held "$OUT/held_rf$rf" | sed "s/^/  /"
+  "$EROSIM" yade held "$OUT/held_rf$rf" --model erosim | grep -v "^export" | sed "s/^/  /"
 done
 if [ $FREE = 1 ]; then
   echo "== discs free (1 s, RadFactor 0.6) =="

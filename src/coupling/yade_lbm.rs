@@ -34,6 +34,8 @@ pub struct EngineCoupling {
     /// The force (N/m) and torque (N) applied to each disc at every DEM iteration.
     pub force: Vec<[f64; 2]>,
     pub torque: Vec<f64>,
+    /// The discs as the lattice sees them (a buffer kept between LB steps).
+    seen: Vec<ShellDisc>,
 }
 
 /// A disc in SI: centre (m), DEM radius (m), velocity (m/s), angular velocity (rad/s).
@@ -76,6 +78,7 @@ impl EngineCoupling {
             last: Vec::new(),
             force: Vec::new(),
             torque: Vec::new(),
+            seen: Vec::new(),
         })
     }
 
@@ -91,16 +94,16 @@ impl EngineCoupling {
         let cs2 = c * c / 3.0;
         self.lattice
             .set_inlet_density(1.0 + dp_pa / (self.rho_f * cs2));
-        let seen: Vec<ShellDisc> = discs
-            .iter()
-            .map(|d| ShellDisc {
-                centre: [d.pos[0] / self.dx, d.pos[1] / self.dx],
-                radius: self.rad_factor * d.radius / self.dx,
-                velocity: [d.vel[0] / c, d.vel[1] / c],
-                omega: d.omega * self.dt,
-            })
-            .collect();
+        let mut seen = std::mem::take(&mut self.seen);
+        seen.clear();
+        seen.extend(discs.iter().map(|d| ShellDisc {
+            centre: [d.pos[0] / self.dx, d.pos[1] / self.dx],
+            radius: self.rad_factor * d.radius / self.dx,
+            velocity: [d.vel[0] / c, d.vel[1] / c],
+            omega: d.omega * self.dt,
+        }));
         self.lattice.step(&seen);
+        self.seen = seen;
         let f_si = SI_FORCE_FACTOR * self.rho_f * c * c * self.dx;
         let n = discs.len();
         let ids = discs.iter().map(|d| d.id as usize + 1).max().unwrap_or(0);
@@ -150,6 +153,13 @@ pub fn lb_steps_before(iters: u64, ratio: u64) -> u64 {
     }
 }
 
+/// The harness's ramp runner (a `PyRunner` every `ratio` DEM iterations, after the engine):
+/// at those iterations it sets ΔP = DP·min(1, lb_steps/RAMP); None elsewhere.
+pub fn ramp_runner(iter: u64, ratio: u64, ramp: u64, dp_full: f64) -> Option<f64> {
+    (ramp > 0 && iter > 0 && iter.is_multiple_of(ratio))
+        .then(|| dp_full * (lb_steps_before(iter, ratio) as f64 / ramp as f64).min(1.0))
+}
+
 /// What a held ramp of the harness gives: the forces after it, and the flow rate at the
 /// engine's save.
 pub struct HeldRamp {
@@ -186,9 +196,9 @@ pub fn held_ramp(
             ..Default::default()
         })
         .collect();
-    // The harness: dP = 0 at the first LB step (iteration 0); a runner every `ratio`
-    // iterations, after the engine, sets dP = DP·min(1, lb_steps/RAMP); the ramp ends once
-    // RAMP + 1 LB steps ran, dP = DP, and one more DEM iteration gives the held forces.
+    // The harness: dP = 0 at the first LB step (iteration 0), then its ramp runner; the ramp
+    // ends once RAMP + 1 LB steps ran, and one more DEM iteration (no LB step: it is ≡ 1
+    // mod ratio) gives the held forces.
     let mut dp = if ramp > 0 { 0.0 } else { dp_full };
     let last_iter = 1 + (ramp + 1) * r;
     let mut flow_rate = Vec::new();
@@ -200,11 +210,8 @@ pub fn held_ramp(
                 flow_rate = (0..e.nx).map(|i| cpl.column_flow_rate(i)).collect();
             }
         }
-        if ramp > 0 && iter > 0 && iter.is_multiple_of(r) {
-            dp = dp_full * (lb_steps_before(iter, r) as f64 / ramp as f64).min(1.0);
-        }
-        if iter + 1 == last_iter {
-            dp = dp_full;
+        if let Some(p) = ramp_runner(iter, r, ramp, dp_full) {
+            dp = p;
         }
     }
     let forces = e
@@ -354,6 +361,7 @@ pub fn free_run(
     let mut next_sample = if ramp == 0 { chunk } else { ramp + 1 };
     let end = if ramp > 0 { ramp + 1 } else { 0 } + free_steps;
     let mut iter = 0u64;
+    let mut discs: Vec<DiscState> = Vec::new();
     let dem_dt = e.dem_dt;
     let i_removal = ((e.removal_x / e.dx).round() as usize).min(e.nx - 1);
     let nu = e.param("NU")?;
@@ -396,15 +404,14 @@ pub fn free_run(
         let held = release.is_none() && hold;
         if lb_step_at(iter, r) {
             let g = &dem.grains;
-            let discs: Vec<DiscState> = (0..g.len())
-                .map(|k| DiscState {
-                    id: g.id[k],
-                    pos: g.pos[k],
-                    radius: g.radius[k],
-                    vel: g.vel[k],
-                    omega: g.omega[k],
-                })
-                .collect();
+            discs.clear();
+            discs.extend((0..g.len()).map(|k| DiscState {
+                id: g.id[k],
+                pos: g.pos[k],
+                radius: g.radius[k],
+                vel: g.vel[k],
+                omega: g.omega[k],
+            }));
             cpl.lb_step(&discs, dp);
             for k in 0..discs.len() {
                 dem.set_external(k, cpl.force[k], cpl.torque[k]);
@@ -427,8 +434,8 @@ pub fn free_run(
                 dem.remove_grains(&gone);
             }
         }
-        if release.is_none() && ramp > 0 && iter > 0 && iter.is_multiple_of(r) {
-            dp = dp_full * (lb_steps_before(iter, r) as f64 / ramp as f64).min(1.0);
+        if let Some(p) = ramp_runner(iter, r, ramp, dp_full).filter(|_| release.is_none()) {
+            dp = p;
         }
         iter += 1;
     }

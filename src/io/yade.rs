@@ -51,6 +51,8 @@ pub struct YadeExport {
     pub params: serde_json::Map<String, serde_json::Value>,
     pub nx: usize,
     pub ny: usize,
+    /// Nx the harness predicted (its ramp of −1 counts crossings of that lattice).
+    pub nx_predicted: usize,
     /// Lattice spacing, m (the engine's arithmetic, checked against `LBM.log`).
     pub dx: f64,
     /// LB time step, s.
@@ -98,8 +100,7 @@ impl YadeExport {
         if ramp >= 0.0 {
             return Ok(ramp as u64);
         }
-        let nx_pred = self.nx as f64;
-        Ok((4.0 * nx_pred * 3f64.sqrt()).round() as u64)
+        Ok((4.0 * self.nx_predicted as f64 * 3f64.sqrt()).round() as u64)
     }
 
     /// Reads an export folder; errors name the file and what is wrong.
@@ -145,6 +146,7 @@ impl YadeExport {
             .cloned()
             .with_context(|| format!("{}: no `params` object", setup_path.display()))?;
         let dx_pred = num("lattice_predicted.dx_m")?;
+        let nx_predicted = num("lattice_predicted.Nx")? as usize;
         let (mut nx, mut ny) = (
             num("lattice_predicted.Nx")? as usize,
             num("lattice_predicted.Ny")? as usize,
@@ -192,6 +194,7 @@ impl YadeExport {
             params,
             nx,
             ny,
+            nx_predicted,
             dx,
             dt_lb,
             ratio,

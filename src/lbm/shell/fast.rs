@@ -97,18 +97,10 @@ impl ShellLattice {
         for (id, d) in discs.iter().enumerate() {
             let r = d.radius;
             let (r2, rim2) = (r * r, (r - std::f64::consts::SQRT_2).max(0.0).powi(2));
-            // The engine's box: from (int)(x − r − 1) to (int)(x + r + 1), truncated.
-            let (i0, i1) = (
-                (d.centre[0] - r - 1.0) as i64,
-                (d.centre[0] + r + 1.0) as i64,
-            );
-            let (j0, j1) = (
-                (d.centre[1] - r - 1.0) as i64,
-                (d.centre[1] + r + 1.0) as i64,
-            );
-            for jj in j0.max(0)..=j1.min(ny as i64 - 1) {
+            let (is, js) = d.node_box(nx, ny);
+            for jj in js {
                 let dy = jj as f64 - d.centre[1];
-                for ii in i0.max(0)..=i1.min(nx as i64 - 1) {
+                for ii in is.clone() {
                     let dx = ii as f64 - d.centre[0];
                     let q = dx * dx + dy * dy;
                     // The engine's test is |x − X| < r; the squares decide it except within

@@ -65,6 +65,22 @@ pub struct ShellDisc {
     pub omega: f64,
 }
 
+impl ShellDisc {
+    /// The nodes the engine tests for this disc: from (int)(x − r − 1) to (int)(x + r + 1)
+    /// (truncated, as its C++ casts do) in each direction, clipped to the lattice.
+    fn node_box(
+        &self,
+        nx: usize,
+        ny: usize,
+    ) -> (std::ops::RangeInclusive<i64>, std::ops::RangeInclusive<i64>) {
+        let r = self.radius;
+        let span = |c: f64, n: usize| {
+            ((c - r - 1.0) as i64).max(0)..=((c + r + 1.0) as i64).min(n as i64 - 1)
+        };
+        (span(self.centre[0], nx), span(self.centre[1], ny))
+    }
+}
+
 /// Which implementation of the step a lattice runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShellKernel {

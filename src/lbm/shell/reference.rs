@@ -22,17 +22,9 @@ impl ShellLattice {
         let mut shell: Vec<bool> = self.solid.clone();
         for (id, d) in discs.iter().enumerate() {
             let r = d.radius;
-            // The engine's box: from (int)(x − r − 1) to (int)(x + r + 1), truncated.
-            let (i0, i1) = (
-                (d.centre[0] - r - 1.0) as i64,
-                (d.centre[0] + r + 1.0) as i64,
-            );
-            let (j0, j1) = (
-                (d.centre[1] - r - 1.0) as i64,
-                (d.centre[1] + r + 1.0) as i64,
-            );
-            for jj in j0.max(0)..=j1.min(ny as i64 - 1) {
-                for ii in i0.max(0)..=i1.min(nx as i64 - 1) {
+            let (is, js) = d.node_box(nx, ny);
+            for jj in js {
+                for ii in is.clone() {
                     let (dx, dy) = (ii as f64 - d.centre[0], jj as f64 - d.centre[1]);
                     if (dx * dx + dy * dy).sqrt() < r {
                         let k = jj as usize * nx + ii as usize;

@@ -300,9 +300,9 @@ fn paper_dp(dp: f64, scale: f64) -> String {
 }
 
 /// Writes the figures and `report.md` of the protocol from the campaign folders under
-/// `root` (`root/<campaign>`); `dp_scale` is ΔP_paper/ΔP applied (3 for the reduced
-/// protocol, 1 at paper scale). Returns the files written.
-pub fn write_report(root: &Path, dp_scale: f64) -> anyhow::Result<Vec<PathBuf>> {
+/// `root` (`root/<campaign>`); `dp_scales[i]` is ΔP_paper/ΔP applied in campaign
+/// `CAMPAIGNS[i]` (3 on the reduced domain, 1 at paper scale). Returns the files written.
+pub fn write_report(root: &Path, dp_scales: &[f64]) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     let mut md = String::from(
         "# Reproduction report\n\nWritten by `erosim reproduce` from the runs under this folder \
@@ -313,7 +313,7 @@ pub fn write_report(root: &Path, dp_scale: f64) -> anyhow::Result<Vec<PathBuf>> 
          brackets.\n",
     );
     let mut all_mach: Vec<f64> = Vec::new();
-    for name in CAMPAIGNS {
+    for (name, &dp_scale) in CAMPAIGNS.iter().zip(dp_scales) {
         let dir = root.join(name);
         let _ = write!(md, "\n## {name}\n\n");
         let runs = match dir.exists().then(|| load_campaign_runs(&dir)) {

@@ -225,13 +225,16 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
         .parent()
         .map(std::path::Path::to_path_buf)
         .unwrap_or_default();
-    let length = campaigns[0]
-        .runs
-        .first()
-        .map_or(PAPER_DOMAIN_LENGTH_M, |r| {
-            r.resolved.scenario.domain.length_m
-        });
-    let files = write_report(&root, PAPER_DOMAIN_LENGTH_M / length)?;
+    // Each campaign's ΔP_paper/ΔP from its own domain (the protocol mixes both scales).
+    let dp_scales: Vec<f64> = campaigns
+        .iter()
+        .map(|c| {
+            c.runs.first().map_or(1.0, |r| {
+                PAPER_DOMAIN_LENGTH_M / r.resolved.scenario.domain.length_m
+            })
+        })
+        .collect();
+    let files = write_report(&root, &dp_scales)?;
     outln!("report and figures:");
     for f in files {
         outln!("  {}", f.display());

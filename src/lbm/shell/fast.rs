@@ -1,8 +1,8 @@
 //! The fast kernel: the same step as the reference kernel (tested equal), organised for
 //! speed.
 //!
-//! * The map is edited where the discs are: last step's disc nodes are reset, the discs
-//!   stamped, links made from the disc nodes and from the wall rows next to the fluid.
+//! * The map is edited where it changes (`map.rs`): only around the discs whose set of
+//!   nodes changed.
 //! * Row by row, the populations are collided into a row buffer (the edge nodes' Zou–He
 //!   first), and the buffer is streamed into the second lattice by shifted row copies (the
 //!   push streaming of the engine's link loop). A population whose source lies outside
@@ -11,7 +11,7 @@
 //!   the shell node, the shell node's f*(σ̄) at the fluid node; they are exchanged with
 //!   Ladd's term, which is the engine's bounce-back.
 
-use super::{Link, Owner, ShellDisc, ShellLattice};
+use super::{Link, ShellLattice};
 use crate::lbm::lattice::{C, OPP, W};
 
 /// BGK collision of one node's populations (the engine's formula term by term): returns
@@ -77,103 +77,6 @@ impl ShellLattice {
         let st = self.stride;
         let p: [f64; 9] = std::array::from_fn(|d| self.f[d * st + 1 + k]);
         p[0] + p[1] + p[2] + p[3] + p[4] + p[5] + p[6] + p[7] + p[8]
-    }
-
-    /// The map of the present step, edited where the discs were and are.
-    #[inline(never)]
-    pub(super) fn map(&mut self, discs: &[ShellDisc]) {
-        let (nx, ny) = (self.nx, self.ny);
-        for &k in &self.marked {
-            let k = k as usize;
-            let wall = self.is_wall_row(k / nx);
-            self.solid[k] = wall;
-            self.owner[k] = if wall { Owner::Wall } else { Owner::None };
-        }
-        self.marked.clear();
-        // A node closer than r − √2 to a centre has its eight neighbours within r: it is
-        // interior whichever disc owns it, and needs no test for links.
-        let mut deep = std::mem::take(&mut self.deep);
-        deep.resize(nx * ny, false);
-        for (id, d) in discs.iter().enumerate() {
-            let r = d.radius;
-            let (r2, rim2) = (r * r, (r - std::f64::consts::SQRT_2).max(0.0).powi(2));
-            let (is, js) = d.node_box(nx, ny);
-            for jj in js {
-                let dy = jj as f64 - d.centre[1];
-                for ii in is.clone() {
-                    let dx = ii as f64 - d.centre[0];
-                    let q = dx * dx + dy * dy;
-                    // The engine's test is |x − X| < r; the squares decide it except within
-                    // rounding of the circle, where the root is taken as the engine does.
-                    let inside = if (q - r2).abs() > 1e-9 * r2 {
-                        q < r2
-                    } else {
-                        q.sqrt() < r
-                    };
-                    if inside {
-                        let k = jj as usize * nx + ii as usize;
-                        if !matches!(self.owner[k], Owner::Disc(_)) {
-                            self.marked.push(k as u32);
-                            deep[k] = false;
-                        }
-                        deep[k] |= q < rim2 * (1.0 - 1e-12);
-                        self.solid[k] = true;
-                        self.owner[k] = Owner::Disc(id as u32);
-                    }
-                }
-            }
-        }
-        self.row_links.resize_with(ny, Vec::new);
-        for r in &mut self.row_links {
-            r.clear();
-        }
-        // Links of the disc nodes; a disc node without one is interior.
-        let mut interior = Vec::new();
-        for m in 0..self.marked.len() {
-            let k = self.marked[m] as usize;
-            let linked = !deep[k] && self.push_links(k, discs);
-            if !linked && !self.is_wall_row(k / nx) {
-                interior.push(k);
-            }
-        }
-        self.deep = deep;
-        // Links of the wall rows that face the fluid.
-        let faces = [
-            (self.wall_rows[0] >= 0.0).then(|| self.wall_rows[0].floor() as usize),
-            (self.wall_rows[1] <= (ny - 1) as f64).then(|| self.wall_rows[1].ceil() as usize),
-        ];
-        for j in faces.into_iter().flatten().filter(|&j| j < ny) {
-            for i in 0..nx {
-                let k = j * nx + i;
-                if self.owner[k] == Owner::Wall {
-                    self.push_links(k, discs);
-                }
-            }
-        }
-        for k in interior {
-            self.solid[k] = false;
-        }
-    }
-
-    /// The links of solid node k to its fluid neighbours; whether it has any.
-    fn push_links(&mut self, k: usize, discs: &[ShellDisc]) -> bool {
-        let (nx, ny) = (self.nx, self.ny);
-        let (i, j) = (k % nx, k / nx);
-        let mut any = false;
-        for n in 1..9 {
-            let (ii, jj) = (i as i64 + C[n][0] as i64, j as i64 + C[n][1] as i64);
-            if ii < 0 || jj < 0 || ii >= nx as i64 || jj >= ny as i64 {
-                continue;
-            }
-            let k2 = jj as usize * nx + ii as usize;
-            if self.solid[k2] {
-                continue;
-            }
-            any = true;
-            let link = Link::new(k2, k, (i, j), OPP[n], self.owner[k], discs);
-            self.row_links[k2 / nx].push(link);
-        }
-        any
     }
 
     /// Solid or outside neighbours of node k (the engine's `IsolNb`).

@@ -25,6 +25,7 @@
 //! that off for comparisons).
 
 mod fast;
+mod map;
 mod reference;
 #[cfg(test)]
 mod tests;
@@ -109,6 +110,8 @@ struct Link {
     owner: Owner,
     arm: [f64; 2],
     velocity: [f64; 2],
+    /// Where the fast map lists it in its row (the order of a full map).
+    order: u64,
 }
 
 impl Link {
@@ -124,20 +127,7 @@ impl Link {
         discs: &[ShellDisc],
     ) -> Self {
         let (arm, velocity) = match owner {
-            Owner::Disc(id) => {
-                let d = &discs[id as usize];
-                let arm = [
-                    i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
-                    j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
-                ];
-                (
-                    arm,
-                    [
-                        d.velocity[0] - d.omega * arm[1],
-                        d.velocity[1] + d.omega * arm[0],
-                    ],
-                )
-            }
+            Owner::Disc(id) => Self::kinematics((i, j), sigma, &discs[id as usize]),
             _ => ([0.0; 2], [0.0; 2]),
         };
         Link {
@@ -147,7 +137,26 @@ impl Link {
             owner,
             arm,
             velocity,
+            order: 0,
         }
+    }
+}
+
+impl Link {
+    /// The lever arm from disc d's centre to the midpoint of the link from shell node (i, j)
+    /// in direction σ (the node less half of e_σ), and the disc's velocity there.
+    fn kinematics((i, j): (usize, usize), sigma: usize, d: &ShellDisc) -> ([f64; 2], [f64; 2]) {
+        let arm = [
+            i as f64 - 0.5 * C[sigma][0] as f64 - d.centre[0],
+            j as f64 - 0.5 * C[sigma][1] as f64 - d.centre[1],
+        ];
+        (
+            arm,
+            [
+                d.velocity[0] - d.omega * arm[1],
+                d.velocity[1] + d.omega * arm[0],
+            ],
+        )
     }
 }
 
@@ -215,8 +224,17 @@ pub struct ShellLattice {
     solid: Vec<bool>,
     owner: Vec<Owner>,
     fluid_boundary: Vec<bool>,
-    /// Nodes the discs covered in the last map (fast kernel: reset at the next).
-    marked: Vec<u32>,
+    /// Where each disc was last stamped (fast kernel).
+    stamps: Vec<map::Stamp>,
+    /// Per node: the generation of the last map edit whose rectangle, and whose rim, it lay
+    /// in (fast kernel).
+    region: Vec<u32>,
+    rim: Vec<u32>,
+    generation: u32,
+    /// Per disc node: the first disc (in id order) covering it (fast kernel).
+    first_disc: Vec<u32>,
+    /// A disc's node list, checked against its stamp (fast kernel).
+    scratch: Vec<u32>,
     /// Per node: closer than r − √2 to the centre of a disc covering it (fast kernel).
     deep: Vec<bool>,
     /// The discs of the present map (fast kernel).
@@ -259,7 +277,12 @@ impl ShellLattice {
             solid: vec![false; n],
             owner: vec![Owner::None; n],
             fluid_boundary: vec![false; n],
-            marked: Vec::new(),
+            stamps: Vec::new(),
+            region: Vec::new(),
+            rim: Vec::new(),
+            generation: 0,
+            first_disc: Vec::new(),
+            scratch: Vec::new(),
             deep: Vec::new(),
             mapped: None,
             links: Vec::new(),
@@ -312,7 +335,9 @@ impl ShellLattice {
                 // The map is a function of the discs alone: unchanged discs, unchanged map.
                 if self.mapped.as_deref() != Some(discs) {
                     self.map(discs);
-                    self.mapped = Some(discs.to_vec());
+                    let kept = self.mapped.get_or_insert_with(Vec::new);
+                    kept.clear();
+                    kept.extend_from_slice(discs);
                 }
                 self.step_fast(discs.len());
             }

@@ -48,7 +48,21 @@ fn fill_rest(s: &mut ShellLattice, rho: f64) {
 fn fast_kernel_equals_the_plain_one() {
     // Walls on rows 0 and 35, an inlet at a higher density, four moving discs: two whose
     // shells touch, one next to the bottom wall, one next to the inlet; they move every
-    // step (the map changes) and stand still for the last steps (the kept map).
+    // step (the map changes at every step) and stand still for the last steps (the kept
+    // map).
+    fast_equals_plain(1.0, 60, 45);
+}
+
+#[test]
+fn fast_kernel_equals_the_plain_one_for_slow_discs() {
+    // The same discs 25 times slower: most steps keep every disc's nodes (within its
+    // margin) and a few re-stamp one disc and its neighbours.
+    fast_equals_plain(0.04, 400, 400);
+}
+
+/// Fast and plain kernels side by side, the discs moving at `speed` times the base
+/// motion for `moving` of `steps` steps.
+fn fast_equals_plain(speed: f64, steps: usize, moving: usize) {
     let mk = |kernel| {
         let mut s = ShellLattice::new(48, 36, 0.76, [0.5, 34.5], ShellRules::ENGINE);
         s.set_kernel(kernel);
@@ -56,8 +70,8 @@ fn fast_kernel_equals_the_plain_one() {
         s
     };
     let (mut fast, mut plain) = (mk(ShellKernel::Fast), mk(ShellKernel::Reference));
-    for step in 0..60 {
-        let t = step.min(45) as f64;
+    for step in 0..steps {
+        let t = step.min(moving) as f64 * speed;
         let discs = [
             disc(14.3 + 0.05 * t, 18.6, 4.2, [0.05, 0.0], 0.01),
             disc(22.7, 18.4 - 0.02 * t, 4.3, [0.0, -0.02], -0.004),

@@ -79,18 +79,6 @@ impl ShellLattice {
         p[0] + p[1] + p[2] + p[3] + p[4] + p[5] + p[6] + p[7] + p[8]
     }
 
-    /// Solid or outside neighbours of node k (the engine's `IsolNb`).
-    fn solid_neighbours(&self, k: usize) -> usize {
-        let (nx, ny) = (self.nx as i64, self.ny as i64);
-        let (i, j) = ((k % self.nx) as i64, (k / self.nx) as i64);
-        (1..9)
-            .filter(|&d| {
-                let (ii, jj) = (i + C[d][0] as i64, j + C[d][1] as i64);
-                ii < 0 || jj < 0 || ii >= nx || jj >= ny || self.solid[(jj * nx + ii) as usize]
-            })
-            .count()
-    }
-
     /// Collides row j and streams it into the second lattice (the edge nodes' Zou–He
     /// first, in node order).
     #[inline(never)]
@@ -191,8 +179,8 @@ impl ShellLattice {
                 l,
                 self.post[s * st + 1 + ks],
                 self.post[OPP[s] * st + 1 + kf],
-                self.density_now(ks),
-                || self.solid_neighbours(kf) >= 5,
+                || self.density_now(ks),
+                || self.crowded[kf],
             );
             self.book(l, x.force);
             self.post[OPP[s] * st + 1 + kf] = x.to_fluid;

@@ -180,6 +180,7 @@ impl ShellLattice {
         for k in interior {
             self.solid[k] = false;
         }
+        self.crowded = (0..n).map(|k| self.solid_neighbours(k) >= 5).collect();
     }
 
     /// Stamps disc `id` on its `nodes` (only on those marked in `self.region` with the
@@ -313,11 +314,30 @@ impl ShellLattice {
                 _ => {}
             }
         }
+        // Solid nodes changed in the rim: their neighbours' counts change one node further.
+        for rect in &rects {
+            for (i, j) in rect.grown(2, nx, ny).nodes() {
+                let k = j as usize * nx + i as usize;
+                self.crowded[k] = self.solid_neighbours(k) >= 5;
+            }
+        }
         // Each row's links in the order a full map lists them (so that the forces are
         // summed in the same order, and a run gives the same numbers either way).
         for &j in &rows {
             self.row_links[j].sort_unstable_by_key(|l| l.order);
         }
+    }
+
+    /// Solid or outside neighbours of node k (the engine's `IsolNb`).
+    fn solid_neighbours(&self, k: usize) -> usize {
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let (i, j) = ((k % self.nx) as i64, (k / self.nx) as i64);
+        (1..9)
+            .filter(|&d| {
+                let (ii, jj) = (i + C[d][0] as i64, j + C[d][1] as i64);
+                ii < 0 || jj < 0 || ii >= nx || jj >= ny || self.solid[(jj * nx + ii) as usize]
+            })
+            .count()
     }
 
     /// The wall rows that face the fluid (their nodes carry the walls' links).

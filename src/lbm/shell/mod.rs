@@ -177,13 +177,19 @@ impl ShellRules {
         l: &Link,
         from_fluid: f64,
         from_shell: f64,
-        rho_shell: f64,
+        rho_shell: impl Fn() -> f64,
         crowded: impl Fn() -> bool,
     ) -> Exchange {
         let s = l.sigma as usize;
-        let rho_b = if self.shell_density { rho_shell } else { 1.0 };
         let e = [C[s][0] as f64, C[s][1] as f64];
-        let mut ct = 3.0 * W[s] * rho_b * (e[0] * l.velocity[0] + e[1] * l.velocity[1]);
+        let eu = e[0] * l.velocity[0] + e[1] * l.velocity[1];
+        // Where the wall does not move along e_σ, c_t = 0 whatever ρ_s (asked only else).
+        let mut ct = if eu == 0.0 {
+            0.0
+        } else {
+            let rho_b = if self.shell_density { rho_shell() } else { 1.0 };
+            3.0 * W[s] * rho_b * eu
+        };
         let rest = if self.absolute_pressure { 0.0 } else { W[s] };
         let q = from_fluid - rest - ct;
         // The switch-off comes after the force was summed, as in the engine.
@@ -235,6 +241,8 @@ pub struct ShellLattice {
     first_disc: Vec<u32>,
     /// A disc's node list, checked against its stamp (fast kernel).
     scratch: Vec<u32>,
+    /// Per node: ≥ 5 solid or outside neighbours in the present map (fast kernel).
+    crowded: Vec<bool>,
     /// Per node: closer than r − √2 to the centre of a disc covering it (fast kernel).
     deep: Vec<bool>,
     /// The discs of the present map (fast kernel).
@@ -283,6 +291,7 @@ impl ShellLattice {
             generation: 0,
             first_disc: Vec::new(),
             scratch: Vec::new(),
+            crowded: Vec::new(),
             deep: Vec::new(),
             mapped: None,
             links: Vec::new(),

@@ -144,7 +144,7 @@ impl ShellLattice {
                 l,
                 self.post[s * st + 1 + kf],
                 self.post[OPP[s] * st + 1 + ks],
-                self.rho[ks],
+                || self.rho[ks],
                 || crowded[kf] >= 5,
             );
             self.book(l, x.force);

@@ -161,8 +161,9 @@ fn shipped_campaigns_resolve() {
 /// The reproduction protocol's campaigns (scenarios/reproduce/, docs/reproduction.md) load,
 /// reduced and paper-scale, with the runs the protocol promises: Fig 8 3 cohesions × 3
 /// replicates, no erosion 1, Fig 10 2 × 2, Figs 4/6 5 ΔP × 3; the reduced ones apply a third
-/// of the paper-scale pressure drop (the same gradient on a third of the length), and all
-/// are faithful (BGK, r_h = r, no dashpots, the two-step force).
+/// of the paper-scale pressure drop (the same gradient on a third of the length), Fig 8
+/// runs at paper scale in both, and all are faithful (BGK, r_h = 0.6 r, no overlap under a
+/// bond, no dashpots, the two-step force).
 #[test]
 fn reproduction_campaigns_resolve() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/reproduce");
@@ -190,13 +191,18 @@ fn reproduction_campaigns_resolve() {
                 ((pa / la) / (pb / lb) - 1.0).abs() < 1e-5,
                 "{name}: ΔP/L {pa}/{la} vs {pb}/{lb}"
             );
+            // The protocol's Fig 8 is the paper-scale campaign itself.
+            if *name == "fig8_mechanism" {
+                assert_eq!((la, pa), (lb, pb), "{name}");
+            }
             for s in [sa, sb] {
                 let g = s.grains.as_ref().unwrap();
                 assert_eq!(
                     s.numerics.collision,
                     erosim::scenario::config::CollisionKind::Bgk
                 );
-                assert_eq!((g.hydrodynamic_radius_ratio, g.restitution), (1.0, 1.0));
+                assert_eq!((g.hydrodynamic_radius_ratio, g.restitution), (0.6, 1.0));
+                assert!(g.remove_overlaps_before_bonding, "{name}");
                 assert_eq!(
                     g.hydrodynamic_force,
                     erosim::coupling::HydroForce::TwoStepMean

@@ -471,8 +471,8 @@ pub fn run_local(
                             let _ = multi.println(line);
                             pb.inc(1);
                         }
-                        None if plain => eprintln!("{line} ({status})"),
-                        None => eprintln!("{line}"),
+                        None if plain => errln!("{line} ({status})"),
+                        None => errln!("{line}"),
                     }
                 }
                 workers_left.fetch_sub(1, Ordering::SeqCst);
@@ -500,7 +500,7 @@ pub fn run_local(
                             .map(|r| format!("run_{:03}: {}", r.index, lock(&r.slot)))
                             .collect();
                         let status = counts(&o, run_list.len());
-                        eprintln!("campaign: {status}; {}", states.join("; "));
+                        errln!("campaign: {status}; {}", states.join("; "));
                     } else if let Some(pb) = &bar {
                         pb.set_message(counts(&o, run_list.len()));
                     }
@@ -544,7 +544,7 @@ pub fn collect(c: &Campaign) -> anyhow::Result<(Vec<PathBuf>, Vec<usize>)> {
         .first()
         .map(|r| r.resolved.scenario.output.figure_format)
         .unwrap_or_default();
-    let mut files = crate::analysis::runs::write_report(&rows, &laws, &c.out, format)?;
+    let mut files = crate::analysis::runs_report::write_report(&rows, &laws, &c.out, format)?;
     let dirs: Vec<PathBuf> = c.runs.iter().map(|r| r.dir.clone()).collect();
     files.push(crate::analysis::reproduce::write_ensemble_curves(
         &dirs, &c.out,

@@ -28,6 +28,17 @@ macro_rules! out {
     }};
 }
 
+/// `eprintln!` that never panics: progress, warnings and error messages go to standard
+/// error as far as it can be written, and a full or closed standard error loses the
+/// message, not the run (the run's files and exit code still tell).
+#[macro_export]
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod analysis;
 pub mod bench;
 pub mod campaign;

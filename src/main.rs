@@ -15,12 +15,12 @@ fn main() -> ExitCode {
             match e.downcast_ref::<erosim::run::StoppedBySignal>() {
                 // A stop between steps was reported with its checkpoint; one that abandoned
                 // work (a long step, the assembly's generation) says what here.
-                Some(stop) if stop.during.is_some() => eprintln!("erosim: {stop}"),
+                Some(stop) if stop.during.is_some() => erosim::errln!("erosim: {stop}"),
                 Some(_) => {}
                 None => {
-                    eprintln!("error: {e}");
+                    erosim::errln!("error: {e}");
                     for cause in e.chain().skip(1) {
-                        eprintln!("  caused by: {cause}");
+                        erosim::errln!("  caused by: {cause}");
                     }
                 }
             }

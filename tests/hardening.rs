@@ -461,6 +461,35 @@ fn output_errors_name_the_file_and_leave_whole_rows() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write to standard output"));
 }
 
+/// A full standard error (progress lines, the error message) panicked in `eprintln!` (exit
+/// 101); it now loses the messages, not the run: a run finishes with its outputs (exit 0),
+/// a bad scenario still exits 2.
+#[test]
+fn a_full_standard_error_loses_messages_not_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = tiny_in(dir.path(), &[]);
+    let out = dir.path().join("out");
+    let exe = assert_cmd::cargo::cargo_bin("erosim");
+    let full = || std::fs::File::create("/dev/full").unwrap();
+    let o = Command::new(&exe)
+        .arg("run")
+        .arg(&sc)
+        .arg("--out")
+        .arg(&out)
+        .stderr(full())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(out.join("summary.json").exists());
+    let o = Command::new(&exe)
+        .arg("run")
+        .arg(dir.path().join("missing.toml"))
+        .stderr(full())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
 /// The same key in two `[[vary]]` lists (or in `set` and a list): campaign.csv reported a
 /// value other than the one run. Now refused, naming the key and both places (exit 2).
 #[test]

@@ -218,6 +218,22 @@ fn magic_parameter_must_be_positive() {
     );
 }
 
+/// Λ = 1e300 was accepted (τ⁻ ≈ 2.5e299): Λ lies in (0, 1].
+#[test]
+fn magic_parameter_keeps_tau_minus_finite() {
+    for v in [1e300, 1.5, f64::INFINITY] {
+        let msg = expect_key(
+            edited(|t| {
+                set(t, &["numerics"], "collision", "trt");
+                set(t, &["numerics"], "magic_parameter", v)
+            }),
+            "numerics.magic_parameter",
+        );
+        assert!(msg.contains("(0, 1]"), "{msg}");
+    }
+    assert!(edited(|t| set(t, &["numerics"], "magic_parameter", 1.0)).is_ok());
+}
+
 #[test]
 fn max_mach_must_be_below_one() {
     expect_key(

@@ -267,7 +267,7 @@ pub fn fit_series(
     let power = if distinct.len() >= need_power {
         fit::power_law_threshold(&pts)
     } else {
-        eprintln!(
+        errln!(
             "power law not fitted: it needs {need_power} eroding rows at distinct flow powers, {} has {}",
             path.display(),
             distinct.len()

@@ -9,3 +9,4 @@ pub mod fit;
 pub mod lab;
 pub mod reproduce;
 pub mod runs;
+pub mod runs_report;

@@ -22,7 +22,7 @@ pub(super) fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
         PathBuf::from("out").join(stem)
     });
     if !a.quiet {
-        eprintln!(
+        errln!(
             "erosim: running \"{}\" — {} × {} nodes, {} steps ({:.4} s), {} thread(s) → {}",
             resolved.scenario.name,
             resolved.derived.nx,
@@ -57,7 +57,7 @@ pub(super) fn cmd_resume(a: ResumeArgs) -> anyhow::Result<()> {
     let resolved = resolve(&sc, &a.dir, a.threads)?;
     resolved.ensure_feasible(a.force)?;
     if !a.quiet {
-        eprintln!(
+        errln!(
             "erosim: resuming \"{}\" in {} ({} steps in all)",
             resolved.scenario.name,
             a.dir.display(),
@@ -87,7 +87,7 @@ fn report_run(
     quiet: bool,
 ) -> anyhow::Result<()> {
     if summary.end == crate::run::RunEnd::AlreadyFinished {
-        eprintln!(
+        errln!(
             "the run in {} already finished (step {}, t = {:.4} s) after its last checkpoint: nothing to resume, nothing changed",
             out_dir.display(),
             summary.steps,
@@ -96,7 +96,7 @@ fn report_run(
         return Ok(());
     }
     if let crate::run::RunEnd::Stopped(step) = summary.end {
-        eprintln!(
+        errln!(
             "stopped at step {step} (t = {:.4} s); checkpoint written: continue with `erosim resume {}`",
             summary.simulated_s,
             out_dir.display()

@@ -9,7 +9,7 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
     let report = |c: &Campaign| -> anyhow::Result<()> {
         let (files, missing) = collect(c)?;
         if !missing.is_empty() {
-            eprintln!(
+            errln!(
                 "{} of {} runs not finished yet: {:?}",
                 missing.len(),
                 c.runs.len(),
@@ -49,14 +49,14 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
         Some(other) => anyhow::bail!("--emit {other}: allowed is `slurm`"),
         None => {}
     }
-    eprintln!(
+    errln!(
         "erosim: campaign \"{}\": {} runs into {}",
         c.spec.name,
         c.runs.len(),
         c.out.display()
     );
     let o = run_local(&c, a.runs_at_once, a.stop_at_step, !a.quiet)?;
-    eprintln!(
+    errln!(
         "campaign: {} finished, {} already done, {} stopped, {} failed",
         o.finished,
         o.skipped,
@@ -65,12 +65,12 @@ pub(super) fn cmd_campaign(a: CampaignArgs) -> anyhow::Result<()> {
     );
     if !o.failed.is_empty() {
         for (k, e) in &o.failed {
-            eprintln!("  run_{k:03}: {e}");
+            errln!("  run_{k:03}: {e}");
         }
         anyhow::bail!("{} run(s) failed", o.failed.len());
     }
     if o.stopped > 0 || crate::run::stop_requested() {
-        eprintln!("stopped: run the same command again to continue");
+        errln!("stopped: run the same command again to continue");
         return crate::run::stopped_by_signal();
     }
     report(&c)
@@ -90,7 +90,7 @@ pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         }
         seen.push(same);
         match crate::analysis::runs::unusable(d) {
-            Some(why) => eprintln!("warning: {} skipped: {why}", d.display()),
+            Some(why) => errln!("warning: {} skipped: {why}", d.display()),
             None => dirs.push(d.clone()),
         }
     }
@@ -108,18 +108,20 @@ pub(super) fn cmd_analyze(a: AnalyzeArgs) -> anyhow::Result<()> {
         .iter()
         .filter(|r| r.outcome != crate::run::files::RunStatus::FINISHED)
     {
-        eprintln!(
+        errln!(
             "warning: {}: outcome `{}`: listed with it, left out of the fits",
-            r.run, r.outcome
+            r.run,
+            r.outcome
         );
     }
     let laws = crate::analysis::runs::fit_laws(&rows);
-    let mut files = crate::analysis::runs::write_report(&rows, &laws, &a.out, a.figure_format)?;
+    let mut files =
+        crate::analysis::runs_report::write_report(&rows, &laws, &a.out, a.figure_format)?;
     files.push(crate::analysis::reproduce::write_ensemble_curves(
         &dirs, &a.out,
     )?);
     for c in &laws.per_cohesion {
-        for why in crate::analysis::runs::missing_law_reasons(c) {
+        for why in crate::analysis::runs_report::missing_law_reasons(c) {
             outln!("no {why}");
         }
     }
@@ -195,13 +197,13 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
     }
     let total: usize = campaigns.iter().map(|c| c.runs.len()).sum();
     if !a.report_only {
-        eprintln!(
+        errln!(
             "erosim: reproduction protocol {}: {} campaigns, {total} runs",
             dir.display(),
             campaigns.len()
         );
         for c in &campaigns {
-            eprintln!(
+            errln!(
                 "campaign \"{}\": {} runs into {}",
                 c.spec.name,
                 c.runs.len(),
@@ -209,10 +211,10 @@ pub(super) fn cmd_reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
             );
             let o = run_local(c, None, None, !a.quiet)?;
             for (k, e) in &o.failed {
-                eprintln!("  run_{k:03} failed: {e}");
+                errln!("  run_{k:03} failed: {e}");
             }
             if crate::run::stop_requested() {
-                eprintln!("stopped: run `erosim reproduce` again to continue");
+                errln!("stopped: run `erosim reproduce` again to continue");
                 return crate::run::stopped_by_signal();
             }
         }

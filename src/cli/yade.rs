@@ -213,7 +213,7 @@ pub(super) fn cmd_free(a: YadeFreeArgs) -> anyhow::Result<()> {
     let quiet = a.quiet;
     let samples = free_run(&e, rules, mean, a.lb_steps, |s: &FreeSample| {
         if !quiet {
-            eprintln!(
+            errln!(
                 "  LB {:7}  t_rel = {:.4} s  bonds {:5}  eroded {:4}  M_e/M_0 = {:.4}  v_max {:.3e} m/s  Ma {:.3}  Q/ν {:.3}  ({:.0} s)",
                 s.lb_step,
                 s.time_since_release_s,

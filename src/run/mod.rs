@@ -244,7 +244,7 @@ impl Progress {
         } else if self.plain && (step >= self.next_line || step == self.steps) {
             let done = (step - self.first_step).max(1) as f64;
             let left_s = elapsed / done * (self.steps - step) as f64;
-            eprintln!(
+            errln!(
                 "step {step}/{} ({:.0} %), t = {time_s:.4} s, {}{mlups:.0} MLUPS, {elapsed:.1} s elapsed, ~{left_s:.0} s left",
                 self.steps,
                 100.0 * step as f64 / self.steps as f64,
@@ -300,7 +300,7 @@ fn run_typed<T: Real>(
     };
     if let (Some(dem), ProgressMode::Auto) = (&sim.grains, &opts.progress) {
         let c = dem.contact_counts();
-        eprintln!(
+        errln!(
             "grains: {} grains, {} contacts, {} bonds made at the start",
             dem.grains.len(),
             c.contacts,

@@ -16,6 +16,8 @@ use crate::lbm::lattice::mach;
 use crate::lbm::{Collision, Kernel, SolverConfig};
 use crate::units::Units;
 
+/// The largest TRT magic parameter Λ a scenario may set (`numerics.magic_parameter`).
+pub const MAX_MAGIC: f64 = 1.0;
 /// The built-in default scenario (`erosim run` without a file): the small hole erosion
 /// test.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/hole_erosion_small.toml");
@@ -465,7 +467,20 @@ fn time_step(n: &Numerics, h: f64, nu: f64) -> Result<TimeStep, ScenarioError> {
         ));
     }
     let dt = Units::dt_from_tau(h, nu, tau);
-    let magic = positive("numerics.magic_parameter", n.magic_parameter)?;
+    // TRT: τ⁻ = ½ + Λ/(τ⁺ − ½). Λ > 0 keeps τ⁻ > ½; Λ ≤ 1 keeps it finite and the odd
+    // moments relaxed (Λ → ∞ is ω⁻ → 0: the ghost modes undamped). The usual values lie in
+    // [1/12, 1/2] (Ginzburg, Verhaeghe & d'Humières 2008); 1/4 is the most stable.
+    let magic = n.magic_parameter;
+    if !(magic.is_finite() && magic > 0.0 && magic <= MAX_MAGIC) {
+        return Err(invalid(
+            "numerics.magic_parameter",
+            magic,
+            format!(
+                "must lie in (0, {MAX_MAGIC}]: TRT's τ⁻ = ½ + Λ/(τ⁺ − ½) must stay > ½ and finite \
+                 (usual values 1/12 to 1/2; 3/16 puts halfway walls exactly, 1/4 is the most stable)"
+            ),
+        ));
+    }
     let collision = match n.collision {
         CollisionKind::Bgk => Collision::Bgk { tau },
         CollisionKind::Trt => Collision::Trt { tau, magic },

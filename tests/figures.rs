@@ -155,3 +155,33 @@ fn a_run_shares_its_progress_line() {
         "{line}"
     );
 }
+
+/// Confidence intervals were drawn as markers at every sample, hiding the mean lines, and
+/// coinciding curves hid each other (issue 30): a band is one shaded polygon under its line
+/// (translucent, in the line's colour), and where a panel has bands its second line is
+/// dashed, so that two coinciding means both show.
+#[test]
+fn intervals_are_shaded_bands_under_dashed_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let t: Vec<f64> = (0..50).map(|k| k as f64 * 0.02).collect();
+    let mean: Vec<(f64, f64)> = t.iter().map(|&x| (x, x * x)).collect();
+    let band: Vec<(f64, f64, f64)> = t.iter().map(|&x| (x, x * x - 0.1, x * x + 0.1)).collect();
+    let p = Panel {
+        title: "two equal means".into(),
+        x_label: "t (s)".into(),
+        y_label: "y".into(),
+        series: vec![("a".into(), mean.clone()), ("b".into(), mean)],
+        bands: vec![band.clone(), band],
+        ..Default::default()
+    };
+    let path = write_panels(&dir.path().join("b.svg"), FigureFormat::Svg, "bands", &[p]).unwrap();
+    let svg = std::fs::read_to_string(path).unwrap();
+    // One polygon per band (plus none elsewhere: the chart's frame is a rect).
+    assert_eq!(svg.matches("<polygon").count(), 2, "{svg}");
+    assert!(svg.contains("opacity=\"0.18\""), "translucent bands");
+    // The solid line is one polyline of 50 points; the dashed one many short pieces.
+    let lines = svg.matches("<polyline").count();
+    assert!(lines > 10, "the second line is dashed: {lines} polylines");
+    // No markers: the interval is not drawn point by point.
+    assert_eq!(svg.matches("<circle").count(), 0);
+}

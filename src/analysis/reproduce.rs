@@ -568,7 +568,7 @@ fn law_line(law: Option<&fit::LinearThresholdFit>, bound: Option<f64>) -> String
 
 /// The ensemble plots of campaign `name`: (file, panels).
 fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(String, Vec<Panel>)> {
-    // The mean as a line, the 95 % bounds as markers (`ensemble_curves.csv` has them all).
+    // The mean as a line over the shaded 95 % interval (`ensemble_curves.csv` has them all).
     let stat_points =
         |e: &EnsembleCurve, column: &str, f: &dyn Fn(Stat) -> f64| -> Vec<(f64, f64)> {
             let c = CURVE_COLUMNS
@@ -591,16 +591,20 @@ fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(Stri
                 .iter()
                 .map(|e| (label(e), stat_points(e, column, &|s| s.mean)))
                 .collect(),
-            points: curves
+            // Band k under line k; none for a single run.
+            bands: curves
                 .iter()
-                .filter(|e| e.runs > 1)
                 .map(|e| {
-                    let mut p = stat_points(e, column, &|s| s.mean - s.ci95);
-                    p.extend(stat_points(e, column, &|s| s.mean + s.ci95));
-                    (format!("{} ± 95 %", label(e)), p)
+                    let lo = stat_points(e, column, &|s| s.mean - s.ci95);
+                    let hi = stat_points(e, column, &|s| s.mean + s.ci95);
+                    if e.runs > 1 && lo.len() == hi.len() {
+                        lo.iter().zip(&hi).map(|(l, h)| (l.0, l.1, h.1)).collect()
+                    } else {
+                        Vec::new()
+                    }
                 })
                 .collect(),
-            log: false,
+            ..Panel::default()
         };
     let by_cohesion = |e: &EnsembleCurve| format!("C/d {}", e.cohesion_n_over_d_n_m);
     let by_dp = |e: &EnsembleCurve| format!("ΔP {:.2} Pa", e.pressure_drop_pa * dp_scale);

@@ -577,6 +577,10 @@ pub struct Panel {
     pub series: Vec<(String, Vec<(f64, f64)>)>,
     /// Points drawn as markers (data; the lines are usually fits).
     pub points: Vec<(String, Vec<(f64, f64)>)>,
+    /// Shaded bands under the lines, `bands[k]` under line k in its colour: (x, low, high)
+    /// (a confidence interval about a mean). Where a panel has bands, its lines are told
+    /// apart by their dashes too, so that coinciding lines stay visible.
+    pub bands: Vec<Vec<(f64, f64, f64)>>,
     /// Logarithmic axes: both coordinates are drawn as log₁₀ (points ≤ 0 are left out) and
     /// the axis labels say so.
     pub log: bool,
@@ -585,33 +589,73 @@ pub struct Panel {
 const PANEL_COLOURS: [RGBColor; 4] = [BLUE, RED, GREEN, MAGENTA];
 type Named<'a> = Vec<(&'a String, Vec<(f64, f64)>)>;
 
+/// The dashes of line k in a panel with bands, (dash, gap) in pixels; None: solid.
+fn dashes(k: usize) -> Option<(u32, u32)> {
+    [
+        None,
+        Some((10, 5)),
+        Some((3, 4)),
+        Some((14, 4)),
+        Some((6, 3)),
+    ][k % 5]
+}
+
 impl Panel {
     /// The lines and the point series as drawn: on log axes as log₁₀ of the positive
     /// points; non-finite points left out.
     fn drawable(&self) -> (Named<'_>, Named<'_>) {
-        let map = |v: &Vec<(f64, f64)>| -> Vec<(f64, f64)> {
-            v.iter()
-                .filter(|p| !self.log || (p.0 > 0.0 && p.1 > 0.0))
-                .map(|&(x, y)| {
-                    if self.log {
-                        (x.log10(), y.log10())
-                    } else {
-                        (x, y)
-                    }
-                })
-                .filter(|p| p.0.is_finite() && p.1.is_finite())
-                .collect()
-        };
         (
-            self.series.iter().map(|(n, v)| (n, map(v))).collect(),
-            self.points.iter().map(|(n, v)| (n, map(v))).collect(),
+            self.series
+                .iter()
+                .map(|(n, v)| (n, self.mapped(v)))
+                .collect(),
+            self.points
+                .iter()
+                .map(|(n, v)| (n, self.mapped(v)))
+                .collect(),
         )
+    }
+
+    /// Points as drawn: on log axes log₁₀ of the positive ones; non-finite ones left out.
+    fn mapped(&self, v: &[(f64, f64)]) -> Vec<(f64, f64)> {
+        v.iter()
+            .filter(|p| !self.log || (p.0 > 0.0 && p.1 > 0.0))
+            .map(|&(x, y)| {
+                if self.log {
+                    (x.log10(), y.log10())
+                } else {
+                    (x, y)
+                }
+            })
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect()
+    }
+
+    /// The bands as drawn, each as the outline of its polygon (the upper edge forward, the
+    /// lower edge back), in the coordinates of [`Self::drawable`].
+    fn drawable_bands(&self) -> Vec<Vec<(f64, f64)>> {
+        self.bands
+            .iter()
+            .map(|b| {
+                let edge = |pick: fn(&(f64, f64, f64)) -> f64| -> Vec<(f64, f64)> {
+                    let pts: Vec<(f64, f64)> = b.iter().map(|p| (p.0, pick(p))).collect();
+                    self.mapped(&pts)
+                };
+                let (hi, lo) = (edge(|p| p.2), edge(|p| p.1));
+                // Both edges must keep the same x (a point left out on log axes drops both).
+                if hi.len() != lo.len() {
+                    return Vec::new();
+                }
+                hi.into_iter().chain(lo.into_iter().rev()).collect()
+            })
+            .collect()
     }
 
     /// Whether the panel has anything to draw.
     fn is_empty(&self) -> bool {
         let (lines, marks) = self.drawable();
         lines.iter().chain(&marks).all(|s| s.1.is_empty())
+            && self.drawable_bands().iter().all(Vec::is_empty)
     }
 }
 
@@ -712,8 +756,14 @@ where
     DB::ErrorType: 'static,
 {
     let (lines, marks) = panel.drawable();
+    let bands = panel.drawable_bands();
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in lines.iter().chain(&marks).flat_map(|s| s.1.iter()) {
+    for &(x, y) in lines
+        .iter()
+        .chain(&marks)
+        .flat_map(|s| s.1.iter())
+        .chain(bands.iter().flatten())
+    {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
@@ -741,6 +791,11 @@ where
     for (k, (name, _)) in lines.iter().enumerate() {
         entries.push((name.as_str(), PANEL_COLOURS[k % PANEL_COLOURS.len()], false));
     }
+    // Line k's legend sample carries its dashes where the panel has bands (the entries
+    // list the lines first).
+    let n_lines = lines.len();
+    let legend_dashes =
+        |entry: usize| dashes(entry).filter(|_| entry < n_lines && !panel.bands.is_empty());
     for (k, (name, _)) in marks.iter().enumerate() {
         entries.push((name.as_str(), PANEL_COLOURS[k % PANEL_COLOURS.len()], true));
     }
@@ -776,15 +831,36 @@ where
         .y_label_formatter(&|v| tick_label(*v, y0, y1))
         .label_style(("sans-serif", 11))
         .draw()?;
+    for (k, band) in bands.iter().enumerate().filter(|(_, b)| !b.is_empty()) {
+        let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
+        chart.draw_series(std::iter::once(Polygon::new(
+            band.clone(),
+            c.mix(0.18).filled(),
+        )))?;
+    }
+    let dashed = !bands.is_empty();
     for (k, (_, pts)) in lines.iter().enumerate() {
         let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
-        chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?;
+        match dashes(k).filter(|_| dashed) {
+            Some((dash, gap)) => {
+                chart.draw_series(DashedLineSeries::new(
+                    pts.iter().copied(),
+                    dash,
+                    gap,
+                    c.stroke_width(2),
+                ))?;
+            }
+            None => {
+                chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?;
+            }
+        }
     }
     for (k, (_, pts)) in marks.iter().enumerate() {
         let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
     }
     let font = ("sans-serif", 11).into_font();
+    let mut entry = 0;
     for (row, line) in legend.iter().enumerate() {
         let y = (row as u32 * LEGEND_LINE) as i32 + 4;
         let mut x = 80;
@@ -792,11 +868,19 @@ where
             if marker {
                 legend_area.draw(&Circle::new((x + 9, y + 6), 4, c.filled()))?;
             } else {
-                legend_area.draw(&PathElement::new(
-                    vec![(x, y + 6), (x + 18, y + 6)],
-                    c.stroke_width(2),
-                ))?;
+                // An 18-pixel sample of the line, cut into its dashes.
+                let (dash, gap) = legend_dashes(entry).unwrap_or((18, 0));
+                let mut from = 0;
+                while from < 18 {
+                    let to = (from + dash as i32).min(18);
+                    legend_area.draw(&PathElement::new(
+                        vec![(x + from, y + 6), (x + to, y + 6)],
+                        c.stroke_width(2),
+                    ))?;
+                    from = to + gap as i32;
+                }
             }
+            entry += 1;
             legend_area.draw(&Text::new(name.to_string(), (x + 24, y), font.clone()))?;
             x += 30 + (LEGEND_CHAR * name.chars().count() as u32) as i32;
         }

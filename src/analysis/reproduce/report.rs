@@ -9,8 +9,8 @@ use super::{
     CURVE_COLUMNS,
 };
 use crate::analysis::ensemble::{same_value, stat, Stat};
-use crate::analysis::runs::RunRow;
 use crate::analysis::fit;
+use crate::analysis::runs::RunRow;
 use crate::io::atomic::write_string_atomic;
 use crate::io::figure::{write_panels, FigureFormat, Panel};
 

@@ -30,6 +30,7 @@ use serde::Deserialize;
 
 use crate::run::files::{RunDir, RunState, RunStatus};
 use crate::run::{RunEnd, RunOptions};
+use crate::scenario::overrides::set_dotted_key;
 use crate::scenario::{resolve, Resolved, Scenario, DEFAULT_SCENARIO};
 
 mod slurm;
@@ -96,28 +97,6 @@ pub struct Campaign {
     pub runs: Vec<CampaignRun>,
     /// Folder the base scenario's relative paths are relative to.
     pub base_dir: PathBuf,
-}
-
-/// Sets the dotted `key` of `table` to `value`, creating tables on the way.
-fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> anyhow::Result<()> {
-    let parts: Vec<&str> = key.split('.').collect();
-    if parts.iter().any(|p| p.is_empty()) {
-        anyhow::bail!("campaign key `{key}`: empty part in the dotted key");
-    }
-    let mut t = table;
-    for (k, part) in parts[..parts.len() - 1].iter().enumerate() {
-        let entry = t
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = entry.as_table_mut().ok_or_else(|| {
-            anyhow::anyhow!(
-                "campaign key `{key}`: `{}` is not a table in the base scenario",
-                parts[..=k].join(".")
-            )
-        })?;
-    }
-    t.insert(parts[parts.len() - 1].to_string(), value);
-    Ok(())
 }
 
 /// Every combination of the varied lists, the first varying slowest.
@@ -218,16 +197,21 @@ impl Campaign {
                 let index = runs.len();
                 let mut table = base.clone();
                 for (k, v) in &spec.set {
-                    set_key(&mut table, k, v.clone())?;
+                    set_dotted_key(&mut table, k, v.clone(), "campaign key")?;
                 }
                 for (vary, value) in spec.vary.iter().zip(&values) {
                     for key in &vary.keys {
-                        set_key(&mut table, key, value.clone())?;
+                        set_dotted_key(&mut table, key, value.clone(), "campaign key")?;
                     }
                 }
                 let seed = if spec.replicates > 1 {
                     let seed = replicate_seed(&table, replicate)?;
-                    set_key(&mut table, SEED, toml::Value::Integer(seed as i64))?;
+                    set_dotted_key(
+                        &mut table,
+                        SEED,
+                        toml::Value::Integer(seed as i64),
+                        "campaign key",
+                    )?;
                     Some(seed)
                 } else {
                     None
@@ -581,11 +565,14 @@ mod tests {
     #[test]
     fn dotted_keys_are_set_and_bad_paths_named() {
         let mut t: toml::Table = toml::from_str("[a]\nb = 1\nc = 2").unwrap();
-        set_key(&mut t, "a.b", toml::Value::Integer(5)).unwrap();
-        set_key(&mut t, "x.y.z", toml::Value::Integer(7)).unwrap();
+        let set = |t: &mut toml::Table, k: &str, v: i64| {
+            set_dotted_key(t, k, toml::Value::Integer(v), "campaign key")
+        };
+        set(&mut t, "a.b", 5).unwrap();
+        set(&mut t, "x.y.z", 7).unwrap();
         assert_eq!(t["a"]["b"].as_integer(), Some(5));
         assert_eq!(t["x"]["y"]["z"].as_integer(), Some(7));
-        let e = set_key(&mut t, "a.c.d", toml::Value::Integer(1)).unwrap_err();
+        let e = set(&mut t, "a.c.d", 1).unwrap_err();
         assert!(e.to_string().contains("`a.c` is not a table"), "{e}");
     }
 

@@ -5,6 +5,7 @@ pub mod error;
 pub mod feasibility;
 pub mod grains;
 mod obstacles;
+pub mod overrides;
 mod report;
 pub mod resolve;
 mod sides;

@@ -101,7 +101,8 @@ def check(path=None, overrides: Optional[Mapping[str, Any]] = None) -> Dict[str,
 
 class Simulation:
     """A simulation stepped from Python. `Simulation.from_file(path, overrides=...,
-    threads=N)`; `.step(n)`, `.time` (s), `.steps`, `.fluid()`, `.grains()`."""
+    threads=N)`; `.step(n)`, `.time` (s), `.steps`, `.fluid()`, `.grains()`, `.bonds()`,
+    `.checkpoint(path)`, `Simulation.resume(path)`."""
 
     def __init__(self, inner):
         self._sim = inner
@@ -168,6 +169,29 @@ class Simulation:
             else:
                 out[k] = np.frombuffer(v, np.dtype("<f8"))
         return out
+
+    def bonds(self) -> Dict[str, np.ndarray]:
+        """The intact bonds now: `a`, `b` (grain ids; b = -1 for a bond to a wall), `wall`
+        (bool). A bond that broke is gone from the list (its grains may still touch)."""
+        raw = self._sim.bonds_raw()
+        return {
+            "a": np.frombuffer(raw["a"], np.dtype("<i8")),
+            "b": np.frombuffer(raw["b"], np.dtype("<i8")),
+            "wall": np.frombuffer(raw["wall"], np.uint8).view(bool),
+        }
+
+    def checkpoint(self, path) -> None:
+        """Writes the state to `path` (the format of a run's checkpoint.bin, written
+        atomically, with its checksum and the resolved scenario)."""
+        self._sim.checkpoint(os.fspath(path))
+
+    @classmethod
+    def resume(cls, path, base=None, threads=None) -> "Simulation":
+        """The simulation a checkpoint holds (`checkpoint()`'s or a run's checkpoint.bin),
+        rebuilt from the scenario saved in it (relative data paths from `base`, default the
+        working folder) and restored exactly: stepping on gives the same numbers as never
+        stopping."""
+        return cls(_core.Simulation.resume(os.fspath(path), _path(base), threads))
 
     def __repr__(self) -> str:
         return f"erosim.Simulation(steps={self.steps}, time={self.time:.6g} s)"

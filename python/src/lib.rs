@@ -267,6 +267,32 @@ fn grains_of<'py, T: Real>(py: Python<'py>, sim: &Sim<T>) -> PyResult<Bound<'py,
     Ok(d)
 }
 
+/// The intact bonds: grain ids a, b (b = −1 for a wall) and whether b is a wall.
+fn bonds_of<'py, T: Real>(py: Python<'py>, sim: &Sim<T>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new_bound(py);
+    let (mut a, mut b, mut wall) = (Vec::new(), Vec::new(), Vec::new());
+    if let Some(dem) = &sim.grains {
+        let pairs = dem.pairs();
+        for (k, e) in pairs.ends().iter().enumerate() {
+            if !pairs.is_bonded(k) {
+                continue;
+            }
+            a.extend_from_slice(&(dem.grains.id[e.a as usize] as i64).to_le_bytes());
+            let other = if e.wall {
+                -1
+            } else {
+                dem.grains.id[e.b as usize] as i64
+            };
+            b.extend_from_slice(&other.to_le_bytes());
+            wall.push(u8::from(e.wall));
+        }
+    }
+    d.set_item("a", PyBytes::new_bound(py, &a))?;
+    d.set_item("b", PyBytes::new_bound(py, &b))?;
+    d.set_item("wall", PyBytes::new_bound(py, &wall))?;
+    Ok(d)
+}
+
 /// Steps chunk by chunk with the GIL released, checking Python's signals between chunks.
 fn step_chunks<T: Real>(
     py: Python<'_>,
@@ -285,6 +311,21 @@ fn step_chunks<T: Real>(
     Ok(())
 }
 
+/// The simulation of a resolved scenario, in a pool of its threads.
+fn build_simulation(resolved: Resolved) -> PyResult<Simulation> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(resolved.derived.threads)
+        .build()
+        .map_err(|e| ErosimError::new_err(e.to_string()))?;
+    let sim = pool.install(|| -> PyResult<AnySim> {
+        Ok(match resolved.scenario.numerics.precision {
+            Precision::F32 => AnySim::F32(Box::new(Sim::<f32>::new(resolved).map_err(py_err)?)),
+            Precision::F64 => AnySim::F64(Box::new(Sim::<f64>::new(resolved).map_err(py_err)?)),
+        })
+    })?;
+    Ok(Simulation { sim, pool })
+}
+
 #[pymethods]
 impl Simulation {
     /// The simulation of a scenario file (the built-in default without one), with
@@ -297,17 +338,7 @@ impl Simulation {
         threads: Option<usize>,
     ) -> PyResult<Self> {
         let resolved = load(path.as_deref(), overrides, threads)?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(resolved.derived.threads)
-            .build()
-            .map_err(|e| ErosimError::new_err(e.to_string()))?;
-        let sim = pool.install(|| -> PyResult<AnySim> {
-            Ok(match resolved.scenario.numerics.precision {
-                Precision::F32 => AnySim::F32(Box::new(Sim::<f32>::new(resolved).map_err(py_err)?)),
-                Precision::F64 => AnySim::F64(Box::new(Sim::<f64>::new(resolved).map_err(py_err)?)),
-            })
-        })?;
-        Ok(Simulation { sim, pool })
+        build_simulation(resolved)
     }
 
     /// Advances `n` steps (the GIL released; Ctrl-C stops between chunks of 100 steps).
@@ -344,6 +375,53 @@ impl Simulation {
     /// The grains now, SI (raw buffers; `erosim.Simulation.grains()` gives arrays).
     fn grains_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         with_sim!(&self.sim, s => grains_of(py, s))
+    }
+
+    /// The intact bonds now (raw buffers; `erosim.Simulation.bonds()` gives arrays).
+    fn bonds_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        with_sim!(&self.sim, s => bonds_of(py, s))
+    }
+
+    /// Writes the state to `path` in the format of a run's `checkpoint.bin` (atomically,
+    /// with its checksum and the resolved scenario).
+    fn checkpoint(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let pool = &self.pool;
+        let (steps, bytes, scenario) = with_sim!(&self.sim, s => (
+            s.steps(),
+            pool.install(|| s.checkpoint_bytes()).map_err(py_err)?,
+            toml::to_string(&s.resolved.scenario).map_err(|e| ErosimError::new_err(e.to_string()))?,
+        ));
+        let c = erosim::run::checkpoint::RunCheckpoint {
+            step: steps,
+            sim: bytes,
+            rows: Vec::new(),
+            vtk_entries: Vec::new(),
+            grain_entries: Vec::new(),
+            files: Vec::new(),
+            scenario_toml: scenario,
+        };
+        py.allow_threads(|| c.write(&path)).map_err(py_err)
+    }
+
+    /// The simulation a checkpoint holds (one of [`Self::checkpoint`] or a run's
+    /// `checkpoint.bin`), built from the scenario saved in it (relative data paths from
+    /// `base`, default the working folder) and restored to its state.
+    #[staticmethod]
+    #[pyo3(signature = (path, base=None, threads=None))]
+    fn resume(path: PathBuf, base: Option<PathBuf>, threads: Option<usize>) -> PyResult<Self> {
+        let c = erosim::run::checkpoint::RunCheckpoint::read(&path).map_err(py_err)?;
+        let sc = erosim::scenario::Scenario::from_toml_str(
+            &c.scenario_toml,
+            &format!("the scenario of {}", path.display()),
+        )
+        .map_err(|e| py_err(e.into()))?;
+        let base = base.unwrap_or_else(|| PathBuf::from("."));
+        let resolved =
+            erosim::scenario::resolve(&sc, &base, threads).map_err(|e| py_err(e.into()))?;
+        let mut sim = build_simulation(resolved)?;
+        let pool = &sim.pool;
+        with_sim!(&mut sim.sim, s => pool.install(|| s.restore_bytes(&c.sim)).map_err(py_err)?);
+        Ok(sim)
     }
 
     /// The derived numbers of its scenario (`erosim check`), as JSON text.

@@ -120,3 +120,36 @@ def test_stepping_in_chunks_gives_the_same_state():
     ga, gb = a.grains(), b.grains()
     for k in ga:
         assert np.array_equal(ga[k], gb[k], equal_nan=True)
+
+
+def test_checkpoint_and_resume_continue_exactly(tmp_path):
+    a = erosim.Simulation.from_file(SMALL, overrides={"run.duration_s": 0.05})
+    a.step(60)
+    a.checkpoint(tmp_path / "state.bin")
+    b = erosim.Simulation.resume(tmp_path / "state.bin", base=SMALL.parent)
+    assert b.steps == 60 and b.time == a.time
+    a.step(40)
+    b.step(40)
+    fa, fb = a.fluid(), b.fluid()
+    assert np.array_equal(fa["velocity"], fb["velocity"])
+    for k, v in a.grains().items():
+        assert np.array_equal(v, b.grains()[k])
+    # A damaged checkpoint is refused with the CLI's message, not resumed.
+    (tmp_path / "cut.bin").write_bytes((tmp_path / "state.bin").read_bytes()[:-10])
+    with pytest.raises(erosim.ErosimError) as err:
+        erosim.Simulation.resume(tmp_path / "cut.bin")
+    assert "checksum" in str(err.value)
+
+
+def test_bonds_are_the_runs_bonds(tmp_path):
+    s = erosim.Simulation.from_file(SMALL)
+    bonds = s.bonds()
+    n = len(bonds["a"])
+    assert n > 0 and len(bonds["b"]) == n and bonds["wall"].dtype == bool
+    assert np.all(bonds["b"][bonds["wall"]] == -1)
+    ids = set(s.grains()["id"].tolist())
+    assert set(bonds["a"].tolist()) <= ids
+    r = erosim.run(SMALL, out=tmp_path / "r", overrides={"run.duration_s": 0.01})
+    ts = r.time_series()
+    assert ts["bonds"][0] == n
+    assert ts["wall_bonds"][0] == bonds["wall"].sum()

@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+from pathlib import Path
 from typing import Any, Dict, Mapping, Optional
 
 import numpy as np
@@ -22,6 +23,9 @@ from ._core import ErosimError, NumericalStop, ScenarioError
 __all__ = [
     "run",
     "check",
+    "campaign",
+    "analyze",
+    "read_table",
     "Run",
     "Simulation",
     "read_time_series",
@@ -48,6 +52,70 @@ def read_time_series(path, as_frame: bool = False):
     header, body = rows[0], rows[1:]
     data = np.array(body, dtype=float) if body else np.empty((0, len(header)))
     return {name: data[:, k].copy() for k, name in enumerate(header)}
+
+
+def read_table(path, as_frame: bool = False):
+    """Any CSV table erosim writes (runs.csv, ensembles.csv, ...) as a dict of column ->
+    numpy array (float where every cell is a number or empty, str otherwise), or a
+    pandas DataFrame with `as_frame=True`."""
+    path = os.fspath(path)
+    if as_frame:
+        import pandas as pd
+
+        return pd.read_csv(path)
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], rows[1:]
+    out = {}
+    for k, name in enumerate(header):
+        cells = [r[k] if k < len(r) else "" for r in body]
+        try:
+            out[name] = np.array([float(c) if c != "" else np.nan for c in cells])
+        except ValueError:
+            out[name] = np.array(cells, dtype=str)
+    return out
+
+
+def _tables(directory: str, as_frame: bool) -> Dict[str, Any]:
+    d = Path(directory)
+    out: Dict[str, Any] = {"dir": str(d)}
+    for name in ("runs", "ensembles"):
+        if (d / f"{name}.csv").exists():
+            out[name] = read_table(d / f"{name}.csv", as_frame)
+    if (d / "laws.json").exists():
+        out["laws"] = json.loads((d / "laws.json").read_text())
+    return out
+
+
+def campaign(
+    path,
+    threads_per_run: Optional[int] = None,
+    runs_at_once: Optional[int] = None,
+    quiet: bool = True,
+    force: bool = False,
+    as_frame: bool = False,
+) -> Dict[str, Any]:
+    """Runs a campaign file as `erosim campaign` does (resumable: finished runs are kept)
+    and returns its tables: {"dir", "runs" (runs.csv), "ensembles" (ensembles.csv),
+    "laws" (laws.json)}, tables as dicts of arrays or DataFrames (`as_frame=True`)."""
+    args = ["campaign", os.fspath(path)]
+    if threads_per_run is not None:
+        args += ["--threads-per-run", str(threads_per_run)]
+    if runs_at_once is not None:
+        args += ["--runs-at-once", str(runs_at_once)]
+    if quiet:
+        args.append("-q")
+    if force:
+        args.append("--force")
+    _core.cli(args)
+    return _tables(_core.campaign_out(os.fspath(path)), as_frame)
+
+
+def analyze(dirs, out="out/analysis", as_frame: bool = False) -> Dict[str, Any]:
+    """`erosim analyze` of run folders `dirs`: the table over runs and the fitted laws
+    written to `out`, returned as for `campaign`."""
+    _core.cli(["analyze", *[os.fspath(d) for d in dirs], "--out", os.fspath(out)])
+    return _tables(os.fspath(out), as_frame)
 
 
 class Run:

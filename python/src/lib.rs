@@ -166,6 +166,26 @@ fn run(
     Ok(out_dir.display().to_string())
 }
 
+/// Runs an `erosim` command line (the words after `erosim`) in this process, as the CLI
+/// does, with erosim's signal handlers while it runs; the GIL is released.
+#[pyfunction]
+fn cli(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
+    py.allow_threads(|| {
+        let saved = erosim::signals::install_saving();
+        let r = erosim::cli::main_with_args(std::iter::once("erosim".to_string()).chain(args));
+        erosim::signals::restore(saved);
+        r
+    })
+    .map_err(py_err)
+}
+
+/// The output folder of a campaign file.
+#[pyfunction]
+fn campaign_out(path: PathBuf) -> PyResult<String> {
+    let c = erosim::campaign::Campaign::load(&path).map_err(py_err)?;
+    Ok(c.out.display().to_string())
+}
+
 /// The simulation in either storage precision.
 enum AnySim {
     F32(Box<Sim<f32>>),
@@ -435,6 +455,8 @@ impl Simulation {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_json, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(cli, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign_out, m)?)?;
     m.add_class::<Simulation>()?;
     m.add("ErosimError", m.py().get_type_bound::<ErosimError>())?;
     m.add("ScenarioError", m.py().get_type_bound::<ScenarioError>())?;

@@ -153,3 +153,29 @@ def test_bonds_are_the_runs_bonds(tmp_path):
     ts = r.time_series()
     assert ts["bonds"][0] == n
     assert ts["wall_bonds"][0] == bonds["wall"].sum()
+
+
+def test_analyze_and_campaign_return_the_cli_tables(tmp_path):
+    runs = []
+    for k, c in enumerate([0.0506, 0.506]):
+        runs.append(
+            erosim.run(
+                SMALL,
+                out=tmp_path / f"run_{k}",
+                overrides={"run.duration_s": 0.02, "grains.contact.cohesion_n_over_d_n_m": c},
+            ).dir
+        )
+    t = erosim.analyze(runs, out=tmp_path / "analysis")
+    assert list(t["runs"]["run"]) and len(t["runs"]["run"]) == 2
+    assert "per_cohesion" in t["laws"]
+    # A campaign of the same two runs: the same table as `erosim campaign` writes.
+    camp = tmp_path / "c.toml"
+    camp.write_text(
+        f'name = "py"\nout = "{tmp_path / "camp"}"\nbase = "{SMALL}"\n'
+        'set = { "run.duration_s" = 0.02 }\n[[vary]]\nkeys = ["grains.contact.cohesion_n_over_d_n_m"]\nvalues = [0.0506, 0.506]\n'
+    )
+    c = erosim.campaign(camp)
+    assert Path(c["dir"]) == tmp_path / "camp"
+    assert len(c["runs"]["run"]) == 2 and all(c["runs"]["outcome"] == "finished")
+    with pytest.raises(erosim.ScenarioError):
+        erosim.analyze([tmp_path / "nothing_here"], out=tmp_path / "a2")

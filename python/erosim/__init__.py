@@ -170,6 +170,7 @@ def check(path=None, overrides: Optional[Mapping[str, Any]] = None) -> Dict[str,
 class Simulation:
     """A simulation stepped from Python. `Simulation.from_file(path, overrides=...,
     threads=N)`; `.step(n)`, `.time` (s), `.steps`, `.fluid()`, `.grains()`, `.bonds()`,
+    `.sample()`,
     `.checkpoint(path)`, `Simulation.resume(path)`."""
 
     def __init__(self, inner):
@@ -237,6 +238,11 @@ class Simulation:
             else:
                 out[k] = np.frombuffer(v, np.dtype("<f8"))
         return out
+
+    def sample(self) -> Dict[str, float]:
+        """The time-series row of the present state, {column: value}, as a run writes it
+        at a sample (docs/outputs.md gives each column and its unit)."""
+        return dict(self._sim.sample())
 
     def bonds(self) -> Dict[str, np.ndarray]:
         """The intact bonds now: `a`, `b` (grain ids; b = -1 for a bond to a wall), `wall`

@@ -313,6 +313,27 @@ fn bonds_of<'py, T: Real>(py: Python<'py>, sim: &Sim<T>) -> PyResult<Bound<'py, 
     Ok(d)
 }
 
+/// The time-series row of the present state, as a run writes it at a sample.
+fn sample_of<'py, T: Real>(
+    py: Python<'py>,
+    pool: &rayon::ThreadPool,
+    sim: &Sim<T>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use erosim::run::series;
+    let row = pool.install(|| series::sample(sim, &sim.fluid.fields()));
+    let header = series::header(
+        sim.resolved.disks.len(),
+        sim.resolved.scenario.output.probes.len(),
+        sim.grains.is_some(),
+        sim.erosion.is_some(),
+    );
+    let d = PyDict::new_bound(py);
+    for (name, v) in header.iter().zip(row) {
+        d.set_item(name, v)?;
+    }
+    Ok(d)
+}
+
 /// Steps chunk by chunk with the GIL released, checking Python's signals between chunks.
 fn step_chunks<T: Real>(
     py: Python<'_>,
@@ -395,6 +416,13 @@ impl Simulation {
     /// The grains now, SI (raw buffers; `erosim.Simulation.grains()` gives arrays).
     fn grains_raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         with_sim!(&self.sim, s => grains_of(py, s))
+    }
+
+    /// The time-series row now, as a run writes it at a sample: {column: value}, the
+    /// columns and units of docs/outputs.md.
+    fn sample<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let pool = &self.pool;
+        with_sim!(&self.sim, s => sample_of(py, pool, s))
     }
 
     /// The intact bonds now (raw buffers; `erosim.Simulation.bonds()` gives arrays).

@@ -179,3 +179,16 @@ def test_analyze_and_campaign_return_the_cli_tables(tmp_path):
     assert len(c["runs"]["run"]) == 2 and all(c["runs"]["outcome"] == "finished")
     with pytest.raises(erosim.ScenarioError):
         erosim.analyze([tmp_path / "nothing_here"], out=tmp_path / "a2")
+
+
+def test_sample_is_the_row_a_run_writes(tmp_path):
+    r = erosim.run(SMALL, out=tmp_path / "r", overrides={"run.duration_s": 0.1})
+    ts = r.time_series()
+    k = len(ts["step"]) // 2
+    step = int(ts["step"][k])
+    s = erosim.Simulation.from_file(SMALL, overrides={"run.duration_s": 0.1})
+    s.step(step)
+    row = s.sample()
+    assert list(row) == list(ts)
+    for name, v in row.items():
+        assert v == ts[name][k] or (np.isnan(v) and np.isnan(ts[name][k])), name

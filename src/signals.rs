@@ -25,31 +25,25 @@ pub fn install() {
     }
 }
 
-/// The handlers [`install_saving`] replaced, for [`restore`].
-pub type SavedHandlers = [libc::sighandler_t; 2];
-
-/// Installs the handlers as [`install`] does, for one piece of work inside a host that has
-/// its own (the Python API): forgets an earlier request and returns the handlers replaced.
-pub fn install_saving() -> SavedHandlers {
+/// Runs `work` with the handlers of [`install`], inside a host that has its own (the
+/// Python API): an earlier request is forgotten first, and the host's handlers are put
+/// back afterwards with the request `work` answered forgotten too.
+pub fn with_handlers<R>(work: impl FnOnce() -> R) -> R {
     STOP_SIGNAL.store(0, Ordering::SeqCst);
-    // SAFETY: as in `install`.
-    unsafe {
+    // SAFETY: as in `install`; the handlers put back are the ones that were installed.
+    let saved = unsafe {
         [
             libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t),
             libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t),
         ]
-    }
-}
-
-/// Puts back the handlers [`install_saving`] replaced, and forgets the request its work
-/// answered (the host's next work starts afresh).
-pub fn restore(saved: SavedHandlers) {
-    // SAFETY: reinstalling handlers that were installed before.
+    };
+    let r = work();
     unsafe {
         libc::signal(libc::SIGINT, saved[0]);
         libc::signal(libc::SIGTERM, saved[1]);
     }
     STOP_SIGNAL.store(0, Ordering::SeqCst);
+    r
 }
 
 /// The signal that asked this process to stop, if one did.

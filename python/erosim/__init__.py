@@ -39,21 +39,6 @@ def _path(path) -> Optional[str]:
     return None if path is None else os.fspath(path)
 
 
-def read_time_series(path, as_frame: bool = False):
-    """A `time_series.csv` as a dict of column -> float array (docs/outputs.md gives
-    each column and its unit), or a pandas DataFrame with `as_frame=True`."""
-    path = os.fspath(path)
-    if as_frame:
-        import pandas as pd  # optional dependency
-
-        return pd.read_csv(path)
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    header, body = rows[0], rows[1:]
-    data = np.array(body, dtype=float) if body else np.empty((0, len(header)))
-    return {name: data[:, k].copy() for k, name in enumerate(header)}
-
-
 def read_table(path, as_frame: bool = False):
     """Any CSV table erosim writes (runs.csv, ensembles.csv, ...) as a dict of column ->
     numpy array (float where every cell is a number or empty, str otherwise), or a
@@ -74,6 +59,12 @@ def read_table(path, as_frame: bool = False):
         except ValueError:
             out[name] = np.array(cells, dtype=str)
     return out
+
+
+def read_time_series(path, as_frame: bool = False):
+    """A `time_series.csv` as a dict of column -> float array (docs/outputs.md gives
+    each column and its unit), or a pandas DataFrame with `as_frame=True`."""
+    return read_table(path, as_frame)
 
 
 def _tables(directory: str, as_frame: bool) -> Dict[str, Any]:

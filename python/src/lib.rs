@@ -136,14 +136,7 @@ fn run(
     resolved
         .ensure_feasible(force)
         .map_err(|e| py_err(e.into()))?;
-    let out_dir = out.unwrap_or_else(|| {
-        let stem = path
-            .as_ref()
-            .and_then(|p| p.file_stem())
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "default".into());
-        PathBuf::from("out").join(stem)
-    });
+    let out_dir = out.unwrap_or_else(|| erosim::run::default_out_dir(path.as_deref()));
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         overwrite,
@@ -154,14 +147,10 @@ fn run(
         },
         stop_at_step: None,
     };
-    let result = py.allow_threads(|| {
-        // erosim's own SIGINT/SIGTERM handlers while it runs (a stop writes the
-        // checkpoint), Python's again afterwards.
-        let saved = erosim::signals::install_saving();
-        let r = erosim::run::run(resolved, &opts);
-        erosim::signals::restore(saved);
-        r
-    });
+    // erosim's own SIGINT/SIGTERM handlers while it runs (a stop writes the checkpoint),
+    // Python's again afterwards.
+    let result =
+        py.allow_threads(|| erosim::signals::with_handlers(|| erosim::run::run(resolved, &opts)));
     result.map_err(py_err)?;
     Ok(out_dir.display().to_string())
 }
@@ -171,10 +160,9 @@ fn run(
 #[pyfunction]
 fn cli(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
     py.allow_threads(|| {
-        let saved = erosim::signals::install_saving();
-        let r = erosim::cli::main_with_args(std::iter::once("erosim".to_string()).chain(args));
-        erosim::signals::restore(saved);
-        r
+        erosim::signals::with_handlers(|| {
+            erosim::cli::main_with_args(std::iter::once("erosim".to_string()).chain(args))
+        })
     })
     .map_err(py_err)
 }

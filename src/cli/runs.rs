@@ -1,7 +1,5 @@
 //! `erosim run`, `resume`, `check` and `pack`.
 
-use std::path::PathBuf;
-
 use anyhow::Context;
 
 use super::{load, CheckArgs, PackArgs, ResumeArgs, RunArgs};
@@ -12,15 +10,9 @@ use crate::scenario::resolve;
 pub(super) fn cmd_run(a: RunArgs) -> anyhow::Result<()> {
     let resolved = load(a.scenario.as_deref(), a.threads)?;
     resolved.ensure_feasible(a.force)?;
-    let out_dir = a.out.unwrap_or_else(|| {
-        let stem = a
-            .scenario
-            .as_ref()
-            .and_then(|p| p.file_stem())
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "default".into());
-        PathBuf::from("out").join(stem)
-    });
+    let out_dir = a
+        .out
+        .unwrap_or_else(|| crate::run::default_out_dir(a.scenario.as_deref()));
     if !a.quiet {
         errln!(
             "erosim: running \"{}\" — {} × {} nodes, {} steps ({:.4} s), {} thread(s) → {}",

@@ -59,6 +59,16 @@ pub struct RunOptions {
 
 pub use crate::signals::StoppedBySignal;
 
+/// Where a run of `scenario` writes when no folder is given: `out/<file name>`, or
+/// `out/default` for the built-in scenario.
+pub fn default_out_dir(scenario: Option<&std::path::Path>) -> PathBuf {
+    let stem = scenario
+        .and_then(|p| p.file_stem())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "default".into());
+    PathBuf::from("out").join(stem)
+}
+
 /// Whether SIGINT or SIGTERM asked the runs of this process to stop.
 pub fn stop_requested() -> bool {
     crate::signals::requested().is_some()

@@ -205,7 +205,7 @@ fn reproduction_campaigns_resolve() {
                 assert!(g.remove_overlaps_before_bonding, "{name}");
                 assert_eq!(
                     g.hydrodynamic_force,
-                    erosim::coupling::HydroForce::TwoStepMean
+                    Some(erosim::coupling::HydroForce::TwoStepMean)
                 );
             }
         }

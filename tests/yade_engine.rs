@@ -237,3 +237,179 @@ fn a_bond_list_naming_an_unknown_grain_is_refused() {
         .stderr(predicates::str::contains("grains.bonds_csv"))
         .stderr(predicates::str::contains("`id2` = `999` is not an id"));
 }
+
+/// The imported case under `grains.coupling_model = "yade_lbm"` (overrides on top of
+/// `erosim import yade`'s scenario), resolved.
+fn engine_scenario(dir: &Path, more: &[(&str, toml::Value)]) -> erosim::scenario::Resolved {
+    let file = import_tiny(dir);
+    let mut overrides = vec![(
+        "grains.coupling_model".to_string(),
+        toml::Value::String("yade_lbm".into()),
+    )];
+    overrides.extend(more.iter().map(|(k, v)| (k.to_string(), v.clone())));
+    erosim::scenario::overrides::load_with_overrides(Some(&file), &overrides, Some(1)).unwrap()
+}
+
+#[test]
+fn the_engine_model_as_a_scenario_key_runs_the_engines_lattice() {
+    // `erosim run` with `grains.coupling_model = "yade_lbm"` on the imported case, discs
+    // held during the ramp, against the engine's lattice of the export itself stepped by
+    // hand with the same ΔP schedule (erosim's ramp, ΔP·(n + 1)/ramp at LB step n): the
+    // scenario's lattice is the export's less its wall rows beyond the first, shifted by
+    // whole rows, so the forces agree to rounding.
+    use erosim::coupling::yade_lbm::{DiscState, EngineCoupling};
+    let dir = tempfile::tempdir().unwrap();
+    let resolved = engine_scenario(dir.path(), &[]);
+    let ramp = resolved.derived.ramp_steps;
+    let mut sim = erosim::simulation::Simulation::<f64>::new(resolved).unwrap();
+    assert!(sim.coupling.is_none() && sim.engine.is_some());
+    let steps = 300;
+    assert!(steps < ramp, "the discs stay held: {ramp}");
+    sim.advance(steps).unwrap();
+    assert_eq!(sim.steps(), steps);
+
+    let e = YadeExport::read(&data("tiny_rf0.6")).unwrap();
+    let mut cpl = EngineCoupling::from_export(&e, ShellRules::ENGINE).unwrap();
+    let discs: Vec<DiscState> = e
+        .discs
+        .iter()
+        .map(|d| DiscState {
+            id: d.id,
+            pos: d.pos,
+            radius: d.radius,
+            ..Default::default()
+        })
+        .collect();
+    let dp = e.param("DP").unwrap();
+    for n in 0..steps {
+        cpl.lb_step(&discs, dp * ((n + 1) as f64 / ramp as f64).min(1.0));
+    }
+    let engine = &sim.engine.as_ref().unwrap().coupling;
+    let scale = cpl
+        .force
+        .iter()
+        .map(|f| f[0].hypot(f[1]))
+        .fold(0.0, f64::max);
+    assert!(
+        scale > 1e-7,
+        "the flow has reached the discs: {scale:e} N/m"
+    );
+    for (k, (a, b)) in engine.force.iter().zip(&cpl.force).enumerate() {
+        let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+        assert!(d < 1e-12 * scale, "disc {k}: {a:?} against {b:?}");
+        // A torque is a force times at most a radius.
+        let (ta, tb) = (engine.torque[k], cpl.torque[k]);
+        let r_max = e.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
+        assert!(
+            (ta - tb).abs() < 1e-12 * scale * r_max,
+            "disc {k}: {ta:e} against {tb:e}"
+        );
+    }
+    // The grains were held: the DEM has not moved them.
+    let g = &sim.grains.as_ref().unwrap().grains;
+    assert!(g.vel.iter().all(|v| *v == [0.0; 2]));
+}
+
+#[test]
+fn an_engine_model_run_resumes_bit_identically_and_refuses_what_the_engine_lacks() {
+    // The imported case with `coupling_model = "yade_lbm"`: 100 LB steps of ramp (discs
+    // held), then free; stopped at step 250 and resumed, the time series is the
+    // uninterrupted run's byte for byte (the engine's map is rebuilt from the discs).
+    let dir = tempfile::tempdir().unwrap();
+    let file = import_tiny(dir.path());
+    let text = std::fs::read_to_string(&file).unwrap();
+    let r = erosim::scenario::overrides::load_with_overrides(Some(&file), &[], Some(1)).unwrap();
+    let dt = r.units.dt;
+    let text = text
+        .replace(
+            "hydrodynamic_force = \"two_step_mean\"",
+            "coupling_model = \"yade_lbm\"",
+        )
+        .replace(
+            &format!("ramp_s = {:e}", r.scenario.boundaries.ramp_s),
+            &format!("ramp_s = {:e}", 100.5 * dt),
+        )
+        .replace(
+            &format!("duration_s = {:e}", r.scenario.run.duration_s.unwrap()),
+            &format!("duration_s = {:e}", 500.5 * dt),
+        );
+    assert!(text.contains("coupling_model = \"yade_lbm\""));
+    let engine_file = dir.path().join("engine.toml");
+    std::fs::write(&engine_file, &text).unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    common::run_quiet(&engine_file, &a, &[]).success();
+    common::run_quiet(&engine_file, &b, &["--stop-at-step", "250"]).success();
+    common::erosim()
+        .arg("resume")
+        .arg(&b)
+        .arg("-q")
+        .assert()
+        .success();
+    let series = |d: &Path| std::fs::read_to_string(d.join("time_series.csv")).unwrap();
+    assert_eq!(series(&a), series(&b), "stop + resume");
+    // A row per step and step 0; the grains move in the free phase (kinetic energy), not
+    // in the ramp.
+    let steps = erosim::scenario::overrides::load_with_overrides(Some(&engine_file), &[], None)
+        .unwrap()
+        .derived
+        .steps;
+    let rows = series(&a);
+    assert_eq!(rows.lines().count() as u64, 2 + steps);
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|c| *c == "grain_kinetic_energy_j_m")
+        .unwrap();
+    let kinetic = |row: usize| -> f64 {
+        rows.lines()
+            .nth(1 + row)
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(kinetic(50), 0.0);
+    assert!(kinetic(400) > 0.0);
+
+    // What the engine has no counterpart for is refused, naming the key.
+    for (from, to, key) in [
+        (
+            "collision = \"bgk\"",
+            "collision = \"trt\"",
+            "numerics.collision",
+        ),
+        (
+            "precision = \"f64\"",
+            "precision = \"f32\"",
+            "numerics.precision",
+        ),
+        (
+            "right = { type = \"pressure\", pressure_pa = 0.0 }",
+            "right = { type = \"pressure\", pressure_pa = 0.01 }",
+            "boundaries.right",
+        ),
+        (
+            "bottom = { type = \"wall\" }",
+            "bottom = { type = \"wall\", velocity_m_s = [0.001, 0] }",
+            "boundaries.bottom",
+        ),
+        (
+            "hold_during_ramp = true",
+            "hold_during_ramp = true\nfluid_velocity_filter = 0.5",
+            "grains.fluid_velocity_filter",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(&bad, text.replace(from, to)).unwrap();
+        common::erosim()
+            .arg("check")
+            .arg(&bad)
+            .assert()
+            .failure()
+            .stderr(predicates::str::contains(key))
+            .stderr(predicates::str::contains("yade_lbm"));
+    }
+}

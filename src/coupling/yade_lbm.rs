@@ -29,6 +29,9 @@ pub struct EngineCoupling {
     pub rad_factor: f64,
     /// Average the force over the last two LB steps (the engine) or not.
     pub two_step_mean: bool,
+    /// SI position (m) of lattice node (0, 0): the engine's frame is the harness's, with
+    /// node (0, 0) at the origin; a scenario's puts its first fluid row one node above.
+    pub origin: [f64; 2],
     /// Last LB step's lattice sums per disc id (force, torque), for the two-step mean.
     last: Vec<([f64; 2], f64)>,
     /// The force (N/m) and torque (N) applied to each disc at every DEM iteration.
@@ -36,6 +39,15 @@ pub struct EngineCoupling {
     pub torque: Vec<f64>,
     /// The discs as the lattice sees them (a buffer kept between LB steps).
     seen: Vec<ShellDisc>,
+}
+
+/// An [`EngineCoupling`]'s state as a checkpoint keeps it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct EngineSnapshot {
+    lattice: crate::lbm::shell::ShellSnapshot,
+    last: Vec<([f64; 2], f64)>,
+    force: Vec<[f64; 2]>,
+    torque: Vec<f64>,
 }
 
 /// A disc in SI: centre (m), DEM radius (m), velocity (m/s), angular velocity (rad/s).
@@ -68,18 +80,55 @@ impl EngineCoupling {
                 e.dt_lb
             );
         }
-        Ok(EngineCoupling {
-            lattice: ShellLattice::new(e.nx, e.ny, tau, wall_rows, rules),
-            dx: e.dx,
+        Ok(EngineCoupling::new(
+            ShellLattice::new(e.nx, e.ny, tau, wall_rows, rules),
+            [e.dx, dt, rho_f],
+            e.rad_factor()?,
+            [0.0; 2],
+        ))
+    }
+
+    /// The coupling on `lattice` (at rest) with spacing, LB step and fluid density `[h (m),
+    /// Δt (s), ρ (kg/m³)]`, r_h/r = `rad_factor`, node (0, 0) at `origin` (m).
+    pub fn new(
+        lattice: ShellLattice,
+        [dx, dt, rho_f]: [f64; 3],
+        rad_factor: f64,
+        origin: [f64; 2],
+    ) -> Self {
+        EngineCoupling {
+            lattice,
+            dx,
             dt,
             rho_f,
-            rad_factor: e.rad_factor()?,
+            rad_factor,
             two_step_mean: true,
+            origin,
             last: Vec::new(),
             force: Vec::new(),
             torque: Vec::new(),
             seen: Vec::new(),
-        })
+        }
+    }
+
+    /// What a checkpoint keeps (the lattice's populations and the two-step mean's last
+    /// step); the applied forces are those of the last step.
+    pub fn snapshot(&self) -> EngineSnapshot {
+        EngineSnapshot {
+            lattice: self.lattice.snapshot(),
+            last: self.last.clone(),
+            force: self.force.clone(),
+            torque: self.torque.clone(),
+        }
+    }
+
+    /// Restores a [`Self::snapshot`] into a coupling built from the same case.
+    pub fn restore(&mut self, s: EngineSnapshot) -> anyhow::Result<()> {
+        self.lattice.restore(s.lattice)?;
+        self.last = s.last;
+        self.force = s.force;
+        self.torque = s.torque;
+        Ok(())
     }
 
     /// Lattice speed c = h/Δt, m/s.
@@ -96,8 +145,9 @@ impl EngineCoupling {
             .set_inlet_density(1.0 + dp_pa / (self.rho_f * cs2));
         let mut seen = std::mem::take(&mut self.seen);
         seen.clear();
+        let o = self.origin;
         seen.extend(discs.iter().map(|d| ShellDisc {
-            centre: [d.pos[0] / self.dx, d.pos[1] / self.dx],
+            centre: [(d.pos[0] - o[0]) / self.dx, (d.pos[1] - o[1]) / self.dx],
             radius: self.rad_factor * d.radius / self.dx,
             velocity: [d.vel[0] / c, d.vel[1] / c],
             omega: d.omega * self.dt,

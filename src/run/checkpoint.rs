@@ -24,8 +24,9 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// a fixed-obstacle map (owner k = grain k), the simulation with its pending removal; 4: the
 /// DEM counts its broken grain–wall bonds; 5: the contact law has grain–wall cohesions; 6:
 /// the DEM keeps its bond breaks until located, the erosion bookkeeping counts them by
-/// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside.
-pub const CHECKPOINT_FORMAT: u32 = 7;
+/// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside; 8: the
+/// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`).
+pub const CHECKPOINT_FORMAT: u32 = 8;
 
 /// Length of the SHA-256 trailer, bytes.
 const CHECKSUM_LEN: usize = 32;

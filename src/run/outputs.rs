@@ -406,7 +406,7 @@ impl Outputs {
         let overlay = || {
             sim.grains.as_ref().map(|dem| GrainOverlay {
                 grains: &dem.grains,
-                hydrodynamic_radius_ratio: sim.coupling.as_ref().map_or(1.0, |c| c.radius_ratio),
+                hydrodynamic_radius_ratio: sim.hydrodynamic_radius_ratio(),
                 bond_breaks: &self.break_points,
             })
         };

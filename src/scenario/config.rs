@@ -452,6 +452,28 @@ impl Output {
     }
 }
 
+/// Which grain–fluid coupling a run uses (`grains.coupling_model`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CouplingModel {
+    /// erosim's own model (`coupling::Coupling` on `lbm::Solver`).
+    #[default]
+    Erosim,
+    /// The paper's engine, YADE `HydrodynamicsLawLBM`, rule for rule
+    /// (`coupling::yade_lbm` on `lbm::shell`): only a one-node shell of each disc (radius
+    /// r_h) is solid, its interior is fluid (no refill); Ladd's term with ρ of the shell
+    /// node; the momentum exchange from the full populations; the moving term off at fluid
+    /// nodes with ≥ 5 solid neighbours; the two-step mean force re-applied at every DEM
+    /// step; the LB clock one step behind the DEM's; Zou–He inlet and outlet columns.
+    YadeLbm,
+}
+
+impl CouplingModel {
+    pub fn is_erosim(&self) -> bool {
+        *self == CouplingModel::Erosim
+    }
+}
+
 /// The grains: material, contact law, integration, and the assembly.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -504,10 +526,17 @@ pub struct GrainsSpec {
     /// α (V̄ − V_f) each fluid step; 1 = off. See docs/validation.md.
     #[serde(default = "GrainsSpec::default_velocity_filter")]
     pub fluid_velocity_filter: f64,
-    /// Which hydrodynamic force the grains receive: `step` (default) or `two_step_mean`
-    /// (the paper's engine; see `coupling::HydroForce`).
-    #[serde(default)]
-    pub hydrodynamic_force: crate::coupling::HydroForce,
+    /// Which hydrodynamic force the grains receive: `step` or `two_step_mean` (the paper's
+    /// engine; see `coupling::HydroForce`). Unset: `step` with erosim's coupling,
+    /// `two_step_mean` with `coupling_model = "yade_lbm"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hydrodynamic_force: Option<crate::coupling::HydroForce>,
+    /// Which grain–fluid coupling runs: `erosim` (default: solid grain interiors, refill,
+    /// the boundary scheme of `numerics.boundary`) or `yade_lbm`, the paper's engine rule
+    /// for rule (YADE `HydrodynamicsLawLBM`, `coupling::yade_lbm`; docs/reproduction.md,
+    /// "erosim against the paper's engine").
+    #[serde(default, skip_serializing_if = "CouplingModel::is_erosim")]
+    pub coupling_model: CouplingModel,
     /// How the momentum the links exchange with moving grains is counted: `ladd` (the
     /// paper's engine) or `galilean_invariant` (Wen et al. 2014).
     #[serde(default)]

@@ -195,7 +195,7 @@ fn coupling_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
         );
         line(
             "hydrodynamic force on the grains",
-            match g.spec.hydrodynamic_force {
+            match g.spec.hydrodynamic_force.unwrap_or_default() {
                 HydroForce::Step => "the last fluid step's (step)".to_string(),
                 HydroForce::TwoStepMean => {
                     "the mean of the last two fluid steps' (two_step_mean, as the paper's engine)"

@@ -169,7 +169,7 @@ pub fn coupling(resolved: &Resolved) -> Option<Coupling> {
     c.full_radius_grains = resolved.disks.len();
     c.velocity_filter = g.spec.fluid_velocity_filter;
     c.fluid_velocity = g.spec.fluid_velocity;
-    c.hydro_force = g.spec.hydrodynamic_force;
+    c.hydro_force = g.spec.hydrodynamic_force.unwrap_or_default();
     Some(c)
 }
 

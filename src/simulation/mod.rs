@@ -3,6 +3,7 @@
 //! grains attached.
 
 mod build;
+pub mod engine;
 
 use crate::counters::StageTimes;
 use crate::coupling::Coupling;
@@ -72,6 +73,8 @@ pub struct SimState<G> {
     pub initial_bonds: usize,
     pub energy: EnergyBudget,
     pub pending_removal: Option<Vec<Option<usize>>>,
+    /// The engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`).
+    pub engine: Option<crate::coupling::yade_lbm::EngineSnapshot>,
 }
 
 /// A running simulation.
@@ -82,8 +85,11 @@ pub struct Simulation<T: Real> {
     pub grains: Option<Dem>,
     /// Bonds made at the start.
     pub initial_bonds: usize,
-    /// The grain–fluid coupling, when the grains are coupled.
+    /// The grain–fluid coupling, when the grains are coupled with erosim's model.
     pub coupling: Option<Coupling>,
+    /// The paper's engine in place of `coupling` and of stepping `fluid`, with
+    /// `grains.coupling_model = "yade_lbm"` ([`engine`]).
+    pub engine: Option<engine::EngineFluid>,
     /// Eroded mass bookkeeping, when `[erosion]` is set.
     pub erosion: Option<ErosionTracker>,
     /// The energy budget (diagnostics::energy).
@@ -147,7 +153,15 @@ impl<T: Real> Simulation<T> {
             fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
         }
         let initial_bonds = grains.as_ref().map_or(0, |g| g.contact_counts().bonded);
-        let coupling = build::coupling(&resolved);
+        let engine_model = resolved.grains.as_ref().is_some_and(|g| {
+            g.spec.coupled
+                && g.spec.coupling_model == crate::scenario::config::CouplingModel::YadeLbm
+        });
+        let (coupling, engine) = if engine_model {
+            (None, Some(engine::EngineFluid::new(&resolved)?))
+        } else {
+            (build::coupling(&resolved), None)
+        };
         let erosion = build::erosion_tracker(&resolved, grains.as_ref());
         let mut sim = Simulation {
             resolved,
@@ -155,6 +169,7 @@ impl<T: Real> Simulation<T> {
             grains,
             initial_bonds,
             coupling,
+            engine,
             erosion,
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
@@ -193,6 +208,7 @@ impl<T: Real> Simulation<T> {
             initial_bonds: self.initial_bonds,
             energy: self.energy.clone(),
             pending_removal: self.pending_removal.clone(),
+            engine: self.engine.as_ref().map(|e| e.snapshot()),
         };
         Ok(bincode::serialize(&state)?)
     }
@@ -208,6 +224,11 @@ impl<T: Real> Simulation<T> {
         self.initial_bonds = state.initial_bonds;
         self.energy = state.energy;
         self.pending_removal = state.pending_removal;
+        match (&mut self.engine, state.engine) {
+            (Some(e), Some(snapshot)) => e.restore(snapshot)?,
+            (None, None) => {}
+            _ => anyhow::bail!("the checkpoint and the scenario differ in `grains.coupling_model`"),
+        }
         self.evaluated = EvaluatedTerms::default();
         Ok(())
     }
@@ -236,13 +257,25 @@ impl<T: Real> Simulation<T> {
     /// The grains as the fluid sees them (centres and hydrodynamic radii, m), for the
     /// near-grain dissipation curve; None unless the grains are coupled.
     pub fn hydrodynamic_disks(&self) -> Option<Vec<([f64; 2], f64)>> {
-        let (dem, c) = (self.grains.as_ref()?, self.coupling.as_ref()?);
+        let dem = self.grains.as_ref()?;
         let g = &dem.grains;
-        Some(
-            (0..g.len())
-                .map(|k| (g.pos[k], g.radius[k] * c.hydrodynamic_ratio(k)))
-                .collect(),
-        )
+        let ratio = |k| match (&self.coupling, &self.engine) {
+            (Some(c), _) => Some(c.hydrodynamic_ratio(k)),
+            (None, Some(e)) => Some(e.coupling.rad_factor),
+            (None, None) => None,
+        };
+        (0..g.len())
+            .map(|k| Some((g.pos[k], g.radius[k] * ratio(k)?)))
+            .collect()
+    }
+
+    /// r_h/r of the free grains as the fluid sees them (1 without a coupling).
+    pub fn hydrodynamic_radius_ratio(&self) -> f64 {
+        match (&self.coupling, &self.engine) {
+            (Some(c), _) => c.radius_ratio,
+            (None, Some(e)) => e.coupling.rad_factor,
+            (None, None) => 1.0,
+        }
     }
 
     /// The near-grain dissipation curve of `fields` (diagnostics::energy); None unless the
@@ -372,6 +405,13 @@ impl<T: Real> Simulation<T> {
     /// 4. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
     ///    held constant.
     pub fn step(&mut self) -> anyhow::Result<()> {
+        self.step_mirroring(true)
+    }
+
+    /// [`Self::step`]; with the engine-compatible coupling, `whole_mirror` asks for the
+    /// whole lattice to be mirrored into `fluid` after it (else only where the step's
+    /// diagnostics read it).
+    fn step_mirroring(&mut self, whole_mirror: bool) -> anyhow::Result<()> {
         let started = std::time::Instant::now();
         self.set_ramp();
         let n = self.substeps();
@@ -379,6 +419,26 @@ impl<T: Real> Simulation<T> {
         let held =
             limits.hold_grains_during_ramp && self.steps() < self.resolved.derived.ramp_steps;
         match (&mut self.grains, &mut self.coupling) {
+            (Some(dem), None) if self.engine.is_some() => {
+                let engine = self.engine.as_mut().expect("checked");
+                let t = std::time::Instant::now();
+                let scale = ramp_scale(self.fluid.steps(), self.resolved.derived.ramp_steps);
+                engine.lb_step(dem, scale);
+                self.times.forces_s += t.elapsed().as_secs_f64();
+                if !held {
+                    let t = std::time::Instant::now();
+                    // The engine's first LB step is followed by two LB steps' worth of DEM
+                    // iterations (its LB clock lags by one LB step).
+                    let n = if self.fluid.steps() == 0 { 2 * n } else { n };
+                    run_substeps(dem, n, started, self.fluid.steps() + 1)?;
+                    self.times.dem_s += t.elapsed().as_secs_f64();
+                }
+                let t = std::time::Instant::now();
+                let every = self.resolved.derived.energy_every_steps;
+                let whole = (self.fluid.steps() + 1).is_multiple_of(every) || whole_mirror;
+                engine.mirror(&mut self.fluid, dem, whole)?;
+                self.times.remap_s += t.elapsed().as_secs_f64();
+            }
             (Some(dem), Some(coupling)) => {
                 if let Some((k, moved)) = coupling.largest_step_displacement(&dem.grains) {
                     let limit = limits.max_step_displacement_h;
@@ -463,6 +523,15 @@ impl<T: Real> Simulation<T> {
     /// Advances `n` steps. Without grains the fluid may fuse pairs of steps (bit-identical
     /// to single steps, see `Solver::run`).
     pub fn advance(&mut self, n: u64) -> anyhow::Result<()> {
+        let advanced = self.advance_steps(n);
+        // The engine's state, whole, for whatever reads the fluid next.
+        if let (Some(e), Some(dem)) = (&mut self.engine, &self.grains) {
+            e.mirror(&mut self.fluid, dem, true)?;
+        }
+        advanced
+    }
+
+    fn advance_steps(&mut self, n: u64) -> anyhow::Result<()> {
         let mut left = n;
         // Step by step while the open sides are ramped or grains move; then fused.
         // A signal ends the advance between two steps (the caller checkpoints there).
@@ -476,7 +545,7 @@ impl<T: Real> Simulation<T> {
                 None
             };
             let t = std::time::Instant::now();
-            self.step()?;
+            self.step_mirroring(false)?;
             self.last_step_wall_s = t.elapsed().as_secs_f64();
             self.state_before_step = None;
             left -= 1;
@@ -519,12 +588,7 @@ impl<T: Real> Simulation<T> {
     /// Open-boundary targets for the coming step: the fraction (step + 1)/ramp_steps of the
     /// way from the initial state, capped at 1.
     fn set_ramp(&mut self) {
-        let ramp = self.resolved.derived.ramp_steps;
-        let scale = if ramp == 0 {
-            1.0
-        } else {
-            ((self.steps() + 1) as f64 / ramp as f64).min(1.0)
-        };
+        let scale = ramp_scale(self.steps(), self.resolved.derived.ramp_steps);
         self.fluid.set_open_ramp(crate::lbm::solver::OpenRamp {
             scale,
             reference_density: self.resolved.initial_density,
@@ -539,6 +603,16 @@ impl<T: Real> Simulation<T> {
     /// Physical time, s.
     pub fn time_s(&self) -> f64 {
         self.fluid.steps() as f64 * self.resolved.units.dt
+    }
+}
+
+/// The open sides' fraction of their targets for the step after `steps` steps: (steps +
+/// 1)/`ramp` of the way from the initial state, capped at 1 (1 without a ramp).
+fn ramp_scale(steps: u64, ramp: u64) -> f64 {
+    if ramp == 0 {
+        1.0
+    } else {
+        ((steps + 1) as f64 / ramp as f64).min(1.0)
     }
 }
 

@@ -82,6 +82,14 @@ impl ShellDisc {
     }
 }
 
+/// A lattice's state as a checkpoint keeps it ([`ShellLattice::snapshot`]).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct ShellSnapshot {
+    f: Vec<f64>,
+    steps: u64,
+    inlet_density: f64,
+}
+
 /// Which implementation of the step a lattice runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ShellKernel {
@@ -406,6 +414,43 @@ impl ShellLattice {
     /// Whether node (i, j) was solid (wall or shell) in the last step.
     pub fn is_solid(&self, i: usize, j: usize) -> bool {
         self.solid[j * self.nx + i]
+    }
+
+    /// The disc (its index in the last step's list) whose shell node (i, j) was in the last
+    /// step; None for fluid and wall nodes.
+    pub fn shell_owner(&self, i: usize, j: usize) -> Option<u32> {
+        match self.owner[j * self.nx + i] {
+            Owner::Disc(k) if self.solid[j * self.nx + i] => Some(k),
+            _ => None,
+        }
+    }
+
+    /// What a checkpoint keeps: the populations, the steps taken and the inlet density (the
+    /// map is rebuilt from the discs at the next step, as a full map gives the same map).
+    pub fn snapshot(&self) -> ShellSnapshot {
+        ShellSnapshot {
+            f: self.f.clone(),
+            steps: self.steps,
+            inlet_density: self.inlet_density,
+        }
+    }
+
+    /// Restores a [`Self::snapshot`] into a lattice built with the same size.
+    pub fn restore(&mut self, s: ShellSnapshot) -> anyhow::Result<()> {
+        if s.f.len() != self.f.len() {
+            anyhow::bail!(
+                "the checkpoint's engine lattice has {} populations, this one {}",
+                s.f.len(),
+                self.f.len()
+            );
+        }
+        self.f = s.f;
+        self.steps = s.steps;
+        self.inlet_density = s.inlet_density;
+        self.mapped = None;
+        self.stamps.clear();
+        self.row_links.clear();
+        Ok(())
     }
 
     /// Flow rate through column i, Σ_j u_x (lattice units, h²/Δt per unit depth), from the

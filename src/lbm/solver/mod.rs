@@ -294,6 +294,13 @@ impl<T: Real> Solver<T> {
         self.steps
     }
 
+    /// Sets the step count of a solver that mirrors another lattice's state instead of
+    /// stepping (the engine-compatible coupling, `simulation::engine`): the steps that
+    /// state stands for, so that times and diagnostics read right.
+    pub fn set_steps(&mut self, steps: u64) {
+        self.steps = steps;
+    }
+
     /// Number of obstacles (owners 0..n of the solid map).
     pub fn n_obstacles(&self) -> usize {
         self.n_obstacles

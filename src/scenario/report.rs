@@ -173,6 +173,26 @@ fn grain_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
 
 /// The grain motion the fluid sees (coupled grains), with the thin-layer warning.
 fn coupling_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
+    if let Some(g) = r.grains.as_ref().filter(|g| {
+        g.spec.coupled && g.spec.coupling_model == crate::scenario::config::CouplingModel::YadeLbm
+    }) {
+        line(
+            "coupling",
+            "the paper's engine, YADE HydrodynamicsLawLBM (yade_lbm): shells of one node solid, interiors fluid, Ladd's term with the shell's ρ, full-f momentum exchange, ≥ 5-neighbour switch-off, LB clock one step behind, Zou–He columns".to_string(),
+        );
+        line(
+            "grain motion the fluid sees",
+            "the grains' velocity at the LB step (the engine's)".to_string(),
+        );
+        line(
+            "hydrodynamic force on the grains",
+            match g.spec.hydrodynamic_force {
+                Some(HydroForce::Step) => "the last LB step's (step: the engine's mean switched off)".to_string(),
+                _ => "the mean of the last two LB steps', re-applied at every DEM step (the engine's)".to_string(),
+            },
+        );
+        return;
+    }
     if let Some(g) = r.grains.as_ref().filter(|g| g.spec.coupled) {
         let filter = if g.spec.fluid_velocity_filter < 1.0 {
             format!(

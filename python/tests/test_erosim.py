@@ -192,3 +192,33 @@ def test_sample_is_the_row_a_run_writes(tmp_path):
     assert list(row) == list(ts)
     for name, v in row.items():
         assert v == ts[name][k] or (np.isnan(v) and np.isnan(ts[name][k])), name
+
+
+def test_the_engine_coupling_runs_through_the_same_api():
+    # `grains.coupling_model = "yade_lbm"` (the paper's engine): the solver mirrors the
+    # engine's state, so fields and grains come out as with erosim's own model; the disc
+    # interiors are fluid there, only their one-node shells are solid.
+    over = {
+        "run.duration_s": 0.02,
+        "grains.coupling_model": "yade_lbm",
+        "numerics.collision": "bgk",
+        "numerics.precision": "f64",
+    }
+    engine = erosim.Simulation.from_file(SMALL, overrides=over)
+    own = erosim.Simulation.from_file(
+        SMALL, overrides={k: v for k, v in over.items() if k != "grains.coupling_model"}
+    )
+    for s in (engine, own):
+        s.step(60)
+        assert s.steps == 60
+    fe, fo = engine.fluid(), own.fluid()
+    assert fe["density"].shape == fo["density"].shape
+    assert 0 < fe["solid"].mean() < fo["solid"].mean()
+    fluid = ~fe["solid"]
+    assert np.all(np.abs(fe["density"][fluid] / 1000.0 - 1.0) < 0.01)
+    assert engine.sample()["bonds"] == own.sample()["bonds"]
+    # Refused where the engine has no counterpart, naming the key.
+    with pytest.raises(erosim.ScenarioError, match="numerics.collision"):
+        erosim.Simulation.from_file(
+            SMALL, overrides={**over, "numerics.collision": "trt"}
+        )

@@ -29,10 +29,15 @@ fn data(name: &str) -> std::path::PathBuf {
 
 /// `erosim import yade` of the RadFactor 0.6 export into `dir/case.toml`.
 fn import_tiny(dir: &Path) -> std::path::PathBuf {
+    import_export(dir, "tiny_rf0.6")
+}
+
+/// `erosim import yade` of export `name` into `dir/case.toml`.
+fn import_export(dir: &Path, name: &str) -> std::path::PathBuf {
     let file = dir.join("case.toml");
     common::erosim()
         .args(["import", "yade"])
-        .arg(data("tiny_rf0.6"))
+        .arg(data(name))
         .arg("--out")
         .arg(&file)
         .assert()
@@ -240,8 +245,12 @@ fn a_bond_list_naming_an_unknown_grain_is_refused() {
 
 /// The imported case under `grains.coupling_model = "yade_lbm"` (overrides on top of
 /// `erosim import yade`'s scenario), resolved.
-fn engine_scenario(dir: &Path, more: &[(&str, toml::Value)]) -> erosim::scenario::Resolved {
-    let file = import_tiny(dir);
+fn engine_scenario(
+    dir: &Path,
+    export: &str,
+    more: &[(&str, toml::Value)],
+) -> erosim::scenario::Resolved {
+    let file = import_export(dir, export);
     let mut overrides = vec![(
         "grains.coupling_model".to_string(),
         toml::Value::String("yade_lbm".into()),
@@ -252,6 +261,23 @@ fn engine_scenario(dir: &Path, more: &[(&str, toml::Value)]) -> erosim::scenario
 
 #[test]
 fn the_engine_model_as_a_scenario_key_runs_the_engines_lattice() {
+    same_forces_as_the_exports_lattice("tiny_rf0.6", &[], ShellRules::ENGINE);
+    // At RadFactor 1 the shells touch, and the absolute pressure on the hidden links is
+    // most of the force (the_absolute_pressure_is_what_makes_…).
+    same_forces_as_the_exports_lattice("tiny_rf1.0", &[], ShellRules::ENGINE);
+}
+
+#[test]
+fn a_rule_switched_off_in_the_scenario_is_off_in_the_engine() {
+    // `grains.engine_rules_off = ["absolute_pressure"]`: the links count f − w.
+    let rules = ShellRules {
+        absolute_pressure: false,
+        ..ShellRules::ENGINE
+    };
+    same_forces_as_the_exports_lattice("tiny_rf1.0", &["absolute_pressure"], rules);
+}
+
+fn same_forces_as_the_exports_lattice(export: &str, off: &[&str], rules: ShellRules) {
     // `erosim run` with `grains.coupling_model = "yade_lbm"` on the imported case, discs
     // held during the ramp, against the engine's lattice of the export itself stepped by
     // hand with the same ΔP schedule (erosim's ramp, ΔP·(n + 1)/ramp at LB step n): the
@@ -259,7 +285,12 @@ fn the_engine_model_as_a_scenario_key_runs_the_engines_lattice() {
     // whole rows, so the forces agree to rounding.
     use erosim::coupling::yade_lbm::{DiscState, EngineCoupling};
     let dir = tempfile::tempdir().unwrap();
-    let resolved = engine_scenario(dir.path(), &[]);
+    let off = toml::Value::Array(
+        off.iter()
+            .map(|r| toml::Value::String(r.to_string()))
+            .collect(),
+    );
+    let resolved = engine_scenario(dir.path(), export, &[("grains.engine_rules_off", off)]);
     let ramp = resolved.derived.ramp_steps;
     let mut sim = erosim::simulation::Simulation::<f64>::new(resolved).unwrap();
     assert!(sim.coupling.is_none() && sim.engine.is_some());
@@ -268,8 +299,8 @@ fn the_engine_model_as_a_scenario_key_runs_the_engines_lattice() {
     sim.advance(steps).unwrap();
     assert_eq!(sim.steps(), steps);
 
-    let e = YadeExport::read(&data("tiny_rf0.6")).unwrap();
-    let mut cpl = EngineCoupling::from_export(&e, ShellRules::ENGINE).unwrap();
+    let e = YadeExport::read(&data(export)).unwrap();
+    let mut cpl = EngineCoupling::from_export(&e, rules).unwrap();
     let discs: Vec<DiscState> = e
         .discs
         .iter()
@@ -294,14 +325,19 @@ fn the_engine_model_as_a_scenario_key_runs_the_engines_lattice() {
         scale > 1e-7,
         "the flow has reached the discs: {scale:e} N/m"
     );
+    // Rounding: 1e-12 of the largest force, and one rounding of an O(1) population per
+    // link (≲ 100 links a disc) in SI (2ρc²h per lattice unit of momentum).
+    let per_population =
+        erosim::lbm::shell::SI_FORCE_FACTOR * cpl.rho_f * cpl.c() * cpl.c() * cpl.dx;
+    let tol = 1e-12 * scale + 100.0 * f64::EPSILON * per_population;
     for (k, (a, b)) in engine.force.iter().zip(&cpl.force).enumerate() {
         let d = (a[0] - b[0]).hypot(a[1] - b[1]);
-        assert!(d < 1e-12 * scale, "disc {k}: {a:?} against {b:?}");
+        assert!(d < tol, "{export} disc {k}: {a:?} against {b:?}");
         // A torque is a force times at most a radius.
         let (ta, tb) = (engine.torque[k], cpl.torque[k]);
         let r_max = e.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
         assert!(
-            (ta - tb).abs() < 1e-12 * scale * r_max,
+            (ta - tb).abs() < tol * r_max,
             "disc {k}: {ta:e} against {tb:e}"
         );
     }
@@ -373,6 +409,22 @@ fn an_engine_model_run_resumes_bit_identically_and_refuses_what_the_engine_lacks
     assert_eq!(kinetic(50), 0.0);
     assert!(kinetic(400) > 0.0);
 
+    // The rules of the engine are the engine's: named off without it, refused.
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        text.replace(
+            "coupling_model = \"yade_lbm\"",
+            "engine_rules_off = [\"shell_density\"]",
+        ),
+    )
+    .unwrap();
+    common::erosim()
+        .arg("check")
+        .arg(&bad)
+        .assert()
+        .failure()
+        .stderr(predicates::str::contains("grains.engine_rules_off"));
     // What the engine has no counterpart for is refused, naming the key.
     for (from, to, key) in [
         (

@@ -6,24 +6,22 @@ use super::{YadeFreeArgs, YadeHeldArgs};
 use crate::analysis::engine_comparison::compare_forces;
 use crate::coupling::yade_lbm::{free_run, held_ramp, FreeSample};
 use crate::io::yade::{read_held_forces, read_velocity_field, write_held_forces, YadeExport};
-use crate::lbm::shell::ShellRules;
+use crate::lbm::shell::{EngineRule, ShellRules};
 
 /// The engine's rules less those named (`--without`), and whether the two-step mean stays.
 pub(super) fn rules_without(names: &[String]) -> anyhow::Result<(ShellRules, bool)> {
-    let mut rules = ShellRules::ENGINE;
-    let mut mean = true;
-    for n in names {
-        match n.as_str() {
-            "shell_density" => rules.shell_density = false,
-            "crowded_switch_off" => rules.crowded_switch_off = false,
-            "absolute_pressure" => rules.absolute_pressure = false,
-            "two_step_mean" => mean = false,
-            other => bail!(
-                "--without `{other}`: not a rule; allowed: shell_density, crowded_switch_off, absolute_pressure, two_step_mean"
-            ),
-        }
-    }
-    Ok((rules, mean))
+    let off = names
+        .iter()
+        .map(|n| {
+            EngineRule::from_name(n).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--without `{n}`: not a rule; allowed: {}",
+                    EngineRule::NAMES
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    Ok(EngineRule::engine_without(&off))
 }
 
 /// The step of the engine's last saved velocity field in DIR/lbm-nodes (`Vx_<DEM iter>`),

@@ -537,6 +537,11 @@ pub struct GrainsSpec {
     /// "erosim against the paper's engine").
     #[serde(default, skip_serializing_if = "CouplingModel::is_erosim")]
     pub coupling_model: CouplingModel,
+    /// With `coupling_model = "yade_lbm"`: the engine's rules to switch off, one at a time
+    /// or together (ablations): `shell_density`, `crowded_switch_off`, `absolute_pressure`,
+    /// `two_step_mean` (as `erosim yade … --without`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub engine_rules_off: Vec<crate::lbm::shell::EngineRule>,
     /// How the momentum the links exchange with moving grains is counted: `ladd` (the
     /// paper's engine) or `galilean_invariant` (Wen et al. 2014).
     #[serde(default)]

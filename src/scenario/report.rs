@@ -180,6 +180,12 @@ fn coupling_lines(r: &Resolved, line: &mut impl FnMut(&str, String)) {
             "coupling",
             "the paper's engine, YADE HydrodynamicsLawLBM (yade_lbm): shells of one node solid, interiors fluid, Ladd's term with the shell's ρ, full-f momentum exchange, ≥ 5-neighbour switch-off, LB clock one step behind, Zou–He columns".to_string(),
         );
+        if !g.spec.engine_rules_off.is_empty() {
+            line(
+                "engine rules switched off",
+                format!("{:?} (grains.engine_rules_off)", g.spec.engine_rules_off),
+            );
+        }
         line(
             "grain motion the fluid sees",
             "the grains' velocity at the LB step (the engine's)".to_string(),

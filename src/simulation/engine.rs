@@ -14,7 +14,7 @@
 use crate::coupling::yade_lbm::{DiscState, EngineCoupling, EngineSnapshot};
 use crate::dem::Dem;
 use crate::lbm::lattice::W;
-use crate::lbm::shell::{ShellLattice, ShellRules};
+use crate::lbm::shell::{EngineRule, ShellLattice};
 use crate::lbm::{Real, RigidMotion, Solver, FLUID};
 use crate::scenario::config::SideSpec;
 use crate::scenario::Resolved;
@@ -38,13 +38,8 @@ impl EngineFluid {
             .grains
             .as_ref()
             .ok_or_else(|| anyhow::anyhow!("the engine-compatible coupling needs grains"))?;
-        let lattice = ShellLattice::new(
-            d.nx,
-            d.ny + 2,
-            d.tau,
-            [0.0, (d.ny + 1) as f64],
-            ShellRules::ENGINE,
-        );
+        let (rules, mean) = EngineRule::engine_without(&g.spec.engine_rules_off);
+        let lattice = ShellLattice::new(d.nx, d.ny + 2, d.tau, [0.0, (d.ny + 1) as f64], rules);
         let h = r.units.h;
         let mut coupling = EngineCoupling::new(
             lattice,
@@ -52,11 +47,11 @@ impl EngineFluid {
             g.spec.hydrodynamic_radius_ratio,
             [d.first_node_m[0], d.first_node_m[1] - h],
         );
-        coupling.two_step_mean = g
-            .spec
-            .hydrodynamic_force
-            .unwrap_or(crate::coupling::HydroForce::TwoStepMean)
-            == crate::coupling::HydroForce::TwoStepMean;
+        coupling.two_step_mean = mean
+            && g.spec
+                .hydrodynamic_force
+                .unwrap_or(crate::coupling::HydroForce::TwoStepMean)
+                == crate::coupling::HydroForce::TwoStepMean;
         let inlet_pressure_pa = match &r.scenario.boundaries.left {
             SideSpec::Pressure { pressure_pa } => *pressure_pa,
             _ => 0.0,

@@ -53,6 +53,49 @@ impl ShellRules {
     };
 }
 
+/// One of the engine's rules, by the name `erosim yade … --without` and
+/// `grains.engine_rules_off` give it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EngineRule {
+    /// [`ShellRules::shell_density`].
+    ShellDensity,
+    /// [`ShellRules::crowded_switch_off`].
+    CrowdedSwitchOff,
+    /// [`ShellRules::absolute_pressure`].
+    AbsolutePressure,
+    /// The force averaged over the last two LB steps (`coupling::yade_lbm`).
+    TwoStepMean,
+}
+
+impl EngineRule {
+    pub const NAMES: &'static str =
+        "shell_density, crowded_switch_off, absolute_pressure, two_step_mean";
+
+    /// The rule of `name`, None for a name that is not one.
+    pub fn from_name(name: &str) -> Option<Self> {
+        serde::Deserialize::deserialize(
+            serde::de::value::StrDeserializer::<serde::de::value::Error>::new(name),
+        )
+        .ok()
+    }
+
+    /// The engine's rules less those `off`, and whether the two-step mean stays.
+    pub fn engine_without(off: &[EngineRule]) -> (ShellRules, bool) {
+        let mut rules = ShellRules::ENGINE;
+        let mut mean = true;
+        for r in off {
+            match r {
+                EngineRule::ShellDensity => rules.shell_density = false,
+                EngineRule::CrowdedSwitchOff => rules.crowded_switch_off = false,
+                EngineRule::AbsolutePressure => rules.absolute_pressure = false,
+                EngineRule::TwoStepMean => mean = false,
+            }
+        }
+        (rules, mean)
+    }
+}
+
 /// The engine returns twice the momentum it sums (its forces are `2 ρ c² h` times the sum).
 pub const SI_FORCE_FACTOR: f64 = 2.0;
 

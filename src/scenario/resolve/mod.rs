@@ -349,6 +349,17 @@ fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
         .as_ref()
         .filter(|g| g.coupling_model == CouplingModel::YadeLbm)
     else {
+        if let Some(g) = sc
+            .grains
+            .as_ref()
+            .filter(|g| !g.engine_rules_off.is_empty())
+        {
+            return Err(invalid(
+                "grains.engine_rules_off",
+                format!("{:?}", g.engine_rules_off),
+                "applies only with `grains.coupling_model = \"yade_lbm\"` (leave it empty)",
+            ));
+        }
         return Ok(());
     };
     let engine = "with `grains.coupling_model = \"yade_lbm\"` (the paper's engine)";

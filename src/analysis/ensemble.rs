@@ -74,6 +74,32 @@ pub struct Ensemble {
     pub fluid_to_solid_over_flow_power: Stat,
 }
 
+/// The erosion law ε̇ = k_d (τ_s − τ_c) fitted on the replicate means of each
+/// (cohesion, ΔP) point: a point whose replicates all stayed uneroded is a censored bound
+/// (τ_c lies above its τ_s), one where some eroded enters with its mean rate (the
+/// non-eroding replicates at 0). Points whose τ_s is invalid in most replicates are left
+/// out. Returns the fit and the bound.
+pub fn law_on_means(
+    ensembles: &[Ensemble],
+) -> (Option<super::fit::LinearThresholdFit>, Option<f64>) {
+    let points: Vec<(f64, f64)> = ensembles
+        .iter()
+        .filter(|e| e.shear_stress_pa.mean.is_finite())
+        .map(|e| {
+            let rate = if e.eroding_runs == 0 {
+                0.0
+            } else {
+                e.erosion_rate_per_area_kg_m2_s.mean
+            };
+            (e.shear_stress_pa.mean, rate)
+        })
+        .collect();
+    (
+        super::fit::linear_threshold(&points),
+        super::fit::censored_bound(&points),
+    )
+}
+
 /// Whether two (cohesion, ΔP) values are the same point: equal to 1e-9 relative.
 pub fn same_value(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)

@@ -94,7 +94,7 @@ pub fn write_report(
     }
     for (name, text) in [
         ("laws.json", serde_json::to_string_pretty(laws)?),
-        ("laws.md", laws_markdown(laws)),
+        ("laws.md", laws_markdown(laws, &ensembles)),
         ("ensembles.csv", super::ensemble::ensembles_csv(&ensembles)),
         ("shear_rate_pairs.csv", pairs),
     ] {
@@ -137,7 +137,7 @@ pub fn missing_law_reasons(c: &CohesionLaws) -> Vec<String> {
     out
 }
 
-fn laws_markdown(laws: &Laws) -> String {
+fn laws_markdown(laws: &Laws, ensembles: &[super::ensemble::Ensemble]) -> String {
     let mut s = String::from("# Erosion laws\n\nPer cohesion C/d (N/m). Shear-stress law ε̇ = k_d (τ_s − τ_c) over the eroding runs (ε̇ in kg/(m²·s), τ in Pa); runs that did not erode bound τ_c from below. Power laws ṁ = a (P − P*)^α (ṁ in kg/(m·s), P in W/m). ± one standard error.\n\n| C/d | runs | eroding | k_d | τ_c | τ_c > | R² | P_F* | α_F | R² | P_V^FB* | α_V | R² |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let pm = |v: f64, e: f64| format!("{v:.3e} ± {e:.1e}");
     for c in &laws.per_cohesion {
@@ -182,6 +182,47 @@ fn laws_markdown(laws: &Laws) -> String {
             c.critical_stress_lower_bound_pa
                 .map_or("–".into(), |b| format!("{b:.3e}")),
         ));
+    }
+    // With replicates, the shear-stress law again on each point's means (as the
+    // reproduction report fits it): the replicates' scatter averages out before the fit.
+    let mut means = String::new();
+    for c in &laws.per_cohesion {
+        let points: Vec<_> = ensembles
+            .iter()
+            .filter(|e| {
+                super::ensemble::same_value(e.cohesion_n_over_d_n_m, c.cohesion_n_over_d_n_m)
+            })
+            .cloned()
+            .collect();
+        if points.iter().all(|e| e.runs < 2) {
+            continue;
+        }
+        let (fit, bound) = super::ensemble::law_on_means(&points);
+        let law = match &fit {
+            Some(f) if f.is_law() => format!(
+                "{} | {} | {:.3} | {}",
+                pm(f.slope, f.slope_err),
+                pm(f.threshold, f.threshold_err),
+                f.r2,
+                f.n
+            ),
+            Some(f) => format!(
+                "– | not a law ({}) | {:.3} | {}",
+                f.flags.join(", "),
+                f.r2,
+                f.n
+            ),
+            None => "– | – (fewer than two eroding points) | – | –".into(),
+        };
+        means.push_str(&format!(
+            "| {:.4} | {law} | {} |\n",
+            c.cohesion_n_over_d_n_m,
+            bound.map_or("–".into(), |b| format!("{b:.3e}"))
+        ));
+    }
+    if !means.is_empty() {
+        s.push_str("\nOn the replicate means (τ_s and ε̇ of each ΔP's replicates, `ensembles.csv`; a point none of whose replicates eroded bounds τ_c):\n\n| C/d | k_d | τ_c | R² | points | τ_c > |\n|---|---|---|---|---|---|\n");
+        s.push_str(&means);
     }
     s
 }
@@ -337,4 +378,38 @@ fn cohesion_panels(laws: &Laws) -> Vec<Panel> {
             |f| f.slope,
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::runs::{fit_laws, MIN_REMOVALS};
+    use crate::run::files::RunStatus;
+
+    /// laws.md fits the law again on the replicate means: three ΔP, two replicates each
+    /// scattered about ε̇ = 2 (τ_s − 0.1) by ±0.05 in the rate, so the means lie on the law
+    /// exactly (k_d = 2, τ_c = 0.1), whatever the run-by-run fit makes of the scatter.
+    #[test]
+    fn laws_md_fits_the_replicate_means() {
+        let run = |dp: f64, tau: f64, scatter: f64| RunRow {
+            outcome: RunStatus::FINISHED.into(),
+            cohesion_n_over_d_n_m: 0.506,
+            pressure_drop_pa: dp,
+            eroded: true,
+            removals: MIN_REMOVALS,
+            shear_stress_pa: tau,
+            erosion_rate_per_area_kg_m2_s: 2.0 * (tau - 0.1) + scatter,
+            ..Default::default()
+        };
+        let rows: Vec<RunRow> = [(0.1, 0.2), (0.2, 0.3), (0.3, 0.5)]
+            .iter()
+            .flat_map(|&(dp, tau)| [run(dp, tau, 0.05), run(dp, tau, -0.05)])
+            .collect();
+        let md = laws_markdown(&fit_laws(&rows), &super::super::ensemble::ensembles(&rows));
+        let means = md.split("On the replicate means").nth(1).expect(&md);
+        assert!(
+            means.contains("| 0.5060 | 2.000e0 ± 0.0e0 | 1.000e-1 ± 0.0e0 | 1.000 | 3 | – |"),
+            "{means}"
+        );
+    }
 }

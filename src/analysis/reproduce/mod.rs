@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 
+pub use super::ensemble::law_on_means;
 use super::ensemble::{group_by_point, stat, Stat};
-use super::fit;
 use super::runs::{analyze_run, RunRow};
 use crate::io::atomic::write_string_atomic;
 use crate::run::files::RunDir;
@@ -207,29 +207,6 @@ pub fn ensemble_curves_csv(curves: &[EnsembleCurve]) -> String {
         }
     }
     s
-}
-
-/// The erosion law ε̇ = k_d (τ_s − τ_c) fitted on the replicate means of each
-/// (cohesion, ΔP) point: a point whose replicates all stayed uneroded is a censored bound
-/// (τ_c lies above its τ_s), one where some eroded enters with its mean rate (the
-/// non-eroding replicates at 0). Points whose τ_s is invalid in most replicates are left
-/// out. Returns the fit and the bound.
-pub fn law_on_means(
-    ensembles: &[super::ensemble::Ensemble],
-) -> (Option<fit::LinearThresholdFit>, Option<f64>) {
-    let points: Vec<(f64, f64)> = ensembles
-        .iter()
-        .filter(|e| e.shear_stress_pa.mean.is_finite())
-        .map(|e| {
-            let rate = if e.eroding_runs == 0 {
-                0.0
-            } else {
-                e.erosion_rate_per_area_kg_m2_s.mean
-            };
-            (e.shear_stress_pa.mean, rate)
-        })
-        .collect();
-    (fit::linear_threshold(&points), fit::censored_bound(&points))
 }
 
 /// Writes `ensemble_curves.csv` into `out` for the runs in `dirs` (those with a time

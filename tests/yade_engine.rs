@@ -301,16 +301,7 @@ fn same_forces_as_the_exports_lattice(export: &str, off: &[&str], rules: ShellRu
 
     let e = YadeExport::read(&data(export)).unwrap();
     let mut cpl = EngineCoupling::from_export(&e, rules).unwrap();
-    let discs: Vec<DiscState> = e
-        .discs
-        .iter()
-        .map(|d| DiscState {
-            id: d.id,
-            pos: d.pos,
-            radius: d.radius,
-            ..Default::default()
-        })
-        .collect();
+    let discs = DiscState::of_export(&e);
     let dp = e.param("DP").unwrap();
     for n in 0..steps {
         cpl.lb_step(&discs, dp * ((n + 1) as f64 / ramp as f64).min(1.0));

@@ -61,6 +61,33 @@ pub struct DiscState {
     pub omega: f64,
 }
 
+impl DiscState {
+    /// The discs of an export as they start, at rest.
+    pub fn of_export(e: &YadeExport) -> Vec<DiscState> {
+        e.discs
+            .iter()
+            .map(|d| DiscState {
+                id: d.id,
+                pos: d.pos,
+                radius: d.radius,
+                ..Default::default()
+            })
+            .collect()
+    }
+
+    /// Fills `out` with the DEM's grains as they are now (index k = grain k).
+    pub fn fill_from_grains(g: &Grains, out: &mut Vec<DiscState>) {
+        out.clear();
+        out.extend((0..g.len()).map(|k| DiscState {
+            id: g.id[k],
+            pos: g.pos[k],
+            radius: g.radius[k],
+            vel: g.vel[k],
+            omega: g.omega[k],
+        }));
+    }
+}
+
 impl EngineCoupling {
     /// The engine's lattice of an export (at rest), with `rules`.
     pub fn from_export(e: &YadeExport, rules: ShellRules) -> anyhow::Result<Self> {
@@ -236,16 +263,7 @@ pub fn held_ramp(
     let ramp = e.ramp_lb_steps()?;
     let dp_full = e.param("DP")?;
     let r = e.ratio;
-    let discs: Vec<DiscState> = e
-        .discs
-        .iter()
-        .map(|d| DiscState {
-            id: d.id,
-            pos: d.pos,
-            radius: d.radius,
-            ..Default::default()
-        })
-        .collect();
+    let discs = DiscState::of_export(e);
     // The harness: dP = 0 at the first LB step (iteration 0), then its ramp runner; the ramp
     // ends once RAMP + 1 LB steps ran, and one more DEM iteration (no LB step: it is ≡ 1
     // mod ratio) gives the held forces.
@@ -454,14 +472,7 @@ pub fn free_run(
         let held = release.is_none() && hold;
         if lb_step_at(iter, r) {
             let g = &dem.grains;
-            discs.clear();
-            discs.extend((0..g.len()).map(|k| DiscState {
-                id: g.id[k],
-                pos: g.pos[k],
-                radius: g.radius[k],
-                vel: g.vel[k],
-                omega: g.omega[k],
-            }));
+            DiscState::fill_from_grains(g, &mut discs);
             cpl.lb_step(&discs, dp);
             for k in 0..discs.len() {
                 dem.set_external(k, cpl.force[k], cpl.torque[k]);

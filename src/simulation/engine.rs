@@ -69,14 +69,7 @@ impl EngineFluid {
     /// LB step, as the engine re-applies them at every DEM step).
     pub fn lb_step(&mut self, dem: &mut Dem, scale: f64) {
         let g = &dem.grains;
-        self.discs.clear();
-        self.discs.extend((0..g.len()).map(|k| DiscState {
-            id: g.id[k],
-            pos: g.pos[k],
-            radius: g.radius[k],
-            vel: g.vel[k],
-            omega: g.omega[k],
-        }));
+        DiscState::fill_from_grains(g, &mut self.discs);
         self.coupling
             .lb_step(&self.discs, scale * self.inlet_pressure_pa);
         for k in 0..self.discs.len() {

@@ -379,8 +379,10 @@ fn dense_box_energy_error_is_bounded_and_second_order() {
     assert!(a2 < 1.5 * a1 && b2 < 1.5 * b1, "no drift");
 }
 
-/// The same seed gives bit-identical trajectories with 1 and 2 threads (the contact loop
-/// runs in parallel above 2048 pairs; forces are summed in pair-key order).
+/// The same seed gives bit-identical trajectories and dissipation with 1, 2 and 3 threads
+/// (the contact passes run in chunks of pairs in parallel, the passes over grains in
+/// chunks of at least 1024 grains: 2 here with 2 or 3 threads; each grain's forces are
+/// summed in pair-key order, the works over all pairs in key order).
 #[test]
 fn dem_is_deterministic_across_thread_counts() {
     let run = |threads: usize| {
@@ -399,12 +401,16 @@ fn dem_is_deterministic_across_thread_counts() {
                 dem.grains.pos.clone(),
                 dem.grains.omega.clone(),
                 dem.pairs().len(),
+                dem.grains.len(),
+                [dem.dissipation.friction, dem.dissipation.viscous],
             )
         })
     };
-    let (a, b) = (run(1), run(2));
-    assert!(a.2 > 2048);
+    let (a, b, c) = (run(1), run(2), run(3));
+    assert!(a.2 > 2048 && a.3 > 1024);
+    assert!(a.4[0] > 0.0, "friction works are summed");
     assert_eq!(a, b);
+    assert_eq!(a, c);
 }
 
 /// Contact history survives neighbour-list rebuilds: a bonded, sheared pair translating

@@ -321,8 +321,7 @@ impl Dem {
             }
         }
         self.pairs
-            .fill_kinematics(&self.grains, &self.walls, &mut self.bodies);
-        self.pairs.update_contacts(&law, &self.grains, dt);
+            .kinematics_and_contacts(&law, &self.grains, &self.walls, &mut self.bodies, dt);
         let mut broken = Vec::new();
         let (friction, viscous, broke) =
             self.pairs.add_forces(&mut force, &mut torque, &mut broken);
@@ -367,17 +366,7 @@ impl Dem {
     }
 
     fn kick(&mut self, h: f64) {
-        let g = &mut self.grains;
-        kick(
-            &mut g.vel,
-            &mut g.omega,
-            &g.force,
-            &g.torque,
-            &g.mass,
-            &g.inertia,
-            &g.fixed,
-            h,
-        );
+        kick(&mut self.grains, h);
     }
 
     /// One time step of length `dt`.
@@ -546,11 +535,40 @@ impl Dem {
     }
 }
 
-/// Half kick of the free grains: v += F h/m, ω += T h/I (a function of its own, so that
-/// the arrays are known not to alias and the loop is vectorised).
+/// Half kick of the free grains: v += F h/m, ω += T h/I, over chunks of grains in
+/// parallel (large assemblies only: [`super::grain_chunk`]).
+fn kick(g: &mut Grains, h: f64) {
+    let n = g.len();
+    let Grains {
+        vel,
+        omega,
+        force,
+        torque,
+        mass,
+        inertia,
+        fixed,
+        ..
+    } = g;
+    super::for_grain_chunks(&mut vel[..n], &mut omega[..n], |start, vel, omega| {
+        let r = start..start + vel.len();
+        kick_chunk(
+            vel,
+            omega,
+            &force[r.clone()],
+            &torque[r.clone()],
+            &mass[r.clone()],
+            &inertia[r.clone()],
+            &fixed[r],
+            h,
+        )
+    });
+}
+
+/// [`kick`] over one chunk of grains (a function of its own, so that the arrays are known
+/// not to alias and the loop is vectorised).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn kick(
+fn kick_chunk(
     vel: &mut [[f64; 2]],
     omega: &mut [f64],
     force: &[[f64; 2]],
@@ -579,8 +597,16 @@ fn kick(
 
 /// Drift of every grain (fixed ones move at their prescribed velocity): x += v Δt,
 /// θ += ω Δt.
-#[inline(never)]
 fn drift(pos: &mut [[f64; 2]], theta: &mut [f64], vel: &[[f64; 2]], omega: &[f64], dt: f64) {
+    let n = pos.len();
+    super::for_grain_chunks(pos, &mut theta[..n], |start, pos, theta| {
+        let r = start..start + pos.len();
+        drift_chunk(pos, theta, &vel[r.clone()], &omega[r], dt)
+    });
+}
+
+#[inline(never)]
+fn drift_chunk(pos: &mut [[f64; 2]], theta: &mut [f64], vel: &[[f64; 2]], omega: &[f64], dt: f64) {
     let n = pos.len();
     let (theta, vel, omega) = (&mut theta[..n], &vel[..n], &omega[..n]);
     for i in 0..n {

@@ -123,6 +123,52 @@ struct Motion {
 }
 
 impl Motion {
+    /// Every array `m` long.
+    fn resize(&mut self, m: usize) {
+        for v in self.arrays() {
+            v.resize(m, 0.0);
+        }
+    }
+
+    /// The full kinematics of the pair `e` from entry `j`; the effective mass and the
+    /// pair diameter are computed for [`super::contact::update`], which uses them only to
+    /// set a contact's dashpots or to start a contact.
+    fn at(&self, j: usize, e: PairEnds, g: &super::grains::Grains) -> super::contact::Kinematics {
+        let ia = e.a as usize;
+        let mass = |i: usize| {
+            if g.fixed[i] {
+                f64::INFINITY
+            } else {
+                g.mass[i]
+            }
+        };
+        let (ra, rb) = (self.ra[j], self.rb[j]);
+        let (m_eff, d_ij) = if e.wall {
+            (mass(ia), 2.0 * ra)
+        } else {
+            let (ma, mb) = (mass(ia), mass(e.b as usize));
+            let m_eff = if ma.is_infinite() {
+                mb
+            } else if mb.is_infinite() {
+                ma
+            } else {
+                ma * mb / (ma + mb)
+            };
+            (m_eff, super::contact::pair_diameter(2.0 * ra, 2.0 * rb))
+        };
+        super::contact::Kinematics {
+            normal: [self.nx[j], self.ny[j]],
+            overlap: self.overlap[j],
+            vn: self.vn[j],
+            vt: self.vt[j],
+            branch_a: ra,
+            branch_b: rb,
+            m_eff,
+            d_ij,
+            w_rel: self.w_rel[j],
+        }
+    }
+
     /// Every array, in the field order.
     fn arrays(&mut self) -> [&mut Vec<f64>; 8] {
         [

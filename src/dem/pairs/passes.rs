@@ -2,8 +2,8 @@
 //! contact law with the few exceptional pairs through the reference [`update`], and the
 //! sums per grain.
 
-use super::PairTable;
-use crate::dem::contact::{pair_diameter, update, ContactLaw, Kinematics, Outcome};
+use super::{Motion, PairTable};
+use crate::dem::contact::{update, ContactLaw, Kinematics, Outcome};
 use crate::dem::grains::Grains;
 use crate::dem::walls::Wall;
 
@@ -18,83 +18,65 @@ impl PairTable {
         walls: &[Wall],
         scratch: &mut Bodies,
     ) {
+        self.prepare(g, scratch);
+        let m = self.len();
+        let mut mo = std::mem::take(&mut self.motion);
+        mo.resize(m);
+        let pass = self.chunk_pass(g, walls, scratch, None);
+        // SAFETY: one range, the whole table.
+        unsafe { pass.kinematics(0..m, &mut mo) };
+        self.motion = mo;
+    }
+
+    /// [`Self::fill_kinematics`] then [`Self::update_contacts`], a chunk of pairs at a
+    /// time in parallel, the chunk's kinematics in a scratch of its own that stays in
+    /// cache (the table's are not filled; the pairs left to [`update`] get theirs again).
+    /// Every pair's results are computed as in the two passes, so they are the same, bit
+    /// for bit, whatever the chunks and the thread count.
+    pub(in crate::dem) fn kinematics_and_contacts(
+        &mut self,
+        law: &ContactLaw,
+        g: &Grains,
+        walls: &[Wall],
+        scratch: &mut Bodies,
+        dt: f64,
+    ) {
+        use rayon::prelude::*;
+        self.prepare(g, scratch);
+        let m = self.len();
+        let chunk = m
+            .div_ceil(4 * rayon::current_num_threads())
+            .clamp(PAIR_CHUNK_MIN, PAIR_CHUNK_MAX);
+        let pass = self.chunk_pass(g, walls, scratch, Some((law, dt)));
+        // SAFETY: the chunks are disjoint ranges of pairs.
+        (0..m.div_ceil(chunk))
+            .into_par_iter()
+            .for_each_init(Motion::default, |mo, c| unsafe {
+                let r = c * chunk..m.min((c + 1) * chunk);
+                mo.resize(r.len());
+                pass.kinematics(r.clone(), mo);
+                pass.contacts(r, mo);
+            });
+        for k in flagged(&self.outcomes.slow[..m]) {
+            let mut mo = Motion::default();
+            mo.resize(1);
+            // SAFETY: one range.
+            unsafe {
+                self.chunk_pass(g, walls, scratch, None)
+                    .kinematics(k..k + 1, &mut mo)
+            };
+            self.update_one(k, &mo.at(0, self.ends[k], g), law, dt);
+        }
+    }
+
+    /// Sizes the scratch arrays for the table and gathers the grains into `scratch`.
+    fn prepare(&mut self, g: &Grains, scratch: &mut Bodies) {
         let m = self.len();
         scratch.fill(g);
-        for v in self.motion.arrays() {
-            v.resize(m, 0.0);
-        }
         assert!(
             self.grains_needed <= scratch.x.len(),
             "pairs index grains that are gone (the pair list must be rebuilt)"
         );
-        let [nx, ny, overlap, vn, vt, w_rel, ra, rb_out] = self.motion.arrays();
-        grain_pair_kinematics(
-            scratch, &self.a, &self.b, nx, ny, overlap, vn, vt, w_rel, ra, rb_out,
-        );
-        for &k in &self.walls {
-            let k = k as usize;
-            let ia = self.ends[k].a as usize;
-            let wall = &walls[self.ends[k].b as usize];
-            let (pa, va, oa, ra) = (g.pos[ia], g.vel[ia], g.omega[ia], g.radius[ia]);
-            let n = [-wall.normal[0], -wall.normal[1]];
-            let vpa = [va[0] - oa * ra * n[1], va[1] + oa * ra * n[0]];
-            let vrel = [wall.velocity[0] - vpa[0], wall.velocity[1] - vpa[1]];
-            nx[k] = n[0];
-            ny[k] = n[1];
-            overlap[k] = ra - wall.distance(pa);
-            vn[k] = vrel[0] * n[0] + vrel[1] * n[1];
-            vt[k] = -vrel[0] * n[1] + vrel[1] * n[0];
-            w_rel[k] = -oa;
-            rb_out[k] = 0.0;
-        }
-    }
-
-    /// The full kinematics of pair `k` (after [`Self::fill_kinematics`]); the effective
-    /// mass and the pair diameter are computed for [`update`], which uses them only to set
-    /// a contact's dashpots or to start a contact.
-    pub(in crate::dem) fn kinematics(&self, k: usize, g: &Grains) -> Kinematics {
-        let mo = &self.motion;
-        let e = self.ends[k];
-        let ia = e.a as usize;
-        let mass = |i: usize| {
-            if g.fixed[i] {
-                f64::INFINITY
-            } else {
-                g.mass[i]
-            }
-        };
-        let (ra, rb) = (mo.ra[k], mo.rb[k]);
-        let (m_eff, d_ij) = if e.wall {
-            (mass(ia), 2.0 * ra)
-        } else {
-            let (ma, mb) = (mass(ia), mass(e.b as usize));
-            let m_eff = if ma.is_infinite() {
-                mb
-            } else if mb.is_infinite() {
-                ma
-            } else {
-                ma * mb / (ma + mb)
-            };
-            (m_eff, pair_diameter(2.0 * ra, 2.0 * rb))
-        };
-        Kinematics {
-            normal: [mo.nx[k], mo.ny[k]],
-            overlap: mo.overlap[k],
-            vn: mo.vn[k],
-            vt: mo.vt[k],
-            branch_a: ra,
-            branch_b: rb,
-            m_eff,
-            d_ij,
-            w_rel: mo.w_rel[k],
-        }
-    }
-
-    /// Advances every contact by `dt` with the kinematics of [`Self::fill_kinematics`],
-    /// leaving each pair's force on b, torques and works in `outcomes`, and in
-    /// `outcomes.slow` whether its bond broke.
-    pub(in crate::dem) fn update_contacts(&mut self, law: &ContactLaw, g: &Grains, dt: f64) {
-        let m = self.len();
         let o = &mut self.outcomes;
         for v in [
             &mut o.fx,
@@ -106,63 +88,84 @@ impl PairTable {
         }
         o.torque.resize(2 * m, 0.0);
         o.slow.resize(m, false);
-        let mo = &self.motion;
-        let st = &mut self.states;
-        let input = ContactInput {
-            overlap: &mo.overlap,
-            vn: &mo.vn,
-            vt: &mo.vt,
-            w_rel: &mo.w_rel,
-            nx: &mo.nx,
-            ny: &mo.ny,
-            ra: &mo.ra,
-            rb: &mo.rb,
-            active: &st.active,
-            bonded: &st.bonded,
-            kn: &st.kn,
-            ks: &st.ks,
-            cn: &st.cn,
-            cs: &st.cs,
-            overlap0: &st.overlap0,
-            kr: &st.kr,
-            dash_n: &st.dash_n,
-            dash_t: &st.dash_t,
-        };
+    }
+
+    /// The arrays of the table as ranges that chunks of pairs can take in parallel.
+    fn chunk_pass<'a>(
+        &'a mut self,
+        g: &'a Grains,
+        walls: &'a [Wall],
+        bodies: &'a Bodies,
+        law: Option<(&ContactLaw, f64)>,
+    ) -> ChunkPass<'a> {
+        let m = self.len();
+        let (st, o) = (&mut self.states, &mut self.outcomes);
         let (torque_a, torque_b) = o.torque.split_at_mut(m);
-        contact_kernel(
-            &input,
-            law.tan_friction,
-            law.damping_ratio > 0.0,
+        let (tan_phi, damped, dt) = law.map_or((0.0, false, 0.0), |(l, dt)| {
+            (l.tan_friction, l.damping_ratio > 0.0, dt)
+        });
+        ChunkPass {
+            g,
+            walls,
+            bodies,
+            a: &self.a,
+            b: &self.b,
+            ends: &self.ends,
+            wall_pairs: &self.walls,
+            tan_phi,
+            damped,
             dt,
-            &mut st.fs,
-            &mut st.fn_,
-            &mut st.moment,
-            &mut st.friction_energy,
-            &mut st.damping_energy,
-            &mut o.fx,
-            &mut o.fy,
-            torque_a,
-            torque_b,
-            &mut o.friction_work,
-            &mut o.damping_work,
-            &mut o.slow,
-        );
-        // The pairs left to `update`: few, found a block at a time.
-        const BLOCK: usize = 64;
-        for start in (0..m).step_by(BLOCK) {
-            let end = m.min(start + BLOCK);
-            if !self.outcomes.slow[start..end]
-                .iter()
-                .fold(false, |x, &s| x | s)
-            {
-                continue;
-            }
-            for k in start..end {
-                if self.outcomes.slow[k] {
-                    self.update_one(k, law, g, dt);
-                }
-            }
+            held: HeldState {
+                active: &st.active,
+                bonded: &st.bonded,
+                kn: &st.kn,
+                ks: &st.ks,
+                cn: &st.cn,
+                cs: &st.cs,
+                overlap0: &st.overlap0,
+                kr: &st.kr,
+                dash_n: &st.dash_n,
+                dash_t: &st.dash_t,
+            },
+            fs: Disjoint::new(&mut st.fs),
+            fn_: Disjoint::new(&mut st.fn_),
+            moment: Disjoint::new(&mut st.moment),
+            friction_energy: Disjoint::new(&mut st.friction_energy),
+            damping_energy: Disjoint::new(&mut st.damping_energy),
+            fx: Disjoint::new(&mut o.fx),
+            fy: Disjoint::new(&mut o.fy),
+            torque_a: Disjoint::new(torque_a),
+            torque_b: Disjoint::new(torque_b),
+            friction_work: Disjoint::new(&mut o.friction_work),
+            damping_work: Disjoint::new(&mut o.damping_work),
+            slow: Disjoint::new(&mut o.slow),
         }
+    }
+
+    /// The full kinematics of pair `k` (after [`Self::fill_kinematics`]); the effective
+    /// mass and the pair diameter are computed for [`update`], which uses them only to set
+    /// a contact's dashpots or to start a contact.
+    pub(in crate::dem) fn kinematics(&self, k: usize, g: &Grains) -> Kinematics {
+        self.motion.at(k, self.ends[k], g)
+    }
+
+    /// Advances every contact by `dt` with the kinematics of [`Self::fill_kinematics`],
+    /// leaving each pair's force on b, torques and works in `outcomes`, and in
+    /// `outcomes.slow` whether its bond broke.
+    #[cfg(test)]
+    pub(in crate::dem) fn update_contacts(&mut self, law: &ContactLaw, g: &Grains, dt: f64) {
+        let m = self.len();
+        let mo = std::mem::take(&mut self.motion);
+        {
+            let (walls, bodies) = (&[][..], &Bodies::default());
+            let pass = self.chunk_pass(g, walls, bodies, Some((law, dt)));
+            // SAFETY: one range, the whole table.
+            unsafe { pass.contacts(0..m, &mo) };
+        }
+        for k in flagged(&self.outcomes.slow[..m]) {
+            self.update_one(k, &mo.at(k, self.ends[k], g), law, dt);
+        }
+        self.motion = mo;
     }
 
     /// Adds every pair's force and torque (of the last [`Self::update_contacts`]) to its
@@ -185,30 +188,26 @@ impl PairTable {
         let o = &self.outcomes;
         let m = self.len();
         let (fx, fy, tq) = (&o.fx[..m], &o.fy[..m], &o.torque[..2 * m]);
-        for i in 0..n {
-            let terms = &self.incidence
-                [self.incidence_start[i] as usize..self.incidence_start[i + 1] as usize];
-            let (mut f, mut t) = (force[i], torque[i]);
-            for &c in terms {
-                let p = (c >> 1) as usize;
-                // ±1 from the side's bit, without a branch (the sides alternate at
-                // random); x + (−1)·F is x − F exactly.
-                let side = (c & 1) as u64;
-                let sign = f64::from_bits(1f64.to_bits() | ((side ^ 1) << 63));
-                f = [f[0] + sign * fx[p], f[1] + sign * fy[p]];
-                t += tq[p + side as usize * m];
+        let (incidence, start) = (&self.incidence, &self.incidence_start);
+        let per_grain = |first: usize, force: &mut [[f64; 2]], torque: &mut [f64]| {
+            for (j, (f, t)) in force.iter_mut().zip(torque).enumerate() {
+                let i = first + j;
+                let terms = &incidence[start[i] as usize..start[i + 1] as usize];
+                (*f, *t) = add_terms(terms, m, fx, fy, tq, *f, *t);
             }
-            force[i] = f;
-            torque[i] = t;
-        }
-        let (mut friction, mut viscous, mut broke) = (0.0, 0.0, [0u64; 2]);
-        for k in 0..m {
-            friction += o.friction_work[k];
-            viscous += o.damping_work[k];
-            broke[self.ends[k].wall as usize] += o.slow[k] as u64;
-            if o.slow[k] {
-                broken.push(k);
-            }
+        };
+        // The works in key order (the same sums as one loop over the pairs), in a loop of
+        // their own (with the pushes below in it, the accumulators went through the stack:
+        // ~13 % of the DEM step in `bench dem`), beside the sums per grain.
+        let works = || sum_in_order(&o.friction_work[..m], &o.damping_work[..m]);
+        let (_, (friction, viscous)) = rayon::join(
+            || crate::dem::for_grain_chunks(force, torque, per_grain),
+            works,
+        );
+        let mut broke = [0u64; 2];
+        for k in flagged(&o.slow[..m]) {
+            broke[self.ends[k].wall as usize] += 1;
+            broken.push(k);
         }
         (friction, viscous, broke)
     }
@@ -243,10 +242,9 @@ impl PairTable {
     }
 
     /// [`update`] for pair `k`, its outcome stored in `outcomes`.
-    fn update_one(&mut self, k: usize, law: &ContactLaw, g: &Grains, dt: f64) {
-        let kin = self.kinematics(k, g);
+    fn update_one(&mut self, k: usize, kin: &Kinematics, law: &ContactLaw, dt: f64) {
         let mut s = self.states.get(k);
-        let out: Outcome = update(&mut s, law, &kin, dt);
+        let out: Outcome = update(&mut s, law, kin, dt);
         self.states.set(k, &s);
         let (m, o) = (self.ends.len(), &mut self.outcomes);
         [o.fx[k], o.fy[k]] = out.force_on_b;
@@ -355,6 +353,13 @@ struct ContactInput<'a> {
     ny: &'a [f64],
     ra: &'a [f64],
     rb: &'a [f64],
+    held: HeldState<'a>,
+}
+
+/// The parts of the pairs' states that the fast path of the contact law reads and leaves
+/// unchanged.
+#[derive(Clone, Copy)]
+struct HeldState<'a> {
     active: &'a [bool],
     bonded: &'a [bool],
     kn: &'a [f64],
@@ -365,6 +370,23 @@ struct ContactInput<'a> {
     kr: &'a [f64],
     dash_n: &'a [f64],
     dash_t: &'a [f64],
+}
+
+impl HeldState<'_> {
+    fn range(&self, r: std::ops::Range<usize>) -> HeldState<'_> {
+        HeldState {
+            active: &self.active[r.clone()],
+            bonded: &self.bonded[r.clone()],
+            kn: &self.kn[r.clone()],
+            ks: &self.ks[r.clone()],
+            cn: &self.cn[r.clone()],
+            cs: &self.cs[r.clone()],
+            overlap0: &self.overlap0[r.clone()],
+            kr: &self.kr[r.clone()],
+            dash_n: &self.dash_n[r.clone()],
+            dash_t: &self.dash_t[r],
+        }
+    }
 }
 
 /// The branches of [`update`] as selects, for every pair (a kernel of its own so that the
@@ -403,16 +425,19 @@ fn contact_kernel(
         ny,
         ra,
         rb,
-        active,
-        bonded,
-        kn,
-        ks,
-        cn,
-        cs,
-        overlap0,
-        kr,
-        dash_n,
-        dash_t,
+        held:
+            HeldState {
+                active,
+                bonded,
+                kn,
+                ks,
+                cn,
+                cs,
+                overlap0,
+                kr,
+                dash_n,
+                dash_t,
+            },
     } = *input;
     let (overlap, vn, vt, w_rel) = (&overlap[..m], &vn[..m], &vt[..m], &w_rel[..m]);
     let (nx, ny, ra, rb) = (&nx[..m], &ny[..m], &ra[..m], &rb[..m]);
@@ -501,4 +526,199 @@ fn contact_kernel(
         damping_work[k] = if fast { dw } else { 0.0 };
         slow[k] = left;
     }
+}
+
+/// Σ a and Σ b, each summed in index order (two independent chains, kept in registers).
+#[inline(never)]
+fn sum_in_order(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let mut s = (0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        s.0 += x;
+        s.1 += y;
+    }
+    s
+}
+
+/// The indices of the set flags, in order. Set flags are rare: the flags are scanned a
+/// block at a time.
+fn flagged(flags: &[bool]) -> Vec<usize> {
+    const BLOCK: usize = 64;
+    let mut out = Vec::new();
+    for (b, block) in flags.chunks(BLOCK).enumerate() {
+        if block.iter().fold(false, |x, &s| x | s) {
+            out.extend(
+                (0..block.len())
+                    .filter(|&j| block[j])
+                    .map(|j| b * BLOCK + j),
+            );
+        }
+    }
+    out
+}
+
+/// Chunks of pairs for [`PairTable::kinematics_and_contacts`]: at least this many pairs
+/// (the passes' cost over a rayon task's), at most that many (their scratch, ~32 arrays
+/// of 8 B per pair, stays in the core's cache between the two passes).
+const PAIR_CHUNK_MIN: usize = 256;
+const PAIR_CHUNK_MAX: usize = 2048;
+
+/// A slice whose disjoint ranges parallel chunks take, each its own.
+struct Disjoint<T>(*mut T, usize);
+
+// SAFETY: the ranges taken concurrently are disjoint (see `Disjoint::range`).
+unsafe impl<T: Send> Send for Disjoint<T> {}
+unsafe impl<T: Send> Sync for Disjoint<T> {}
+
+impl<T> Disjoint<T> {
+    fn new(v: &mut [T]) -> Self {
+        Disjoint(v.as_mut_ptr(), v.len())
+    }
+
+    /// # Safety
+    /// No two ranges alive at the same time overlap, and nothing else reaches the slice
+    /// while they live.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn range(&self, r: std::ops::Range<usize>) -> &mut [T] {
+        assert!(r.start <= r.end && r.end <= self.1);
+        std::slice::from_raw_parts_mut(self.0.add(r.start), r.end - r.start)
+    }
+}
+
+/// The pair table's arrays, for passes over chunks of pairs in parallel.
+struct ChunkPass<'a> {
+    g: &'a Grains,
+    walls: &'a [Wall],
+    bodies: &'a Bodies,
+    a: &'a [u32],
+    b: &'a [u32],
+    ends: &'a [super::PairEnds],
+    wall_pairs: &'a [u32],
+    tan_phi: f64,
+    damped: bool,
+    dt: f64,
+    held: HeldState<'a>,
+    fs: Disjoint<f64>,
+    fn_: Disjoint<f64>,
+    moment: Disjoint<f64>,
+    friction_energy: Disjoint<f64>,
+    damping_energy: Disjoint<f64>,
+    fx: Disjoint<f64>,
+    fy: Disjoint<f64>,
+    torque_a: Disjoint<f64>,
+    torque_b: Disjoint<f64>,
+    friction_work: Disjoint<f64>,
+    damping_work: Disjoint<f64>,
+    slow: Disjoint<bool>,
+}
+
+impl ChunkPass<'_> {
+    /// The kinematics of the pairs in `r` (see [`PairTable::fill_kinematics`]), into
+    /// `mo` from its entry 0.
+    ///
+    /// # Safety
+    /// Concurrent calls (of this and [`Self::contacts`]) take disjoint ranges.
+    unsafe fn kinematics(&self, r: std::ops::Range<usize>, mo: &mut Motion) {
+        let [nx, ny, overlap, vn, vt, w_rel, ra_out, rb_out] = mo.arrays();
+        let n = r.len();
+        let (nx, ny, overlap) = (&mut nx[..n], &mut ny[..n], &mut overlap[..n]);
+        let (vn, vt, w_rel) = (&mut vn[..n], &mut vt[..n], &mut w_rel[..n]);
+        let (ra_out, rb_out) = (&mut ra_out[..n], &mut rb_out[..n]);
+        grain_pair_kinematics(
+            self.bodies,
+            &self.a[r.clone()],
+            &self.b[r.clone()],
+            nx,
+            ny,
+            overlap,
+            vn,
+            vt,
+            w_rel,
+            ra_out,
+            rb_out,
+        );
+        // The wall pairs of the range, over the grain formulas' values.
+        let first = self.wall_pairs.partition_point(|&k| (k as usize) < r.start);
+        let g = self.g;
+        for &k in &self.wall_pairs[first..] {
+            let k = k as usize;
+            if k >= r.end {
+                break;
+            }
+            let j = k - r.start;
+            let ia = self.ends[k].a as usize;
+            let wall = &self.walls[self.ends[k].b as usize];
+            let (pa, va, oa, ra) = (g.pos[ia], g.vel[ia], g.omega[ia], g.radius[ia]);
+            let n = [-wall.normal[0], -wall.normal[1]];
+            let vpa = [va[0] - oa * ra * n[1], va[1] + oa * ra * n[0]];
+            let vrel = [wall.velocity[0] - vpa[0], wall.velocity[1] - vpa[1]];
+            nx[j] = n[0];
+            ny[j] = n[1];
+            overlap[j] = ra - wall.distance(pa);
+            vn[j] = vrel[0] * n[0] + vrel[1] * n[1];
+            vt[j] = -vrel[0] * n[1] + vrel[1] * n[0];
+            w_rel[j] = -oa;
+            rb_out[j] = 0.0;
+        }
+    }
+
+    /// The vectorised contact law of the pairs in `r`, with their kinematics in `mo` from
+    /// its entry 0 (see [`PairTable::update_contacts`]).
+    ///
+    /// # Safety
+    /// As [`Self::kinematics`].
+    unsafe fn contacts(&self, r: std::ops::Range<usize>, mo: &Motion) {
+        let input = ContactInput {
+            overlap: &mo.overlap,
+            vn: &mo.vn,
+            vt: &mo.vt,
+            w_rel: &mo.w_rel,
+            nx: &mo.nx,
+            ny: &mo.ny,
+            ra: &mo.ra,
+            rb: &mo.rb,
+            held: self.held.range(r.clone()),
+        };
+        contact_kernel(
+            &input,
+            self.tan_phi,
+            self.damped,
+            self.dt,
+            self.fs.range(r.clone()),
+            self.fn_.range(r.clone()),
+            self.moment.range(r.clone()),
+            self.friction_energy.range(r.clone()),
+            self.damping_energy.range(r.clone()),
+            self.fx.range(r.clone()),
+            self.fy.range(r.clone()),
+            self.torque_a.range(r.clone()),
+            self.torque_b.range(r.clone()),
+            self.friction_work.range(r.clone()),
+            self.damping_work.range(r.clone()),
+            self.slow.range(r),
+        );
+    }
+}
+
+/// `f`, `t` plus the forces and torques of a grain's pairs (`terms`: 2 × pair + side, in
+/// key order): −F on a, +F on b.
+#[inline(always)]
+fn add_terms(
+    terms: &[u32],
+    m: usize,
+    fx: &[f64],
+    fy: &[f64],
+    tq: &[f64],
+    mut f: [f64; 2],
+    mut t: f64,
+) -> ([f64; 2], f64) {
+    for &c in terms {
+        let p = (c >> 1) as usize;
+        // ±1 from the side's bit, without a branch (the sides alternate at random);
+        // x + (−1)·F is x − F exactly.
+        let side = (c & 1) as u64;
+        let sign = f64::from_bits(1f64.to_bits() | ((side ^ 1) << 63));
+        f = [f[0] + sign * fx[p], f[1] + sign * fy[p]];
+        t += tq[p + side as usize * m];
+    }
+    (f, t)
 }

@@ -215,6 +215,8 @@ pub struct PairTable {
     incidence_start: Vec<u32>,
     states: States,
     motion: Motion,
+    /// The kinematics of each chunk of [`Self::kinematics_and_contacts`] (scratch).
+    chunk_motion: Vec<Motion>,
     pub(super) outcomes: Outcomes,
 }
 

@@ -47,16 +47,21 @@ impl PairTable {
         let chunk = m
             .div_ceil(4 * rayon::current_num_threads())
             .clamp(PAIR_CHUNK_MIN, PAIR_CHUNK_MAX);
+        // One scratch per chunk, kept from one call to the next (no allocation).
+        let mut chunk_motion = std::mem::take(&mut self.chunk_motion);
+        chunk_motion.resize_with(m.div_ceil(chunk), Motion::default);
         let pass = self.chunk_pass(g, walls, scratch, Some((law, dt)));
         // SAFETY: the chunks are disjoint ranges of pairs.
-        (0..m.div_ceil(chunk))
-            .into_par_iter()
-            .for_each_init(Motion::default, |mo, c| unsafe {
+        chunk_motion
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, mo)| unsafe {
                 let r = c * chunk..m.min((c + 1) * chunk);
                 mo.resize(r.len());
                 pass.kinematics(r.clone(), mo);
                 pass.contacts(r, mo);
             });
+        self.chunk_motion = chunk_motion;
         for k in flagged(&self.outcomes.slow[..m]) {
             let mut mo = Motion::default();
             mo.resize(1);

@@ -305,6 +305,7 @@ impl PairTable {
     }
 }
 
+mod chunks;
 mod passes;
 #[cfg(test)]
 mod tests;

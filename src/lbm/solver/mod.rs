@@ -16,6 +16,7 @@
 mod aa;
 mod bounce_back;
 mod distances;
+mod halfway;
 mod layout;
 mod links;
 mod obstacles;

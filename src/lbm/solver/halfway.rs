@@ -1,0 +1,229 @@
+//! The halfway bounce-back links, a run of one owner at a time, each run through a loop
+//! specialised to the terms its owner needs.
+
+use super::bounce_back::{add_run, BlockSums, BoundaryLinks};
+use super::layout::Layout;
+use super::SharedPtr;
+use crate::lbm::boundary::{BounceLink, RigidMotion};
+use crate::lbm::grid::Grid;
+use crate::lbm::lattice::{C, OPP, W};
+use crate::lbm::real::Real;
+
+impl BoundaryLinks<'_> {
+    /// [`Self::bounce_row`] with the halfway rule: the links taken a run of one owner at a
+    /// time, each run by a loop specialised to what its owner needs (moving term, torque,
+    /// self-damping, the momentum exchange at all), with the run's sums in registers. The
+    /// same operations in the same order as [`Self::bounce_row_with`], so the same results,
+    /// bit for bit.
+    ///
+    /// # Safety
+    /// As [`Self::bounce_row`].
+    pub(super) unsafe fn bounce_row_halfway<T: Real>(
+        &self,
+        f: SharedPtr<T>,
+        layout: Layout,
+        y: usize,
+        mut exchange: Option<(&mut BlockSums, &mut [u32])>,
+    ) {
+        let g = &self.grid;
+        let links = &self.bounce[y][..];
+        if links.is_empty() {
+            return;
+        }
+        let row_start = g.idx(0, y as isize);
+        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| HalfwayDir::new(g, layout, i));
+        let row = HalfwayRow {
+            f: f.0,
+            dirs: &dirs,
+            row_start,
+            yf: y as f64,
+        };
+        let with_exchange = exchange.is_some();
+        let mut k = 0;
+        while k < links.len() {
+            let o = links[k].owner as usize;
+            let end = k + links[k..]
+                .iter()
+                .take_while(|l| l.owner as usize == o)
+                .count();
+            let run = &links[k..end];
+            k = end;
+            let obstacle = o < self.n_obstacles;
+            let motion = if obstacle { self.motion.get(o) } else { None };
+            let wall_v = if obstacle {
+                [0.0; 2]
+            } else {
+                self.wall_velocity[o - self.n_obstacles]
+            };
+            let damped = obstacle && motion.is_none_or(|m| !m.prescribed);
+            let moves = motion.is_some_and(|m| m.velocity != [0.0; 2] || m.omega != 0.0);
+            let galilean = self.galilean_invariant && moves;
+            let m = motion.copied().unwrap_or_default();
+            let owner = HalfwayOwner {
+                motion: m,
+                wall_velocity: wall_v,
+            };
+            // Which terms the run needs: (obstacle, torque, moves, damped, galilean).
+            let sums = match (
+                with_exchange,
+                obstacle,
+                motion.is_some(),
+                moves,
+                damped,
+                galilean,
+            ) {
+                (false, _, _, false, _, _) => {
+                    row.run::<false, false, false, false, false, false>(run, &owner)
+                }
+                (false, _, _, true, _, _) => {
+                    row.run::<false, false, false, true, false, false>(run, &owner)
+                }
+                (true, false, _, _, _, _) => {
+                    row.run::<true, false, false, false, false, false>(run, &owner)
+                }
+                (true, true, false, _, _, _) => {
+                    row.run::<true, true, false, false, true, false>(run, &owner)
+                }
+                (true, true, true, false, false, _) => {
+                    row.run::<true, true, true, false, false, false>(run, &owner)
+                }
+                (true, true, true, false, true, _) => {
+                    row.run::<true, true, true, false, true, false>(run, &owner)
+                }
+                (true, true, true, true, false, false) => {
+                    row.run::<true, true, true, true, false, false>(run, &owner)
+                }
+                (true, true, true, true, true, false) => {
+                    row.run::<true, true, true, true, true, false>(run, &owner)
+                }
+                (true, true, true, true, false, true) => {
+                    row.run::<true, true, true, true, false, true>(run, &owner)
+                }
+                (true, true, true, true, true, true) => {
+                    row.run::<true, true, true, true, true, true>(run, &owner)
+                }
+            };
+            if let Some((sums_out, slots)) = exchange.as_mut() {
+                add_run(sums_out, slots, o, &sums);
+            }
+        }
+    }
+}
+
+/// Constants of one lattice direction for the halfway links (see [`super::bounce_back::Dir`]).
+pub(super) struct HalfwayDir {
+    pub(super) c: [f64; 2],
+    /// 6 w_i.
+    pub(super) k: f64,
+    /// 6 w_i c_i c_iᵀ: xx, xy, yy.
+    pub(super) kcc: [f64; 3],
+    /// Storage of f*_ī and of the new f_i relative to the node's flat index.
+    pub(super) out_at: isize,
+    pub(super) in_at: isize,
+}
+
+impl HalfwayDir {
+    /// Direction `i` in `layout` (fixed for a pass).
+    pub(super) fn new(g: &Grid, layout: Layout, i: usize) -> Self {
+        let base = g.idx(0, 0);
+        let at = |k: usize| k as isize - base as isize;
+        let c = [C[i][0] as f64, C[i][1] as f64];
+        let k = 6.0 * W[i];
+        HalfwayDir {
+            c,
+            k,
+            kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
+            out_at: at(layout.outgoing(g, base, OPP[i])),
+            in_at: at(layout.incoming(g, base, i)),
+        }
+    }
+}
+
+/// What a run of halfway links needs of its owner.
+struct HalfwayOwner {
+    /// Its rigid motion (zero for walls and obstacles without one).
+    motion: RigidMotion,
+    /// Its side's wall velocity (walls; zero for obstacles).
+    wall_velocity: [f64; 2],
+}
+
+/// One row of halfway links (see [`BoundaryLinks::bounce_row_halfway`]).
+struct HalfwayRow<'a, T> {
+    f: *mut T,
+    dirs: &'a [HalfwayDir; 9],
+    row_start: usize,
+    yf: f64,
+}
+
+impl<T: Real> HalfwayRow<'_, T> {
+    /// The links of one owner: the new populations, and the momentum they give the owner
+    /// (`EXCHANGE`) summed as [`BlockSums`] does: force; for obstacles (`OBSTACLE`) the
+    /// torque about the centre (`TORQUE`: obstacles with a rigid motion) and the
+    /// self-damping (`DAMPED`); `MOVES`: the moving term from the owner's rigid motion
+    /// (else from the wall velocity); `GALILEAN`: the Galilean-invariant correction.
+    ///
+    /// # Safety
+    /// As [`BoundaryLinks::bounce_row`], for the links of `run`.
+    #[inline(always)]
+    unsafe fn run<
+        const EXCHANGE: bool,
+        const OBSTACLE: bool,
+        const TORQUE: bool,
+        const MOVES: bool,
+        const DAMPED: bool,
+        const GALILEAN: bool,
+    >(
+        &self,
+        run: &[BounceLink],
+        owner: &HalfwayOwner,
+    ) -> [f64; 7] {
+        let mut sums = [0.0f64; 7];
+        let m = &owner.motion;
+        for link in run {
+            let cell = link.cell as usize;
+            let d = &self.dirs[link.dir as usize];
+            let c = d.c;
+            let x = (cell - self.row_start) as f64;
+            let wall = [x - 0.5 * c[0], self.yf - 0.5 * c[1]];
+            let uw = if MOVES {
+                m.velocity_at(wall)
+            } else {
+                owner.wall_velocity
+            };
+            let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
+            let out = self.f.offset(cell as isize + d.out_at).read().to_f64();
+            let incoming = out + moving_term;
+            self.f
+                .offset(cell as isize + d.in_at)
+                .write(T::from_f64(incoming));
+            if EXCHANGE {
+                let mm = out + incoming;
+                let mut force = [-mm * c[0], -mm * c[1]];
+                if GALILEAN {
+                    let dd = out - incoming;
+                    force[0] -= uw[0] * dd;
+                    force[1] -= uw[1] * dd;
+                }
+                sums[0] += force[0];
+                sums[1] += force[1];
+                if OBSTACLE {
+                    let share = 1.0;
+                    if DAMPED {
+                        sums[3] += share * d.kcc[0];
+                        sums[4] += share * d.kcc[1];
+                        sums[5] += share * d.kcc[2];
+                    }
+                    if TORQUE {
+                        let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
+                        sums[2] += arm[0] * force[1] - arm[1] * force[0];
+                        if DAMPED {
+                            let cross = arm[0] * c[1] - arm[1] * c[0];
+                            sums[6] += share * d.k * cross * cross;
+                        }
+                    }
+                }
+            }
+        }
+        sums
+    }
+}

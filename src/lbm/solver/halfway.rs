@@ -63,7 +63,8 @@ impl BoundaryLinks<'_> {
                 motion: m,
                 wall_velocity: wall_v,
             };
-            // Which terms the run needs: (obstacle, torque, moves, damped, galilean).
+            // Which terms the run needs: (exchange, obstacle, torque, moves, damped,
+            // galilean).
             let sums = match (
                 with_exchange,
                 obstacle,

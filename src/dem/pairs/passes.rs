@@ -31,7 +31,7 @@ impl PairTable {
 
     /// [`Self::fill_kinematics`] then [`Self::update_contacts`], a chunk of pairs at a
     /// time in parallel, the chunk's kinematics in a scratch of its own that stays in
-    /// cache (the table's are not filled; the pairs left to [`update`] get theirs again).
+    /// cache (the table's are not filled; the pairs left to [`update`] read their chunk's).
     /// Every pair's results are computed as in the two passes, so they are the same, bit
     /// for bit, whatever the chunks and the thread count.
     pub(in crate::dem) fn kinematics_and_contacts(
@@ -62,17 +62,12 @@ impl PairTable {
                 pass.kinematics(r.clone(), mo);
                 pass.contacts(r, mo);
             });
-        self.chunk_motion = chunk_motion;
+        // The pairs left to `update`, with the kinematics their chunk left in its scratch.
         for k in flagged(&self.outcomes.slow[..m]) {
-            let mut mo = Motion::default();
-            mo.resize(1);
-            // SAFETY: one range.
-            unsafe {
-                self.chunk_pass(g, walls, scratch, None)
-                    .kinematics(k..k + 1, &mut mo)
-            };
-            self.update_one(k, &mo.at(0, self.ends[k], g), law, dt);
+            let kin = chunk_motion[k / chunk].at(k % chunk, self.ends[k], g);
+            self.update_one(k, &kin, law, dt);
         }
+        self.chunk_motion = chunk_motion;
     }
 
     /// Sizes the scratch arrays for the table and gathers the grains into `scratch`.

@@ -251,12 +251,12 @@ impl BoundaryLinks<'_> {
     ) {
         match &self.interpolated {
             None => self.bounce_row_halfway::<T>(f, layout, y, exchange),
-            Some(ip) => self.bounce_row_with::<T, true>(f, layout, y, exchange, Some(ip)),
+            Some(ip) => self.bounce_row_interpolated::<T>(f, layout, y, exchange, ip),
         }
     }
 
-    /// [`Self::bounce_row`] with the halfway rule (`INTERP` false) or the interpolated
-    /// links of `ip` (Bouzidi et al. 2001): with q the fraction of the link from the fluid
+    /// [`Self::bounce_row`] with the interpolated links of `ip` (Bouzidi et al. 2001; the
+    /// halfway links are [`Self::bounce_row_halfway`]): with q the fraction of the link from the fluid
     /// node to the surface, f_i = 2q f*_ī + (1 − 2q) f*_ī(x + c_i) + M for q < ½ and
     /// f_i = (f*_ī + (2q − 1) f*_i + M)/(2q) for q ≥ ½, M Ladd's moving term at the
     /// surface point x − q c_i; the momentum exchange is (f*_ī + f_i) c_ī as for halfway
@@ -268,13 +268,13 @@ impl BoundaryLinks<'_> {
     /// link writes and no kernel of the same step rewrites (pairs of fused steps would,
     /// which is why the solver does not fuse steps with interpolated links).
     #[inline(always)]
-    unsafe fn bounce_row_with<T: Real, const INTERP: bool>(
+    unsafe fn bounce_row_interpolated<T: Real>(
         &self,
         f: SharedPtr<T>,
         layout: Layout,
         y: usize,
         mut exchange: Option<(&mut BlockSums, &mut [u32])>,
-        ip: Option<&Interpolated<'_>>,
+        ip: &Interpolated<'_>,
     ) {
         let g = &self.grid;
         let f = f.0;
@@ -348,30 +348,25 @@ impl BoundaryLinks<'_> {
             // q: where the surface lies on the link, from the fluid node (halfway: ½), and
             // whether the rule may read the next node into the fluid: stored, recomputed
             // where it may have changed.
-            let (q, next_fluid, quadratic) = match ip {
-                Some(ip) if INTERP && o < self.n_obstacles => {
-                    let slot = ip.rows[y].0.add(k);
-                    let stored = if ip.row_stale[y] || ip.owner_stale[o] {
-                        let v = link_distance(g, ip, o, x, y, c, d.inv_c2);
-                        slot.write(v);
-                        v
-                    } else {
-                        slot.read()
-                    };
-                    let q = stored.abs();
-                    if q >= QUADRATIC_FLAG {
-                        (q - QUADRATIC_FLAG, true, true)
-                    } else {
-                        (q, stored > 0.0, false)
-                    }
+            let (q, next_fluid, quadratic) = if o < self.n_obstacles {
+                let slot = ip.rows[y].0.add(k);
+                let stored = if ip.row_stale[y] || ip.owner_stale[o] {
+                    let v = link_distance(g, ip, o, x, y, c, d.inv_c2);
+                    slot.write(v);
+                    v
+                } else {
+                    slot.read()
+                };
+                let q = stored.abs();
+                if q >= QUADRATIC_FLAG {
+                    (q - QUADRATIC_FLAG, true, true)
+                } else {
+                    (q, stored > 0.0, false)
                 }
-                _ => (0.5, false, false),
-            };
-            let wall = if INTERP {
-                [x - q * c[0], yf - q * c[1]]
             } else {
-                [x - 0.5 * c[0], yf - 0.5 * c[1]]
+                (0.5, false, false)
             };
+            let wall = [x - q * c[0], yf - q * c[1]];
             let uw = match owner.motion {
                 Some(m) if owner.moves => m.velocity_at(wall),
                 _ => owner.wall_velocity,
@@ -380,8 +375,8 @@ impl BoundaryLinks<'_> {
             let out = f.offset(cell as isize + d.out_at).read().to_f64();
             // The share of the moving term in f_i (1/(2q) for Bouzidi's q ≥ ½, 1 + κ for
             // the central rule), which scales the link's self-damping too.
-            let central = ip.is_some_and(|ip| ip.scheme == BoundaryScheme::Cli) && next_fluid;
-            let (incoming, share) = if !INTERP || q == 0.5 {
+            let central = ip.scheme == BoundaryScheme::Cli && next_fluid;
+            let (incoming, share) = if q == 0.5 {
                 (out + moving_term, 1.0)
             } else if quadratic && q < 0.5 {
                 let next = f.offset(cell as isize + d.next_out_at).read().to_f64();

@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::coupling::Coupling;
 use crate::dem::Dem;
 use crate::lbm::boundary::Side;
+use crate::lbm::solver::LatticeEnergy;
 use crate::lbm::{Real, SideCondition, Solver};
 use crate::units::Units;
 
@@ -110,6 +111,15 @@ pub struct EnergyBudget {
     pub volume: VolumeTerms,
     /// dE_k/dt between the last two evaluations of the volume terms, W/m.
     pub kinetic_rate: f64,
+    /// The lattice's own energy balance (`lbm::solver::LatticeEnergy`, lattice units) over
+    /// the two steps before the last evaluation of the volume terms, and over the steps
+    /// measured so far towards the next one.
+    pub lattice: LatticeEnergy,
+    pub lattice_pending: LatticeEnergy,
+    /// ∫ of what the collisions give back to the equilibrium (`LatticeEnergy::
+    /// weighted_exchange` per unit time), by trapezoids between the evaluations of the
+    /// volume terms.
+    pub collision_return: Integral,
 }
 
 /// The cumulative energies at one instant, J/m.
@@ -135,6 +145,9 @@ pub struct EnergyTotals {
     pub compression_change: f64,
     /// Energy of the fluid left by removed grains (`Coupling::removal_energy_j_m`).
     pub removal: f64,
+    /// E_X: what the collisions gave back to the equilibrium, which E_V counts as
+    /// dissipated (`EnergyBudget::collision_return`).
+    pub collision_return: f64,
 }
 
 impl EnergyTotals {
@@ -155,13 +168,15 @@ impl EnergyTotals {
     /// (stored): (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − E_V − ΔE_k − ΔE_c) /
     /// (E_F + E_ext + E_R + E_kin,flux + E_c,flux); 0 before anything was supplied. Together they
     /// are the isothermal fluid's energy flux (½ρ|v|² + e_c + p) v through the open sides.
+    /// E_V less E_X, what the collisions gave back to the equilibrium, is what they
+    /// dissipated (docs/validation.md, "What carries the residual").
     pub fn complete_balance_error(&self) -> f64 {
         let supplied =
             self.flow + self.external + self.removal + self.kinetic_flux + self.compression_flux;
         if supplied.abs() > 0.0 {
             (supplied
                 - self.grains
-                - self.dissipation
+                - (self.dissipation - self.collision_return)
                 - self.kinetic_change
                 - self.compression_change)
                 / supplied
@@ -186,6 +201,9 @@ impl EnergyBudget {
             initial: volume,
             volume,
             kinetic_rate: 0.0,
+            lattice: LatticeEnergy::default(),
+            lattice_pending: LatticeEnergy::default(),
+            collision_return: Integral::starting(time, 0.0),
         }
     }
 
@@ -210,6 +228,17 @@ impl EnergyBudget {
         self.volume = v;
     }
 
+    /// Books the lattice energy balance of the steps just measured (`steps` of `dt` s each),
+    /// at `time`: what the collisions gave back to the equilibrium (W/m, `units`) joins its
+    /// integral.
+    pub fn add_lattice(&mut self, time: f64, lattice: LatticeEnergy, units: &Units) {
+        if lattice.steps > 0 {
+            let power = units.power_to_si(lattice.weighted_exchange / lattice.steps as f64);
+            self.collision_return.add(time, power);
+        }
+        self.lattice = lattice;
+    }
+
     /// The cumulative energies at `time`, with the integrals extended from their last
     /// evaluations to `time` with the present values (the budget itself is unchanged).
     pub fn totals(&self, time: f64, s: SurfacePowers, v: VolumeTerms) -> EnergyTotals {
@@ -232,6 +261,10 @@ impl EnergyBudget {
                 .energy,
             compression_change: v.compression - self.initial.compression,
             removal: 0.0,
+            collision_return: self
+                .collision_return
+                .extended(time, self.collision_return.power)
+                .energy,
         }
     }
 }

@@ -55,6 +55,25 @@ pub struct EnergySummary {
     pub near_grain_fraction_third_d: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub near_grain_fraction_d: Option<f64>,
+    /// The lattice's own energy balance (`lattice_*` columns); absent where no step was
+    /// measured (the engine-compatible coupling, runs written before it existed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lattice: Option<LatticeEnergySummary>,
+}
+
+/// The lattice energy balance over a run: its largest error, and the means of its terms
+/// over the averaging window (the samples' values), W/m.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LatticeEnergySummary {
+    /// Largest |lattice_energy_balance_error| over the samples.
+    pub max_abs_balance_error: f64,
+    pub mean_collision_loss_w_m: f64,
+    pub mean_collision_return_w_m: f64,
+    pub mean_open_flux_w_m: f64,
+    pub mean_link_work_w_m: f64,
+    pub mean_wall_work_w_m: f64,
+    pub mean_remap_w_m: f64,
+    pub mean_energy_rate_w_m: f64,
 }
 
 /// The erosion figures (runs with `[erosion]`).
@@ -221,6 +240,7 @@ fn energy_summary(
         (c[b] - c[a]) / dt
     };
     e.averaging_window_s = [t[a], t[b]];
+    e.lattice = lattice_summary(&col, (a, b));
     e.mean_flow_power_w_m = rate("flow_energy_j_m");
     e.mean_viscous_dissipation_w_m = rate("viscous_energy_j_m");
     e.mean_boundary_dissipation_w_m = rate("boundary_viscous_energy_j_m");
@@ -229,6 +249,35 @@ fn energy_summary(
         e.fluid_to_solid_over_flow_power = e.mean_fluid_to_solid_power_w_m / e.mean_flow_power_w_m;
     }
     e
+}
+
+/// The lattice energy summary over rows `a..=b` (see [`LatticeEnergySummary`]); None
+/// without a measured sample.
+fn lattice_summary(
+    col: &dyn Fn(&str) -> Vec<f64>,
+    (a, b): (usize, usize),
+) -> Option<LatticeEnergySummary> {
+    let error = col("lattice_energy_balance_error");
+    if !error.iter().any(|v| v.is_finite()) {
+        return None;
+    }
+    let window_mean = |name: &str| {
+        let c = col(name);
+        mean(c.get(a..=b).unwrap_or(&[]))
+    };
+    Some(LatticeEnergySummary {
+        max_abs_balance_error: error
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold(0.0, |m, v| m.max(v.abs())),
+        mean_collision_loss_w_m: window_mean("lattice_collision_loss_w_m"),
+        mean_collision_return_w_m: window_mean("lattice_collision_return_w_m"),
+        mean_open_flux_w_m: window_mean("lattice_open_flux_w_m"),
+        mean_link_work_w_m: window_mean("lattice_link_work_w_m"),
+        mean_wall_work_w_m: window_mean("lattice_wall_work_w_m"),
+        mean_remap_w_m: window_mean("lattice_remap_w_m"),
+        mean_energy_rate_w_m: window_mean("lattice_energy_rate_w_m"),
+    })
 }
 
 impl Summary {
@@ -253,6 +302,12 @@ impl Summary {
             g.mean_boundary_dissipation_w_m,
             g.fluid_to_solid_over_flow_power
         ));
+        if let Some(l) = &g.lattice {
+            s.push_str(&format!(
+                "; lattice balance error ≤ {:.1e}",
+                l.max_abs_balance_error
+            ));
+        }
         if let (Some(a), Some(b)) = (g.near_grain_fraction_third_d, g.near_grain_fraction_d) {
             s.push_str(&format!(
                 "; P_V within d/3 of a grain {:.1} %, within d {:.1} %",

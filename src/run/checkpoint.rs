@@ -25,8 +25,9 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// DEM counts its broken grain–wall bonds; 5: the contact law has grain–wall cohesions; 6:
 /// the DEM keeps its bond breaks until located, the erosion bookkeeping counts them by
 /// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside; 8: the
-/// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`).
-pub const CHECKPOINT_FORMAT: u32 = 8;
+/// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`); 9: the energy
+/// budget keeps the lattice energy balance (`EnergyBudget::lattice`).
+pub const CHECKPOINT_FORMAT: u32 = 9;
 
 /// Length of the SHA-256 trailer, bytes.
 const CHECKSUM_LEN: usize = 32;

@@ -47,6 +47,66 @@ pub struct FluidSample {
     /// dE_k/dt between the last two evaluations of the volume terms, W/m.
     pub kinetic_rate: f64,
     pub totals: EnergyTotals,
+    /// The lattice energy balance over the steps before the last evaluation of the volume
+    /// terms, SI.
+    pub lattice: LatticeSample,
+}
+
+/// The lattice's own energy balance (`lbm::solver::LatticeEnergy`) in SI units per metre of
+/// depth: powers are its changes over the steps measured, per unit time; NaN before any
+/// step was measured and with the engine-compatible coupling (whose own lattice is not
+/// measured).
+#[derive(Clone, Copy, Debug)]
+pub struct LatticeSample {
+    pub error: f64,
+    /// E_q after the last step measured, J/m.
+    pub energy: f64,
+    /// dE_q/dt, W/m.
+    pub rate: f64,
+    /// Loss in the collisions, W/m.
+    pub collision_loss: f64,
+    /// Φ over the same states (P_V there) less that loss: what the collisions give back to
+    /// the equilibrium, W/m.
+    pub collision_return: f64,
+    /// Carried in through the open sides, W/m.
+    pub open: f64,
+    /// Given to obstacles and grains through their links, W/m.
+    pub links: f64,
+    /// Given to the fluid by the walls, W/m.
+    pub walls: f64,
+    /// Change between the steps measured (remap), W/m.
+    pub between: f64,
+}
+
+impl LatticeSample {
+    fn new(l: &crate::lbm::solver::LatticeEnergy, units: &crate::units::Units) -> Self {
+        if l.steps == 0 {
+            let nan = f64::NAN;
+            return LatticeSample {
+                error: nan,
+                energy: nan,
+                rate: nan,
+                collision_loss: nan,
+                collision_return: nan,
+                open: nan,
+                links: nan,
+                walls: nan,
+                between: nan,
+            };
+        }
+        let per_step = |e: f64| units.power_to_si(e / l.steps as f64);
+        LatticeSample {
+            error: l.error(),
+            energy: units.energy_to_si(l.after),
+            rate: per_step(l.after - l.before),
+            collision_loss: per_step(-l.collision),
+            collision_return: per_step(l.collision + l.dissipation),
+            open: per_step(l.open + l.periodic),
+            links: per_step(-l.obstacles),
+            walls: per_step(l.walls),
+            between: per_step(l.between),
+        }
+    }
 }
 
 /// What the grain columns are computed from.
@@ -120,9 +180,19 @@ pub const ENERGY_COLUMNS: &[Column<FluidSample>] = &[
     Column { name: "compression_energy_change_j_m", unit: "J/m", meaning: "change of ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, where the pressure work p∇·u of the weakly compressible fluid goes", value: |s| s.totals.compression_change },
     Column { name: "removal_energy_j_m", unit: "J/m", meaning: "E_R: kinetic + compression energy of the fluid left where removed (eroded) grains were", value: |s| s.totals.removal },
     Column { name: "energy_balance_error", unit: "-", meaning: "(E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R); 0 until energy is supplied", value: |s| s.totals.balance_error() },
-    Column { name: "complete_energy_balance_error", unit: "-", meaning: "the balance with the kinetic and compression energies carried in through the open sides and the compression energy stored: (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − E_V − ΔE_k − ΔE_c)/(E_F + E_ext + E_R + E_kin,flux + E_c,flux); 0 until energy is supplied", value: |s| s.totals.complete_balance_error() },
+    Column { name: "complete_energy_balance_error", unit: "-", meaning: "the balance with the kinetic and compression energies carried in through the open sides and the compression energy stored: (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − (E_V − E_X) − ΔE_k − ΔE_c)/(E_F + E_ext + E_R + E_kin,flux + E_c,flux), E_X what the collisions give back to the equilibrium (collision_return_energy_j_m); 0 until energy is supplied", value: |s| s.totals.complete_balance_error() },
     Column { name: "compression_energy_flux_w_m", unit: "W/m", meaning: "−∮ e_c v·n over the open sides, e_c = c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀): compression energy carried in (the fluid enters compressed at the inlet)", value: |s| s.surface.compression_flux },
     Column { name: "compression_flux_energy_j_m", unit: "J/m", meaning: "∫ of compression_energy_flux_w_m dt", value: |s| s.totals.compression_flux },
+    Column { name: "collision_return_energy_j_m", unit: "J/m", meaning: "E_X = ∫ of what the collisions give back to the equilibrium dt (Φ less their exact loss, nodes weighted as for P_V; from the measured steps, trapezoids between the evaluations of the volume terms): booked against E_V in the complete balance", value: |s| s.totals.collision_return },
+    Column { name: "lattice_energy_balance_error", unit: "-", meaning: "the lattice's own energy balance (docs/science.md §5, “The lattice's own energy balance”) over the two steps before the last evaluation of the volume terms: (ΔE_q − the changes by collisions, links, walls, open and periodic sides and the remap)/(the largest of them), E_q = c_s²/2 Σ (f_i − w_i)²/w_i; zero up to the rounding of the stored populations; NaN before the first measured step and with the engine-compatible coupling", value: |s| s.lattice.error },
+    Column { name: "lattice_energy_j_m", unit: "J/m", meaning: "E_q after the last measured step (≈ E_k + the compression energy, to second order in Ma)", value: |s| s.lattice.energy },
+    Column { name: "lattice_energy_rate_w_m", unit: "W/m", meaning: "dE_q/dt over the measured steps (the counterpart of dE_k/dt + dE_c/dt)", value: |s| s.lattice.rate },
+    Column { name: "lattice_collision_loss_w_m", unit: "W/m", meaning: "E_q lost in the collisions (relaxation and forcing) per unit time over the measured steps: the exact counterpart of P_V", value: |s| s.lattice.collision_loss },
+    Column { name: "lattice_collision_return_w_m", unit: "W/m", meaning: "Φ summed over the same states and nodes (P_V there) less lattice_collision_loss_w_m: what the collisions give back to the equilibrium, which P_V counts as dissipated (a lattice artefact of second order in Ma, docs/validation.md)", value: |s| s.lattice.collision_return },
+    Column { name: "lattice_open_flux_w_m", unit: "W/m", meaning: "E_q carried in through the open and periodic sides per unit time: the lattice's own counterpart of P_F + the kinetic and compression fluxes", value: |s| s.lattice.open },
+    Column { name: "lattice_link_work_w_m", unit: "W/m", meaning: "E_q given by the fluid to obstacles and grains through their links per unit time: the counterpart of I_G (nonzero at rest with interpolated links)", value: |s| s.lattice.links },
+    Column { name: "lattice_wall_work_w_m", unit: "W/m", meaning: "E_q given to the fluid by the walls of the sides per unit time (the counterpart of the walls' P_ext)", value: |s| s.lattice.walls },
+    Column { name: "lattice_remap_w_m", unit: "W/m", meaning: "change of E_q between the measured steps, outside the solver (nodes covered and refilled by moving grains), per unit time", value: |s| s.lattice.between },
 ];
 
 /// Columns added when the scenario has grains (after the energy columns).
@@ -327,6 +397,7 @@ fn fluid_sample<T: Real>(
         volume,
         kinetic_rate: sim.energy.kinetic_rate,
         totals: sim.energy_totals(surface, volume),
+        lattice: LatticeSample::new(&sim.energy.lattice, units),
     }
 }
 

@@ -309,7 +309,18 @@ impl<T: Real> Simulation<T> {
             let v = energy::volume_terms(&self.fluid, &self.resolved.units);
             self.energy.add_volume(t, v);
             self.evaluated.volume = Some((self.steps(), v));
+            let lattice = std::mem::take(&mut self.energy.lattice_pending);
+            self.energy.add_lattice(t, lattice, &self.resolved.units);
         }
+    }
+
+    /// Whether the next step is measured for the lattice energy balance: the two steps
+    /// before each evaluation of the volume terms (every step when that is every step or
+    /// two), so the balance spans both parities of the step.
+    fn measures_next_step(&self) -> bool {
+        let every = self.resolved.derived.energy_every_steps;
+        let k = self.steps();
+        self.engine.is_none() && ((k + 1).is_multiple_of(every) || (k + 2).is_multiple_of(every))
     }
 
     /// Adds the surface powers of the present state to the budget at `time`.
@@ -418,6 +429,7 @@ impl<T: Real> Simulation<T> {
         let limits = self.resolved.limits;
         let held =
             limits.hold_grains_during_ramp && self.steps() < self.resolved.derived.ramp_steps;
+        let measure = self.measures_next_step();
         match (&mut self.grains, &mut self.coupling) {
             (Some(dem), None) if self.engine.is_some() => {
                 let engine = self.engine.as_mut().expect("checked");
@@ -463,7 +475,7 @@ impl<T: Real> Simulation<T> {
                 let impulse =
                     coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs().ends())?;
                 self.times.remap_s += t.elapsed().as_secs_f64();
-                self.fluid.step();
+                step_fluid(&mut self.fluid, &mut self.energy, measure);
                 let t = std::time::Instant::now();
                 coupling.transfer_forces(&self.fluid, dem, &impulse);
                 self.times.forces_s += t.elapsed().as_secs_f64();
@@ -474,14 +486,14 @@ impl<T: Real> Simulation<T> {
                 }
             }
             (Some(dem), None) => {
-                self.fluid.step();
+                step_fluid(&mut self.fluid, &mut self.energy, measure);
                 if !held {
                     let t = std::time::Instant::now();
                     run_substeps(dem, n, started, self.fluid.steps())?;
                     self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
-            (None, _) => self.fluid.step(),
+            (None, _) => step_fluid(&mut self.fluid, &mut self.energy, measure),
         }
         let t = std::time::Instant::now();
         // Before the removal: I_G pairs each grain's force with its motion.
@@ -557,16 +569,21 @@ impl<T: Real> Simulation<T> {
         let every = self.resolved.derived.energy_every_steps;
         while left > 0 && crate::signals::requested().is_none() {
             let r = self.steps() % every;
-            // Steps to the next stop: the step before a multiple of `every`, or the multiple.
-            let to_next = if r + 1 < every { every - 1 - r } else { 1 };
+            // Steps to the next stop: the two steps before a multiple of `every` are taken
+            // one by one, measured for the lattice energy balance.
+            let to_next = every.saturating_sub(2 + r);
             // Chunks of at most ~LONG_STEP_S of wall time, so that a signal is seen soon
             // (fused runs are bit-identical to single steps: any chunking gives the same).
             let per_signal_check =
                 (crate::signals::LONG_STEP_S / self.last_step_wall_s.max(1e-9)) as u64;
-            let chunk = left.min(to_next).min(per_signal_check.max(2));
+            let chunk = left.min(to_next).min(per_signal_check.max(2)).max(1);
             self.set_ramp();
             let t = std::time::Instant::now();
-            self.fluid.run(chunk);
+            if to_next == 0 {
+                step_fluid(&mut self.fluid, &mut self.energy, true);
+            } else {
+                self.fluid.run(chunk);
+            }
             self.last_step_wall_s = t.elapsed().as_secs_f64() / chunk as f64;
             left -= chunk;
             let t0 = std::time::Instant::now();
@@ -603,6 +620,17 @@ impl<T: Real> Simulation<T> {
     /// Physical time, s.
     pub fn time_s(&self) -> f64 {
         self.fluid.steps() as f64 * self.resolved.units.dt
+    }
+}
+
+/// One fluid step; `measure`: with the lattice energy balance over it, added to the steps
+/// measured towards the next evaluation of the volume terms (`EnergyBudget::lattice_pending`).
+fn step_fluid<T: Real>(fluid: &mut Solver<T>, budget: &mut EnergyBudget, measure: bool) {
+    if measure {
+        let step = fluid.step_measuring_energy();
+        budget.lattice_pending = budget.lattice_pending.then(&step);
+    } else {
+        fluid.step();
     }
 }
 

@@ -16,6 +16,7 @@
 mod aa;
 mod bounce_back;
 mod distances;
+mod energy;
 mod halfway;
 mod layout;
 mod links;
@@ -37,6 +38,7 @@ use crate::lbm::real::Real;
 use links::RowIndex;
 
 pub use bounce_back::OpenRamp;
+pub use energy::{collision_energy_change, LatticeEnergy};
 pub use layout::Layout;
 pub use links::DENSE_SPAN_GAP_MAX;
 pub use reference::reference_collision;

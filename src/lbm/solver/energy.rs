@@ -1,0 +1,603 @@
+//! The lattice's own energy balance (issue 30; docs/science.md §5, "The lattice's own energy
+//! balance"), lattice units.
+//!
+//! The energy is the quadratic form of the stored populations g_i = f_i − w_i,
+//!
+//!   E_q = c_s²/2 Σ_x Σ_i g_i(x)²/w_i   (over the interior fluid nodes),
+//!
+//! which for the equilibrium is ½ρ²|u|² + c_s²(ρ − 1)²/2 + O(u⁴): kinetic plus compression
+//! energy to second order. Streaming only moves populations between fluid nodes, so over one
+//! step E_q changes exactly by
+//!
+//! * the collisions: c_s²/2 Σ (g*_i² − g_i²)/w_i at every fluid node, g* = g + Δ the
+//!   relaxed and forced populations ([`collision_energy_change`]);
+//! * the boundaries: what enters the fluid where a population comes from a node that is not
+//!   fluid (written by a bounce-back link, a periodic copy or Zou–He), less what leaves it
+//!   where a post-collision population heads for one. These are read from the storage after
+//!   the step, for every fluid node and direction from the solid map and the sides alone,
+//!   so they do not rely on the link lists being complete.
+//!
+//! The balance E_q(after) − E_q(before) − (collisions + boundaries) is then zero up to the
+//! rounding of the stored populations: a check that fails if the kernel's collision is not
+//! the formula's, if streaming loses or duplicates a population, or if a boundary cell is
+//! left unwritten.
+
+use rayon::prelude::*;
+
+use super::{Solver, FLUID};
+use crate::lbm::boundary::{Side, SideCondition};
+use crate::lbm::lattice::{C, OPP, W};
+use crate::lbm::macroscopic::collision_dissipation;
+use crate::lbm::real::Real;
+
+/// 1/w_i as exact constants.
+const INV_W: [f64; 9] = [2.25, 9.0, 9.0, 9.0, 9.0, 36.0, 36.0, 36.0, 36.0];
+
+/// The terms of the lattice energy balance over one or more steps, lattice units (energy
+/// per unit depth: h² per node, ρ₀ = 1): changes of E_q, positive into the fluid.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LatticeEnergy {
+    /// Steps measured.
+    pub steps: u64,
+    /// E_q before the first step measured and after the last one.
+    pub before: f64,
+    pub after: f64,
+    /// Change by the collisions (relaxation and forcing): the exact counterpart of −P_V.
+    pub collision: f64,
+    /// Σ Φ over the same states ([`collision_dissipation`], the relaxation's loss of the
+    /// non-equilibrium's quadratic energy; the solver's P_V): the collision change less this
+    /// (−`collision` − `dissipation`) is the collisions' exchange with the equilibrium.
+    pub dissipation: f64,
+    /// What the collisions give back to the equilibrium, Φ less their loss (`collision` +
+    /// Φ), with the nodes on open sides counted half ([`Solver::node_weight`], as the volume
+    /// terms of the energy budget count them): the term the complete balance books against
+    /// P_V, which counts it as dissipated.
+    pub weighted_exchange: f64,
+    /// Change through the links of obstacles (grains, disks): the exact counterpart of −I_G.
+    pub obstacles: f64,
+    /// Change through the walls of the sides.
+    pub walls: f64,
+    /// Change through the open (pressure, velocity) sides: the lattice's own energy flux,
+    /// the counterpart of P_F plus the kinetic and compression fluxes.
+    pub open: f64,
+    /// Change through the periodic sides (zero up to rounding: a copy).
+    pub periodic: f64,
+    /// Change between the steps measured, outside the solver (the grains' remap: nodes
+    /// covered and refilled).
+    pub between: f64,
+}
+
+impl LatticeEnergy {
+    /// Every term of the balance, as the sum of changes it is.
+    pub fn supplied(&self) -> f64 {
+        self.collision + self.obstacles + self.walls + self.open + self.periodic + self.between
+    }
+
+    /// E_q(after) − E_q(before) − the terms: zero up to rounding.
+    pub fn residual(&self) -> f64 {
+        (self.after - self.before) - self.supplied()
+    }
+
+    /// The residual relative to the largest term (0 with all terms zero, e.g. at rest).
+    pub fn error(&self) -> f64 {
+        let scale = [
+            self.collision,
+            self.obstacles,
+            self.walls,
+            self.open,
+            self.periodic,
+            self.between,
+            self.after - self.before,
+        ]
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+        if scale > 0.0 {
+            self.residual() / scale
+        } else {
+            0.0
+        }
+    }
+
+    /// `self` followed by `next`, measured from the state `self` ended at (or changed
+    /// since by `between`, measured as the difference of the two states' E_q).
+    pub fn then(&self, next: &LatticeEnergy) -> LatticeEnergy {
+        if self.steps == 0 {
+            return *next;
+        }
+        LatticeEnergy {
+            steps: self.steps + next.steps,
+            before: self.before,
+            after: next.after,
+            collision: self.collision + next.collision,
+            dissipation: self.dissipation + next.dissipation,
+            weighted_exchange: self.weighted_exchange + next.weighted_exchange,
+            obstacles: self.obstacles + next.obstacles,
+            walls: self.walls + next.walls,
+            open: self.open + next.open,
+            periodic: self.periodic + next.periodic,
+            between: self.between + next.between + (next.before - self.after),
+        }
+    }
+}
+
+/// Change of the quadratic energy c_s²/2 Σ g_i²/w_i of one node by its collision (TRT with
+/// Guo forcing, BGK when ω⁺ = ω⁻; the formulas of [`super::reference_collision`]), from the
+/// stored populations g = f − w, lattice units.
+#[inline]
+pub fn collision_energy_change(g: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> f64 {
+    let drho: f64 = g.iter().sum();
+    let rho = 1.0 + drho;
+    let mut j = [0.0; 2];
+    for i in 1..9 {
+        j[0] += g[i] * C[i][0] as f64;
+        j[1] += g[i] * C[i][1] as f64;
+    }
+    let u = [(j[0] + 0.5 * force[0]) / rho, (j[1] + 0.5 * force[1]) / rho];
+    let usq = u[0] * u[0] + u[1] * u[1];
+    // f^eq − w, the source of Guo's forcing.
+    let eq: [f64; 9] = std::array::from_fn(|i| {
+        let cu = C[i][0] as f64 * u[0] + C[i][1] as f64 * u[1];
+        W[i] * (drho + rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq))
+    });
+    let src: [f64; 9] = std::array::from_fn(|i| {
+        let c = [C[i][0] as f64, C[i][1] as f64];
+        let cu = c[0] * u[0] + c[1] * u[1];
+        W[i] * (((c[0] - u[0]) * 3.0 + 9.0 * cu * c[0]) * force[0]
+            + ((c[1] - u[1]) * 3.0 + 9.0 * cu * c[1]) * force[1])
+    });
+    let mut s = 0.0;
+    for i in 0..9 {
+        let o = OPP[i];
+        let (np, nm) = (
+            0.5 * ((g[i] - eq[i]) + (g[o] - eq[o])),
+            0.5 * ((g[i] - eq[i]) - (g[o] - eq[o])),
+        );
+        let (sp, sm) = (0.5 * (src[i] + src[o]), 0.5 * (src[i] - src[o]));
+        let d = -wp * np - wm * nm + (1.0 - 0.5 * wp) * sp + (1.0 - 0.5 * wm) * sm;
+        s += d * (2.0 * g[i] + d) * INV_W[i];
+    }
+    s * (1.0 / 6.0)
+}
+
+/// What a population leaving or entering fluid node (x, y) along c meets: `None` for an
+/// interior fluid node, else which term it belongs to.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Meets {
+    Obstacle,
+    Wall,
+    Open,
+    Periodic,
+}
+
+/// Energy of the pre-step state: E_q, the change its collisions will make, Σ Φ, and the
+/// exchange weighted as the volume terms weight nodes.
+#[derive(Clone, Copy, Default)]
+struct PreStep {
+    energy: f64,
+    collision: f64,
+    dissipation: f64,
+    weighted_exchange: f64,
+}
+
+/// Energy of the post-step state: E_q and the boundary changes.
+#[derive(Clone, Copy, Default)]
+struct PostStep {
+    energy: f64,
+    obstacles: f64,
+    walls: f64,
+    open: f64,
+    periodic: f64,
+}
+
+impl<T: Real> Solver<T> {
+    /// The lattice's quadratic energy E_q = c_s²/2 Σ g²/w over the fluid nodes (lattice
+    /// units), summed row by row in a fixed order.
+    pub fn quadratic_energy(&self) -> f64 {
+        self.pre_step_energy(false).energy
+    }
+
+    /// One step ([`Self::step`], never fused) with the lattice energy balance over it.
+    pub fn step_measuring_energy(&mut self) -> LatticeEnergy {
+        let pre = self.pre_step_energy(true);
+        self.step();
+        let post = self.post_step_energy();
+        LatticeEnergy {
+            steps: 1,
+            before: pre.energy,
+            after: post.energy,
+            collision: pre.collision,
+            dissipation: pre.dissipation,
+            weighted_exchange: pre.weighted_exchange,
+            obstacles: post.obstacles,
+            walls: post.walls,
+            open: post.open,
+            periodic: post.periodic,
+            between: 0.0,
+        }
+    }
+
+    /// E_q of the present state, with the change its collisions will make, Σ Φ and the
+    /// weighted exchange (`collisions`; else zero). Per row, the per-node terms first,
+    /// branch-free (solid nodes select zeros), so the loop vectorises; then summed in order.
+    fn pre_step_energy(&self, collisions: bool) -> PreStep {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let (wp, wm) = self.collision.omegas();
+        let force = self.body_force;
+        let rows: Vec<PreStep> = (0..ny)
+            .into_par_iter()
+            .map(|y| {
+                let f = self.row_populations(y);
+                let solid = &self.solid[y * nx..(y + 1) * nx];
+                let weight: Vec<f64> = (0..nx).map(|x| self.node_weight(x, y)).collect();
+                let mut terms = [const { Vec::new() }; 4];
+                terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
+                let [t_e, t_c, t_phi, t_x] = terms.each_mut().map(|v| &mut v[..nx]);
+                for x in 0..nx {
+                    let fluid = solid[x] == FLUID;
+                    let g: [f64; 9] =
+                        std::array::from_fn(|i| if fluid { f[i][x].to_f64() } else { 0.0 });
+                    let pick = |v: f64| if fluid { v } else { 0.0 };
+                    t_e[x] = pick((0..9).map(|i| g[i] * g[i] * INV_W[i]).sum::<f64>() / 6.0);
+                    if collisions {
+                        let change = collision_energy_change(&g, wp, wm, force);
+                        let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
+                        let rho = 1.0 + g.iter().sum::<f64>();
+                        let j = (1..9).fold([0.0; 2], |j, i| {
+                            [j[0] + g[i] * C[i][0] as f64, j[1] + g[i] * C[i][1] as f64]
+                        });
+                        let u = [(j[0] + 0.5 * force[0]) / rho, (j[1] + 0.5 * force[1]) / rho];
+                        let phi = collision_dissipation(&full, rho, u, wp, wm);
+                        t_c[x] = pick(change);
+                        t_phi[x] = pick(phi);
+                        t_x[x] = pick(weight[x] * (change + phi));
+                    }
+                }
+                let sum = |t: &[f64]| t.iter().sum::<f64>();
+                PreStep {
+                    energy: sum(t_e),
+                    collision: sum(t_c),
+                    dissipation: sum(t_phi),
+                    weighted_exchange: sum(t_x),
+                }
+            })
+            .collect();
+        rows.iter().fold(PreStep::default(), |a, r| PreStep {
+            energy: a.energy + r.energy,
+            collision: a.collision + r.collision,
+            dissipation: a.dissipation + r.dissipation,
+            weighted_exchange: a.weighted_exchange + r.weighted_exchange,
+        })
+    }
+
+    /// What node (x + c_x, y + c_y) next to fluid node (x, y) is, for the energy balance.
+    fn meets(&self, x: isize, y: isize, c: [i32; 2]) -> Option<Meets> {
+        let g = &self.grid;
+        let (xn, yn) = (x + c[0] as isize, y + c[1] as isize);
+        if g.is_interior(xn, yn) {
+            return (self.solid[yn as usize * g.nx + xn as usize] != FLUID)
+                .then_some(Meets::Obstacle);
+        }
+        let x_side = if xn < 0 {
+            Some(Side::Left)
+        } else if xn >= g.nx as isize {
+            Some(Side::Right)
+        } else {
+            None
+        };
+        let y_side = if yn < 0 {
+            Some(Side::Bottom)
+        } else if yn >= g.ny as isize {
+            Some(Side::Top)
+        } else {
+            None
+        };
+        let kind = |s: Side| match self.sides.get(s) {
+            SideCondition::Wall { .. } => Meets::Wall,
+            SideCondition::Periodic => Meets::Periodic,
+            _ => Meets::Open,
+        };
+        // A corner ghost: the open side's, else a wall's, else periodic (which pass
+        // wrote it only decides the term it is counted in, not the balance).
+        let kinds = [x_side.map(kind), y_side.map(kind)];
+        [Meets::Open, Meets::Wall, Meets::Periodic]
+            .into_iter()
+            .find(|k| kinds.contains(&Some(*k)))
+    }
+
+    /// E_q of the present state and, for the step just taken, what the boundaries brought
+    /// into the fluid less what left it (see the module's comment). Only nodes on the
+    /// lattice's edge or next to a solid node can have such populations; the others are
+    /// told apart on the solid map first.
+    fn post_step_energy(&self) -> PostStep {
+        let (nx, ny) = (self.grid.nx, self.grid.ny);
+        let g = self.grid;
+        let layout = self.layout;
+        let solid = &self.solid;
+        let rows: Vec<PostStep> = (0..ny)
+            .into_par_iter()
+            .map(|y| {
+                let mut s = PostStep {
+                    energy: self.pre_step_row_energy(y),
+                    ..PostStep::default()
+                };
+                let edge_row = y == 0 || y == ny - 1;
+                for x in 0..nx {
+                    if solid[y * nx + x] != FLUID {
+                        continue;
+                    }
+                    let inner = !edge_row && x > 0 && x < nx - 1;
+                    if inner
+                        && (1..9).all(|i| {
+                            let (xn, yn) =
+                                (x as isize + C[i][0] as isize, y as isize + C[i][1] as isize);
+                            solid[yn as usize * nx + xn as usize] == FLUID
+                        })
+                    {
+                        continue;
+                    }
+                    let cell = g.idx(x as isize, y as isize);
+                    for i in 1..9 {
+                        let c = C[i];
+                        // f_i entered from x − c_i; f*_i left towards x + c_i.
+                        if let Some(m) = self.meets(x as isize, y as isize, [-c[0], -c[1]]) {
+                            let v = self.f[layout.incoming(&g, cell, i)].to_f64();
+                            *s.term(m) += v * v * INV_W[i] / 6.0;
+                        }
+                        if let Some(m) = self.meets(x as isize, y as isize, c) {
+                            let v = self.f[layout.outgoing(&g, cell, i)].to_f64();
+                            *s.term(m) -= v * v * INV_W[i] / 6.0;
+                        }
+                    }
+                }
+                s
+            })
+            .collect();
+        rows.iter().fold(PostStep::default(), |a, r| PostStep {
+            energy: a.energy + r.energy,
+            obstacles: a.obstacles + r.obstacles,
+            walls: a.walls + r.walls,
+            open: a.open + r.open,
+            periodic: a.periodic + r.periodic,
+        })
+    }
+
+    /// E_q of the fluid nodes of row `y` as stored now.
+    fn pre_step_row_energy(&self, y: usize) -> f64 {
+        let nx = self.grid.nx;
+        let f = self.row_populations(y);
+        let solid = &self.solid[y * nx..(y + 1) * nx];
+        let e: Vec<f64> = (0..nx)
+            .map(|x| {
+                let fluid = solid[x] == FLUID;
+                let s: f64 = (0..9)
+                    .map(|i| {
+                        let v = if fluid { f[i][x].to_f64() } else { 0.0 };
+                        v * v * INV_W[i]
+                    })
+                    .sum();
+                s / 6.0
+            })
+            .collect();
+        e.iter().sum()
+    }
+}
+
+impl PostStep {
+    fn term(&mut self, m: Meets) -> &mut f64 {
+        match m {
+            Meets::Obstacle => &mut self.obstacles,
+            Meets::Wall => &mut self.walls,
+            Meets::Open => &mut self.open,
+            Meets::Periodic => &mut self.periodic,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The lattice energy balance closes to rounding (f64: its terms are sums of ~10⁴
+    //! values of E_q's size, so a few hundred ε of the largest term) in every kind of step
+    //! the solver takes: both kernels and both AA parities, open sides, moving walls, a
+    //! body force, periodic sides, obstacles at rest and moving, halfway and interpolated
+    //! links.
+    use super::*;
+    use crate::lbm::boundary::{BoundaryScheme, RigidMotion, Sides};
+    use crate::lbm::collide::Collision;
+    use crate::lbm::solver::{reference_collision, Kernel, SolverConfig};
+
+    /// The formula is the change of c_s²/2 Σ g²/w by [`reference_collision`].
+    #[test]
+    fn collision_change_is_the_reference_collisions() {
+        let g = [
+            0.003, -0.002, 0.001, 0.0015, -0.0007, 0.0004, -0.0003, 0.0006, 0.0002,
+        ];
+        for (wp, wm, force) in [
+            (1.2, 1.2, [0.0, 0.0]),
+            (1.6, 0.9, [1e-4, -3e-5]),
+            (0.7, 1.9, [0.0, 2e-4]),
+        ] {
+            let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
+            let out = reference_collision(&full, wp, wm, force);
+            let exact: f64 = (0..9)
+                .map(|i| ((out[i] - W[i]).powi(2) - g[i] * g[i]) / W[i])
+                .sum::<f64>()
+                / 6.0;
+            let got = collision_energy_change(&g, wp, wm, force);
+            assert!(
+                (got - exact).abs() < 1e-12 * exact.abs(),
+                "ω = ({wp}, {wm}), F = {force:?}: {got} vs {exact}"
+            );
+        }
+    }
+
+    /// What the collisions give back to the equilibrium, Φ + C, is ρ² u u : S_Π with S_Π =
+    /// −Π^neq/(2ρ c_s² τ⁺) (docs/science.md §5): an identity of the D2Q9 TRT collision
+    /// without a force, to rounding.
+    #[test]
+    fn collision_return_is_the_normal_stress_work() {
+        let g = [
+            0.003, -0.002, 0.001, 0.0015, -0.0007, 0.0004, -0.0003, 0.0006, 0.0002,
+        ];
+        for (wp, wm) in [(1.2, 1.2), (1.6, 0.9), (0.7, 1.9)] {
+            let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
+            let rho: f64 = full.iter().sum();
+            let j = (0..9).fold([0.0; 2], |j, i| {
+                [
+                    j[0] + full[i] * C[i][0] as f64,
+                    j[1] + full[i] * C[i][1] as f64,
+                ]
+            });
+            let u = [j[0] / rho, j[1] / rho];
+            let mut pi = [0.0; 3];
+            for i in 0..9 {
+                let (cx, cy) = (C[i][0] as f64, C[i][1] as f64);
+                let cu = cx * u[0] + cy * u[1];
+                let feq = W[i]
+                    * rho
+                    * (1.0 + 3.0 * cu + 4.5 * cu * cu - 1.5 * (u[0] * u[0] + u[1] * u[1]));
+                let n = full[i] - feq;
+                pi = [
+                    pi[0] + n * cx * cx,
+                    pi[1] + n * cx * cy,
+                    pi[2] + n * cy * cy,
+                ];
+            }
+            let tau = 1.0 / wp;
+            let s = pi.map(|p| -p / (2.0 * rho * tau / 3.0));
+            let uus = u[0] * u[0] * s[0] + 2.0 * u[0] * u[1] * s[1] + u[1] * u[1] * s[2];
+            let returned = collision_dissipation(&full, rho, u, wp, wm)
+                + collision_energy_change(&g, wp, wm, [0.0; 2]);
+            let expected = rho * rho * uus;
+            assert!(
+                (returned - expected).abs() < 1e-10 * expected.abs(),
+                "ω = ({wp}, {wm}): {returned:e} vs ρ² uu:S_Π = {expected:e}"
+            );
+        }
+    }
+
+    fn disk(nx: usize, ny: usize, cx: f64, cy: f64, r: f64) -> Vec<u32> {
+        let mut m = vec![FLUID; nx * ny];
+        for y in 0..ny {
+            for x in 0..nx {
+                if (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2) < r * r {
+                    m[y * nx + x] = 0;
+                }
+            }
+        }
+        m
+    }
+
+    /// A channel with Zou–He pressure sides, a moving top wall, a body force and a disk
+    /// at rest; `periodic` instead closes left and right periodically and moves the disk.
+    fn solver(kernel: Kernel, scheme: BoundaryScheme, periodic: bool) -> Solver<f64> {
+        let (nx, ny) = (40, 22);
+        let mut sides = Sides::periodic();
+        *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+        *sides.get_mut(Side::Top) = SideCondition::Wall {
+            velocity: [0.02, 0.0],
+        };
+        if !periodic {
+            *sides.get_mut(Side::Left) = SideCondition::Pressure { density: 1.003 };
+            *sides.get_mut(Side::Right) = SideCondition::Pressure { density: 0.998 };
+        }
+        let cfg = SolverConfig {
+            nx,
+            ny,
+            collision: Collision::Trt {
+                tau: 0.62,
+                magic: 3.0 / 16.0,
+            },
+            body_force: [2e-6, -1e-6],
+            sides,
+            solid: disk(nx, ny, 15.3, 10.6, 4.2),
+            kernel,
+        };
+        let mut s = Solver::<f64>::new(cfg).unwrap();
+        s.set_boundary_scheme(scheme);
+        s.set_disks(vec![[15.3, 10.6, 4.2]]);
+        // A state off equilibrium, so that every term is at work.
+        s.initialize(|x, y| {
+            let (x, y) = (x as f64, y as f64);
+            (
+                1.0 + 1e-3 * (0.3 * x).sin(),
+                [0.01 * (0.2 * y).cos(), 0.004 * (0.1 * x).sin()],
+            )
+        });
+        s
+    }
+
+    fn check(s: &mut Solver<f64>, steps: usize, moving: bool, what: &str) -> LatticeEnergy {
+        let mut total = LatticeEnergy::default();
+        for k in 0..steps {
+            if moving {
+                let c = [15.3 + 0.05 * k as f64, 10.6 + 0.01 * k as f64];
+                let motion = RigidMotion {
+                    center: c,
+                    velocity: [0.05, 0.01],
+                    omega: 0.002,
+                    prescribed: false,
+                };
+                let (nx, ny) = (s.grid().nx, s.grid().ny);
+                s.update_obstacles(disk(nx, ny, c[0], c[1], 4.2), vec![motion])
+                    .unwrap();
+                s.set_disks(vec![[c[0], c[1], 4.2]]);
+                let before = s.quadratic_energy();
+                let step = s.step_measuring_energy();
+                assert_eq!(step.before, before);
+                total = total.then(&step);
+            } else {
+                total = total.then(&s.step_measuring_energy());
+            }
+            let e = total.error();
+            assert!(
+                e.abs() < 1e-12,
+                "{what}: step {k}: error {e:e} in {total:?}"
+            );
+        }
+        total
+    }
+
+    #[test]
+    fn lattice_balance_closes_in_an_open_channel() {
+        for kernel in [Kernel::AaPattern, Kernel::Reference] {
+            for scheme in [
+                BoundaryScheme::Halfway,
+                BoundaryScheme::Bouzidi,
+                BoundaryScheme::Quadratic,
+            ] {
+                let mut s = solver(kernel, scheme, false);
+                let t = check(&mut s, 30, false, &format!("{kernel:?} {scheme:?}"));
+                // Every term is at work: energy supplied by the sides and the moving wall,
+                // lost in the collisions; none through the disk at rest (halfway), a
+                // transfer through the periodic sides (none here).
+                assert!(t.open.abs() > 0.0 && t.walls.abs() > 0.0 && t.collision < 0.0);
+                assert_eq!(t.periodic, 0.0);
+                if scheme == BoundaryScheme::Halfway {
+                    // In and out are the same values, summed apart.
+                    let bound = 1e-15 * t.before;
+                    assert!(t.obstacles.abs() < bound, "a disk at rest takes no energy");
+                } else {
+                    let bound = 1e-9 * t.before;
+                    assert!(t.obstacles.abs() > bound, "interpolated links change E_q");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lattice_balance_closes_with_a_moving_disk_and_periodic_sides() {
+        // Spans through solid gaps too: the kernel then collides solid nodes, whose output
+        // the links must overwrite wherever a fluid node reads it.
+        for (scheme, gap) in [
+            (BoundaryScheme::Halfway, 0),
+            (BoundaryScheme::Halfway, 16),
+            (BoundaryScheme::Bouzidi, 16),
+        ] {
+            let mut s = solver(Kernel::AaPattern, scheme, true);
+            s.set_span_gap_max(gap).unwrap();
+            let t = check(&mut s, 24, true, &format!("moving {scheme:?}, gaps {gap}"));
+            assert!(t.obstacles != 0.0 && t.periodic.abs() < 1e-15 * t.before);
+            assert!(t.between != 0.0, "the remap changes E_q between the steps");
+        }
+    }
+}

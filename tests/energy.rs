@@ -484,3 +484,75 @@ fn high_cohesion_hole_run_balances_within_the_papers_figure() {
     assert!((e32.balance_error() - e.balance_error()).abs() < 1e-4);
     assert!(rel(e32.flow, e.flow) < 1e-4 && rel(e32.dissipation, e.dissipation) < 1e-4);
 }
+
+/// The lattice's own energy balance (docs/science.md §5, "The lattice's own energy
+/// balance") closes to rounding in a coupled run with moving, bonded and eroded grains:
+/// every measured pair of steps (here every 50 steps, over 0.5 s of the small hole erosion
+/// test) has a relative residual below 1e-10 at f64 (measured ~1e-12: sums of ~10⁴
+/// terms), and the grains' remap between the two steps is booked.
+#[test]
+fn lattice_balance_closes_in_a_coupled_hole_run() {
+    let text = erosim::scenario::DEFAULT_SCENARIO
+        .replace("duration_s = 5.0", "duration_s = 0.5")
+        .replace("[output]", "[output]\nlattice_energy_every_steps = 50");
+    assert!(text.contains("lattice_energy_every_steps = 50"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(&text, dir.path());
+    let (mut pairs, mut remapped, mut worst) = (0, 0, 0.0f64);
+    while sim.steps() + 50 <= sim.resolved.derived.steps {
+        sim.advance(50).unwrap();
+        let l = sim.energy.lattice;
+        assert_eq!(
+            l.steps,
+            2,
+            "a pair of steps measured at step {}",
+            sim.steps()
+        );
+        worst = worst.max(l.error().abs());
+        pairs += 1;
+        if l.between != 0.0 {
+            remapped += 1;
+        }
+    }
+    eprintln!("lattice balance: {pairs} pairs, {remapped} with a remap, worst error {worst:e}");
+    assert!(worst < 1e-10, "worst relative residual {worst:e}");
+    assert!(
+        remapped > 0,
+        "the remap between the two steps is part of the balance"
+    );
+}
+
+/// What the collisions give back to the equilibrium, E_X (docs/validation.md, "What
+/// carries the residual"), is what the complete balance of a steady channel missed: at
+/// H = 32 h, Re ≈ 9.4, TRT τ = 0.6 (scenarios/validation/energy_channel.toml at ΔP = 0.24
+/// Pa), it is 6.1 ‰ of the energy supplied and the complete balance was −6.4 ‰ without it;
+/// with it the balance is −0.38 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is
+/// ∝ Ma², Ma 0.027 here), the balance within 1 ‰.
+#[test]
+fn collision_return_closes_the_complete_balance_of_a_channel() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/validation/energy_channel.toml"),
+    )
+    .unwrap()
+    .replace("pressure_pa = 0.72", "pressure_pa = 0.24");
+    assert!(text.contains("pressure_pa = 0.24"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(&text, dir.path());
+    let steps = sim.resolved.derived.steps;
+    sim.advance(steps).unwrap();
+    let (_, _, e) = budget(&sim);
+    let supplied = e.flow + e.kinetic_flux + e.compression_flux;
+    let share = e.collision_return / supplied;
+    let without = e.complete_balance_error() - share;
+    eprintln!(
+        "channel: E_X/supplied {share:e}, complete balance {:e} (without E_X {without:e})",
+        e.complete_balance_error()
+    );
+    assert!((5e-3..8e-3).contains(&share), "E_X share {share:e}");
+    assert!(
+        without < -5e-3,
+        "without E_X the balance misses it: {without:e}"
+    );
+    assert!(e.complete_balance_error().abs() < 1e-3);
+}

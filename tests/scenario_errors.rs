@@ -234,6 +234,19 @@ fn magic_parameter_keeps_tau_minus_finite() {
     assert!(edited(|t| set(t, &["numerics"], "magic_parameter", 1.0)).is_ok());
 }
 
+/// The lattice energy balance measures pairs of steps: an interval below 2 is refused.
+#[test]
+fn lattice_energy_interval_holds_a_pair_of_steps() {
+    for v in [0i64, 1] {
+        let msg = expect_key(
+            edited(|t| set(t, &["output"], "lattice_energy_every_steps", v)),
+            "output.lattice_energy_every_steps",
+        );
+        assert!(msg.contains("≥ 2"), "{msg}");
+    }
+    assert!(edited(|t| set(t, &["output"], "lattice_energy_every_steps", 2)).is_ok());
+}
+
 #[test]
 fn max_mach_must_be_below_one() {
     expect_key(

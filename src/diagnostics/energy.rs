@@ -72,6 +72,9 @@ pub struct SurfacePowers {
     /// Compression energy carried in through the open sides, −∮ e_c v·n, e_c = c_s²(ρ
     /// ln(ρ/ρ₀) − ρ + ρ₀): the weakly compressible fluid enters compressed at the inlet.
     pub compression_flux: f64,
+    /// Work of the viscous stress through the open sides, ∮ (σ'·v)·n: what a Newtonian
+    /// fluid's energy flux (½ρ|v|² + e_c + p) v − σ'·v carries beyond the terms above.
+    pub viscous_flux: f64,
     /// Work of the moving walls on the fluid.
     pub walls: f64,
     /// I_G = Σ (F·V + T ω) over the grains.
@@ -101,6 +104,7 @@ pub struct EnergyBudget {
     pub flow: Integral,
     pub kinetic_flux: Integral,
     pub compression_flux: Integral,
+    pub viscous_flux: Integral,
     pub walls: Integral,
     pub grains: Integral,
     pub dissipation: Integral,
@@ -141,6 +145,8 @@ pub struct EnergyTotals {
     pub kinetic_flux: f64,
     /// Compression energy brought in through the open sides.
     pub compression_flux: f64,
+    /// Work of the viscous stress through the open sides.
+    pub viscous_flux: f64,
     /// Change of the compression energy.
     pub compression_change: f64,
     /// Energy of the fluid left by removed grains (`Coupling::removal_energy_j_m`).
@@ -163,16 +169,21 @@ impl EnergyTotals {
     }
 
     /// The complete balance: the same with the terms the paper's steady-state balance
-    /// leaves out, the kinetic and compression energies carried in through the open sides
-    /// (supplied) and the change of the compression energy of the weakly compressible fluid
-    /// (stored): (E_F + E_ext + E_R + E_kin,flux + E_c,flux − E_G − E_V − ΔE_k − ΔE_c) /
-    /// (E_F + E_ext + E_R + E_kin,flux + E_c,flux); 0 before anything was supplied. Together they
-    /// are the isothermal fluid's energy flux (½ρ|v|² + e_c + p) v through the open sides.
+    /// leaves out, the kinetic, compression and viscous-stress energies carried in through
+    /// the open sides (supplied) and the change of the compression energy of the weakly
+    /// compressible fluid (stored): (E_F + E_ext + E_R + E_kin,flux + E_c,flux + E_σ,flux −
+    /// E_G − (E_V − E_X) − ΔE_k − ΔE_c) / (E_F + E_ext + E_R + E_kin,flux + E_c,flux +
+    /// E_σ,flux); 0 before anything was supplied. Together the fluxes are the isothermal
+    /// Newtonian fluid's energy flux (½ρ|v|² + e_c + p) v − σ'·v through the open sides.
     /// E_V less E_X, what the collisions gave back to the equilibrium, is what they
     /// dissipated (docs/validation.md, "What carries the residual").
     pub fn complete_balance_error(&self) -> f64 {
-        let supplied =
-            self.flow + self.external + self.removal + self.kinetic_flux + self.compression_flux;
+        let supplied = self.flow
+            + self.external
+            + self.removal
+            + self.kinetic_flux
+            + self.compression_flux
+            + self.viscous_flux;
         if supplied.abs() > 0.0 {
             (supplied
                 - self.grains
@@ -193,6 +204,7 @@ impl EnergyBudget {
             flow: Integral::starting(time, surface.flow),
             kinetic_flux: Integral::starting(time, surface.kinetic_flux),
             compression_flux: Integral::starting(time, surface.compression_flux),
+            viscous_flux: Integral::starting(time, surface.viscous_flux),
             walls: Integral::starting(time, surface.walls),
             grains: Integral::starting(time, surface.grains),
             dissipation: Integral::starting(time, volume.dissipation),
@@ -212,6 +224,7 @@ impl EnergyBudget {
         self.flow.add(time, p.flow);
         self.kinetic_flux.add(time, p.kinetic_flux);
         self.compression_flux.add(time, p.compression_flux);
+        self.viscous_flux.add(time, p.viscous_flux);
         self.walls.add(time, p.walls);
         self.grains.add(time, p.grains);
     }
@@ -259,6 +272,7 @@ impl EnergyBudget {
                 .compression_flux
                 .extended(time, s.compression_flux)
                 .energy,
+            viscous_flux: self.viscous_flux.extended(time, s.viscous_flux).energy,
             compression_change: v.compression - self.initial.compression,
             removal: 0.0,
             collision_return: self
@@ -330,12 +344,14 @@ pub fn surface_powers<T: Real>(
 ) -> SurfacePowers {
     let nx = fluid.grid().nx;
     let (mut flow, mut kinetic_flux, mut compression_flux) = (0.0, 0.0, 0.0);
+    let mut viscous_flux = 0.0;
     for (side, x, inward) in [(Side::Left, 0, 1.0), (Side::Right, nx - 1, -1.0)] {
         if fluid.sides().get(side).is_open() {
             let c = fluid.column_flux(x);
             flow += inward * c.pressure_work;
             kinetic_flux += inward * c.kinetic_flux;
             compression_flux += inward * c.compression_flux;
+            viscous_flux -= inward * c.viscous_work;
         }
     }
     let mut walls = 0.0;
@@ -349,6 +365,7 @@ pub fn surface_powers<T: Real>(
         flow: units.power_to_si(flow),
         kinetic_flux: units.power_to_si(kinetic_flux),
         compression_flux: units.power_to_si(compression_flux),
+        viscous_flux: units.power_to_si(viscous_flux),
         walls: units.power_to_si(walls),
         grains: grains.map_or(0.0, |(d, c)| fluid_to_solid_power(d, c).1),
     }

@@ -361,6 +361,8 @@ impl<T: Real> Solver<T> {
     /// a length h of the column).
     pub fn column_flux(&self, x: usize) -> ColumnFlux {
         let force = self.body_force();
+        let collision = self.collision();
+        let nu = (collision.tau() - 0.5) / 3.0;
         let mut c = ColumnFlux::default();
         for y in 0..self.grid().ny {
             if !self.is_fluid(x, y) {
@@ -382,6 +384,9 @@ impl<T: Real> Solver<T> {
             c.pressure_work += p * u[0];
             c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
             c.compression_flux += compression_energy(rho) * u[0];
+            // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium (`node_moments`).
+            let s = node_moments(&g, force, collision).strain;
+            c.viscous_work += 2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]);
         }
         c
     }
@@ -462,6 +467,9 @@ pub struct ColumnFlux {
     /// Σ e_c(ρ) u_x, e_c the compression energy density ([`compression_energy`]): the
     /// compression energy carried through the column.
     pub compression_flux: f64,
+    /// Σ (σ'·u)_x = Σ 2ρν (S_xx u_x + S_xy u_y): the work of the viscous stress through the
+    /// column (S read from the non-equilibrium, as [`node_moments`]).
+    pub viscous_work: f64,
 }
 
 impl ColumnFlux {

@@ -418,6 +418,10 @@ pub struct Output {
     /// step when the run steps one by one (grains, ramps). See docs/outputs.md.
     #[serde(default = "Output::default_energy_every_steps")]
     pub energy_every_steps: u64,
+    /// Steps between measurements of the lattice's own energy balance (the two steps
+    /// before each multiple are measured, `lattice_*` columns, docs/outputs.md); ≥ 2.
+    #[serde(default = "Output::default_lattice_energy_every_steps")]
+    pub lattice_energy_every_steps: u64,
     /// Points (`[[output.probe]]`) at which the gauge pressure and the velocity,
     /// interpolated bilinearly between the fluid nodes around them, are written to the
     /// time series (`probe<k>_pressure_pa`, `probe<k>_ux_m_s`, `probe<k>_uy_m_s`).
@@ -444,6 +448,7 @@ impl Default for Output {
             keep_checkpoint: true,
             grains: Every::off(),
             energy_every_steps: Output::default_energy_every_steps(),
+            lattice_energy_every_steps: Output::default_lattice_energy_every_steps(),
             probes: Vec::new(),
         }
     }
@@ -452,5 +457,10 @@ impl Default for Output {
 impl Output {
     fn default_energy_every_steps() -> u64 {
         50
+    }
+    /// A measured pair costs about ten steps of a fluid-only run: ~2 % of such a run at
+    /// 500 (docs/validation.md, "What carries the residual").
+    fn default_lattice_energy_every_steps() -> u64 {
+        500
     }
 }

@@ -309,16 +309,21 @@ impl<T: Real> Simulation<T> {
             let v = energy::volume_terms(&self.fluid, &self.resolved.units);
             self.energy.add_volume(t, v);
             self.evaluated.volume = Some((self.steps(), v));
+        }
+        if self
+            .steps()
+            .is_multiple_of(self.resolved.derived.lattice_energy_every_steps)
+        {
             let lattice = std::mem::take(&mut self.energy.lattice_pending);
             self.energy.add_lattice(t, lattice, &self.resolved.units);
         }
     }
 
     /// Whether the next step is measured for the lattice energy balance: the two steps
-    /// before each evaluation of the volume terms (every step when that is every step or
-    /// two), so the balance spans both parities of the step.
+    /// before each multiple of `output.lattice_energy_every_steps`, so that the balance
+    /// spans both parities of the step.
     fn measures_next_step(&self) -> bool {
-        let every = self.resolved.derived.energy_every_steps;
+        let every = self.resolved.derived.lattice_energy_every_steps;
         let k = self.steps();
         self.engine.is_none() && ((k + 1).is_multiple_of(every) || (k + 2).is_multiple_of(every))
     }
@@ -567,19 +572,29 @@ impl<T: Real> Simulation<T> {
         // parity, which averages out the staggered mode a pressure step excites (the
         // surface terms oscillate with period two steps, docs/validation.md).
         let every = self.resolved.derived.energy_every_steps;
+        let lattice_every = self.resolved.derived.lattice_energy_every_steps;
         while left > 0 && crate::signals::requested().is_none() {
             let r = self.steps() % every;
-            // Steps to the next stop: the two steps before a multiple of `every` are taken
-            // one by one, measured for the lattice energy balance.
-            let to_next = every.saturating_sub(2 + r);
+            // Steps to the next stop: the step before a multiple of `every`, or the multiple.
+            let to_next = if r + 1 < every { every - 1 - r } else { 1 };
+            // The two steps before a multiple of `lattice_every` are taken one by one,
+            // measured for the lattice energy balance.
+            let measure = self.measures_next_step();
+            let to_measured = lattice_every - 2 - self.steps() % lattice_every;
             // Chunks of at most ~LONG_STEP_S of wall time, so that a signal is seen soon
             // (fused runs are bit-identical to single steps: any chunking gives the same).
             let per_signal_check =
                 (crate::signals::LONG_STEP_S / self.last_step_wall_s.max(1e-9)) as u64;
-            let chunk = left.min(to_next).min(per_signal_check.max(2)).max(1);
+            let chunk = if measure {
+                1
+            } else {
+                left.min(to_next)
+                    .min(to_measured)
+                    .min(per_signal_check.max(2))
+            };
             self.set_ramp();
             let t = std::time::Instant::now();
-            if to_next == 0 {
+            if measure {
                 step_fluid(&mut self.fluid, &mut self.energy, true);
             } else {
                 self.fluid.run(chunk);

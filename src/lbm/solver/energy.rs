@@ -26,8 +26,7 @@ use rayon::prelude::*;
 
 use super::{Solver, FLUID};
 use crate::lbm::boundary::{Side, SideCondition};
-use crate::lbm::lattice::{C, OPP, W};
-use crate::lbm::macroscopic::collision_dissipation;
+use crate::lbm::lattice::{C, W};
 use crate::lbm::real::Real;
 
 /// 1/w_i as exact constants.
@@ -44,7 +43,8 @@ pub struct LatticeEnergy {
     pub after: f64,
     /// Change by the collisions (relaxation and forcing): the exact counterpart of −P_V.
     pub collision: f64,
-    /// Σ Φ over the same states ([`collision_dissipation`], the relaxation's loss of the
+    /// Σ Φ over the same states ([`crate::lbm::macroscopic::collision_dissipation`], the
+    /// relaxation's loss of the
     /// non-equilibrium's quadratic energy; the solver's P_V): the collision change less this
     /// (−`collision` − `dissipation`) is the collisions' exchange with the equilibrium.
     pub dissipation: f64,
@@ -125,38 +125,63 @@ impl LatticeEnergy {
 /// stored populations g = f − w, lattice units.
 #[inline]
 pub fn collision_energy_change(g: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> f64 {
-    let drho: f64 = g.iter().sum();
+    collision_energy_terms(g, wp, wm, force).0
+}
+
+/// The collision's change of the node's quadratic energy and Φ, the relaxation's loss of
+/// the non-equilibrium's (`macroscopic::collision_dissipation`, summed here from the same
+/// n±).
+#[inline(always)]
+fn collision_energy_terms(g: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> (f64, f64) {
+    // Moments with C = [0,0],[1,0],[0,1],[-1,0],[0,-1],[1,1],[-1,1],[-1,-1],[1,-1].
+    let drho = g[0] + (g[1] + g[2] + g[3] + g[4]) + (g[5] + g[6] + g[7] + g[8]);
     let rho = 1.0 + drho;
-    let mut j = [0.0; 2];
-    for i in 1..9 {
-        j[0] += g[i] * C[i][0] as f64;
-        j[1] += g[i] * C[i][1] as f64;
-    }
-    let u = [(j[0] + 0.5 * force[0]) / rho, (j[1] + 0.5 * force[1]) / rho];
+    let d = [g[5] - g[7], g[6] - g[8]];
+    let jx = g[1] - g[3] + d[0] - d[1];
+    let jy = g[2] - g[4] + d[0] + d[1];
+    let inv_rho = 1.0 / rho;
+    let u = [
+        (jx + 0.5 * force[0]) * inv_rho,
+        (jy + 0.5 * force[1]) * inv_rho,
+    ];
     let usq = u[0] * u[0] + u[1] * u[1];
-    // f^eq − w, the source of Guo's forcing.
-    let eq: [f64; 9] = std::array::from_fn(|i| {
-        let cu = C[i][0] as f64 * u[0] + C[i][1] as f64 * u[1];
-        W[i] * (drho + rho * (3.0 * cu + 4.5 * cu * cu - 1.5 * usq))
-    });
-    let src: [f64; 9] = std::array::from_fn(|i| {
-        let c = [C[i][0] as f64, C[i][1] as f64];
+    let uf = u[0] * force[0] + u[1] * force[1];
+    let (kp, km) = (wp * (2.0 - wp), wm * (2.0 - wm));
+    let (ap, am) = (1.0 - 0.5 * wp, 1.0 - 0.5 * wm);
+    // A pair (a, b) of opposite directions, c_b = −c_a = −c, weight w: f^eq − w, the
+    // forcing's source (even and odd parts), n±, the change Δ of each member, and each
+    // member's share of Δ(2g + Δ)/w and of (κ⁺ n⁺² + κ⁻ n⁻²)/w.
+    let pair = |ga: f64, gb: f64, w: f64, inv_w: f64, c: [f64; 2]| {
         let cu = c[0] * u[0] + c[1] * u[1];
-        W[i] * (((c[0] - u[0]) * 3.0 + 9.0 * cu * c[0]) * force[0]
-            + ((c[1] - u[1]) * 3.0 + 9.0 * cu * c[1]) * force[1])
-    });
-    let mut s = 0.0;
-    for i in 0..9 {
-        let o = OPP[i];
-        let (np, nm) = (
-            0.5 * ((g[i] - eq[i]) + (g[o] - eq[o])),
-            0.5 * ((g[i] - eq[i]) - (g[o] - eq[o])),
-        );
-        let (sp, sm) = (0.5 * (src[i] + src[o]), 0.5 * (src[i] - src[o]));
-        let d = -wp * np - wm * nm + (1.0 - 0.5 * wp) * sp + (1.0 - 0.5 * wm) * sm;
-        s += d * (2.0 * g[i] + d) * INV_W[i];
-    }
-    s * (1.0 / 6.0)
+        let cf = c[0] * force[0] + c[1] * force[1];
+        let even = w * (drho + rho * (4.5 * cu * cu - 1.5 * usq));
+        let odd = w * rho * 3.0 * cu;
+        let np = 0.5 * (ga + gb) - even;
+        let nm = 0.5 * (ga - gb) - odd;
+        let sp = w * (9.0 * cu * cf - 3.0 * uf);
+        let sm = w * 3.0 * cf;
+        let even_d = -wp * np + ap * sp;
+        let odd_d = -wm * nm + am * sm;
+        let (da, db) = (even_d + odd_d, even_d - odd_d);
+        (
+            (da * (2.0 * ga + da) + db * (2.0 * gb + db)) * inv_w,
+            2.0 * (kp * np * np + km * nm * nm) * inv_w,
+        )
+    };
+    let n0 = g[0] - W[0] * (drho - rho * 1.5 * usq);
+    let d0 = -wp * n0 + ap * W[0] * (-3.0 * uf);
+    let (wa, wd) = (W[1], W[5]);
+    let terms = [
+        (d0 * (2.0 * g[0] + d0) * INV_W[0], kp * n0 * n0 * INV_W[0]),
+        pair(g[1], g[3], wa, 9.0, [1.0, 0.0]),
+        pair(g[2], g[4], wa, 9.0, [0.0, 1.0]),
+        pair(g[5], g[7], wd, 36.0, [1.0, 1.0]),
+        pair(g[6], g[8], wd, 36.0, [-1.0, 1.0]),
+    ];
+    let (change, phi) = terms
+        .iter()
+        .fold((0.0, 0.0), |(c, p), t| (c + t.0, p + t.1));
+    (change * (1.0 / 6.0), phi * (1.0 / 6.0))
 }
 
 /// What a population leaving or entering fluid node (x, y) along c meets: `None` for an
@@ -232,21 +257,19 @@ impl<T: Real> Solver<T> {
                 let mut terms = [const { Vec::new() }; 4];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
                 let [t_e, t_c, t_phi, t_x] = terms.each_mut().map(|v| &mut v[..nx]);
+                // Slices of length nx, so that the loop runs without bounds checks.
+                let (weight, solid) = (&weight[..nx], &solid[..nx]);
+                let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
                 for x in 0..nx {
                     let fluid = solid[x] == FLUID;
-                    let g: [f64; 9] =
-                        std::array::from_fn(|i| if fluid { f[i][x].to_f64() } else { 0.0 });
+                    let raw = [
+                        f0[x], f1[x], f2[x], f3[x], f4[x], f5[x], f6[x], f7[x], f8[x],
+                    ];
+                    let g: [f64; 9] = raw.map(|v| if fluid { v.to_f64() } else { 0.0 });
                     let pick = |v: f64| if fluid { v } else { 0.0 };
                     t_e[x] = pick((0..9).map(|i| g[i] * g[i] * INV_W[i]).sum::<f64>() / 6.0);
                     if collisions {
-                        let change = collision_energy_change(&g, wp, wm, force);
-                        let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
-                        let rho = 1.0 + g.iter().sum::<f64>();
-                        let j = (1..9).fold([0.0; 2], |j, i| {
-                            [j[0] + g[i] * C[i][0] as f64, j[1] + g[i] * C[i][1] as f64]
-                        });
-                        let u = [(j[0] + 0.5 * force[0]) / rho, (j[1] + 0.5 * force[1]) / rho];
-                        let phi = collision_dissipation(&full, rho, u, wp, wm);
+                        let (change, phi) = collision_energy_terms(&g, wp, wm, force);
                         t_c[x] = pick(change);
                         t_phi[x] = pick(phi);
                         t_x[x] = pick(weight[x] * (change + phi));
@@ -320,19 +343,22 @@ impl<T: Real> Solver<T> {
                     energy: self.pre_step_row_energy(y),
                     ..PostStep::default()
                 };
-                let edge_row = y == 0 || y == ny - 1;
-                for x in 0..nx {
-                    if solid[y * nx + x] != FLUID {
-                        continue;
+                // Nodes with a non-fluid neighbour (or on the lattice's edge): a pass over
+                // the three rows of the solid map, branch-free.
+                let row = |yy: usize| &solid[yy * nx..(yy + 1) * nx];
+                let mut near = vec![true; nx];
+                if y > 0 && y < ny - 1 {
+                    let (below, here, above) = (row(y - 1), row(y), row(y + 1));
+                    for x in 1..nx - 1 {
+                        let mut any = false;
+                        for r in [below, here, above] {
+                            any |= (r[x - 1] != FLUID) | (r[x] != FLUID) | (r[x + 1] != FLUID);
+                        }
+                        near[x] = any;
                     }
-                    let inner = !edge_row && x > 0 && x < nx - 1;
-                    if inner
-                        && (1..9).all(|i| {
-                            let (xn, yn) =
-                                (x as isize + C[i][0] as isize, y as isize + C[i][1] as isize);
-                            solid[yn as usize * nx + xn as usize] == FLUID
-                        })
-                    {
+                }
+                for x in 0..nx {
+                    if solid[y * nx + x] != FLUID || !near[x] {
                         continue;
                     }
                     let cell = g.idx(x as isize, y as isize);
@@ -403,6 +429,7 @@ mod tests {
     use super::*;
     use crate::lbm::boundary::{BoundaryScheme, RigidMotion, Sides};
     use crate::lbm::collide::Collision;
+    use crate::lbm::macroscopic::collision_dissipation;
     use crate::lbm::solver::{reference_collision, Kernel, SolverConfig};
 
     /// The formula is the change of c_s²/2 Σ g²/w by [`reference_collision`].
@@ -465,8 +492,13 @@ mod tests {
             let tau = 1.0 / wp;
             let s = pi.map(|p| -p / (2.0 * rho * tau / 3.0));
             let uus = u[0] * u[0] * s[0] + 2.0 * u[0] * u[1] * s[1] + u[1] * u[1] * s[2];
-            let returned = collision_dissipation(&full, rho, u, wp, wm)
-                + collision_energy_change(&g, wp, wm, [0.0; 2]);
+            let phi = collision_dissipation(&full, rho, u, wp, wm);
+            let (change, phi_here) = collision_energy_terms(&g, wp, wm, [0.0; 2]);
+            assert!(
+                (phi_here - phi).abs() < 1e-12 * phi,
+                "Φ {phi_here:e} vs {phi:e}"
+            );
+            let returned = phi + change;
             let expected = rho * rho * uus;
             assert!(
                 (returned - expected).abs() < 1e-10 * expected.abs(),

@@ -96,6 +96,8 @@ pub struct Derived {
     pub ramp_steps: u64,
     /// Steps between evaluations of the energy budget's volume terms.
     pub energy_every_steps: u64,
+    /// `output.lattice_energy_every_steps`.
+    pub lattice_energy_every_steps: u64,
     /// The grains' derived numbers, when there are grains.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grains: Option<super::grains::GrainsDerived>,
@@ -264,7 +266,8 @@ pub fn resolve(
             spec_of(&b, Side::Right),
         )?),
     };
-    let (ramp_steps, energy_every_steps) = ramp_and_energy_steps(&sc, dt)?;
+    let (ramp_steps, energy_every_steps, lattice_energy_every_steps) =
+        ramp_and_energy_steps(&sc, dt)?;
     for (k, p) in sc.output.probes.iter().enumerate() {
         for (axis, v, size) in [("x_m", p.x_m, eff[0]), ("y_m", p.y_m, eff[1])] {
             if !(v.is_finite() && (0.0..=size).contains(&v)) {
@@ -312,6 +315,7 @@ pub fn resolve(
         grains_every_steps: schedule.grains,
         ramp_steps,
         energy_every_steps,
+        lattice_energy_every_steps,
         grains: grains.as_ref().map(|g| g.derived.clone()),
     };
     let bf = sc.fluid.body_force_n_m3;

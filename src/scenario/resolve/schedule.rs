@@ -117,9 +117,12 @@ pub(super) fn run_limits(
     })
 }
 
-/// The ramp of the open sides and the interval of the energy budget's volume terms, in
-/// steps.
-pub(super) fn ramp_and_energy_steps(sc: &Scenario, dt: f64) -> Result<(u64, u64), ScenarioError> {
+/// The ramp of the open sides, the interval of the energy budget's volume terms and that
+/// of the lattice energy balance, in steps.
+pub(super) fn ramp_and_energy_steps(
+    sc: &Scenario,
+    dt: f64,
+) -> Result<(u64, u64, u64), ScenarioError> {
     let ramp_s = sc.boundaries.ramp_s;
     if !(ramp_s.is_finite() && ramp_s >= 0.0) {
         return Err(invalid(
@@ -136,8 +139,18 @@ pub(super) fn ramp_and_energy_steps(sc: &Scenario, dt: f64) -> Result<(u64, u64)
             "must be ≥ 1 (steps between evaluations of the energy budget's volume terms)",
         ));
     }
+    let lattice_every = sc.output.lattice_energy_every_steps;
+    if lattice_every < 2 {
+        return Err(invalid(
+            "output.lattice_energy_every_steps",
+            lattice_every,
+            "must be ≥ 2 (steps between measurements of the lattice energy balance, which \
+             measures the two steps before each multiple)",
+        ));
+    }
     Ok((
         whole_steps("boundaries.ramp_s", (ramp_s / dt).round(), ramp_s)?,
         energy_every_steps,
+        lattice_every,
     ))
 }

@@ -112,6 +112,21 @@ pub fn node_moments(f: &[f64; 9], force: [f64; 2], collision: Collision) -> Node
         j[1] += f[i] * C[i][1] as f64;
     }
     let u = [(j[0] + 0.5 * force[0]) / rho, (j[1] + 0.5 * force[1]) / rho];
+    let strain = strain_rate(f, rho, u, force, tau);
+    let nu = (tau - 0.5) / 3.0;
+    let ss = strain[0] * strain[0] + 2.0 * strain[1] * strain[1] + strain[2] * strain[2];
+    NodeMoments {
+        rho,
+        u,
+        strain,
+        dissipation: collision_dissipation(f, rho, u, wp, wm),
+        strain_dissipation: 2.0 * rho * nu * ss,
+    }
+}
+
+/// The strain rate (S_xx, S_xy, S_yy) of one node from its non-equilibrium second moment
+/// (the module's comment), `rho` and `u` its density and Guo-shifted velocity.
+pub fn strain_rate(f: &[f64; 9], rho: f64, u: [f64; 2], force: [f64; 2], tau: f64) -> [f64; 3] {
     let geq = equilibrium_shifted(rho, u);
     let mut pi = [0.0; 3];
     for i in 0..9 {
@@ -125,16 +140,7 @@ pub fn node_moments(f: &[f64; 9], force: [f64; 2], collision: Collision) -> Node
     pi[1] += 0.5 * (u[0] * force[1] + u[1] * force[0]);
     pi[2] += u[1] * force[1];
     let k = -1.0 / (2.0 * rho * (1.0 / 3.0) * tau);
-    let strain = [k * pi[0], k * pi[1], k * pi[2]];
-    let nu = (tau - 0.5) / 3.0;
-    let ss = strain[0] * strain[0] + 2.0 * strain[1] * strain[1] + strain[2] * strain[2];
-    NodeMoments {
-        rho,
-        u,
-        strain,
-        dissipation: collision_dissipation(f, rho, u, wp, wm),
-        strain_dissipation: 2.0 * rho * nu * ss,
-    }
+    [k * pi[0], k * pi[1], k * pi[2]]
 }
 
 /// Macroscopic fields over the interior nodes, row-major (x fastest), lattice units.
@@ -361,8 +367,8 @@ impl<T: Real> Solver<T> {
     /// a length h of the column).
     pub fn column_flux(&self, x: usize) -> ColumnFlux {
         let force = self.body_force();
-        let collision = self.collision();
-        let nu = (collision.tau() - 0.5) / 3.0;
+        let tau = self.collision().tau();
+        let nu = (tau - 0.5) / 3.0;
         let mut c = ColumnFlux::default();
         for y in 0..self.grid().ny {
             if !self.is_fluid(x, y) {
@@ -384,8 +390,8 @@ impl<T: Real> Solver<T> {
             c.pressure_work += p * u[0];
             c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
             c.compression_flux += compression_energy(rho) * u[0];
-            // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium (`node_moments`).
-            let s = node_moments(&g, force, collision).strain;
+            // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium.
+            let s = strain_rate(&g, rho, u, force, tau);
             c.viscous_work += 2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]);
         }
         c
@@ -468,7 +474,7 @@ pub struct ColumnFlux {
     /// compression energy carried through the column.
     pub compression_flux: f64,
     /// Σ (σ'·u)_x = Σ 2ρν (S_xx u_x + S_xy u_y): the work of the viscous stress through the
-    /// column (S read from the non-equilibrium, as [`node_moments`]).
+    /// column (S read from the non-equilibrium, [`strain_rate`]).
     pub viscous_work: f64,
 }
 

@@ -184,6 +184,12 @@ fn collision_energy_terms(g: &[f64; 9], wp: f64, wm: f64, force: [f64; 2]) -> (f
     (change * (1.0 / 6.0), phi * (1.0 / 6.0))
 }
 
+/// c_s²/2 Σ g_i²/w_i of one node's stored populations.
+#[inline(always)]
+fn node_energy(g: &[f64; 9]) -> f64 {
+    (0..9).map(|i| g[i] * g[i] * INV_W[i]).sum::<f64>() / 6.0
+}
+
 /// What a population leaving or entering fluid node (x, y) along c meets: `None` for an
 /// interior fluid node, else which term it belongs to.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -218,12 +224,16 @@ impl<T: Real> Solver<T> {
     /// The lattice's quadratic energy E_q = c_s²/2 Σ g²/w over the fluid nodes (lattice
     /// units), summed row by row in a fixed order.
     pub fn quadratic_energy(&self) -> f64 {
-        self.pre_step_energy(false).energy
+        let rows: Vec<f64> = (0..self.grid.ny)
+            .into_par_iter()
+            .map(|y| self.row_energy(y))
+            .collect();
+        rows.iter().sum()
     }
 
     /// One step ([`Self::step`], never fused) with the lattice energy balance over it.
     pub fn step_measuring_energy(&mut self) -> LatticeEnergy {
-        let pre = self.pre_step_energy(true);
+        let pre = self.pre_step_energy();
         self.step();
         let post = self.post_step_energy();
         LatticeEnergy {
@@ -242,9 +252,9 @@ impl<T: Real> Solver<T> {
     }
 
     /// E_q of the present state, with the change its collisions will make, Σ Φ and the
-    /// weighted exchange (`collisions`; else zero). Per row, the per-node terms first,
+    /// weighted exchange. Per row, the per-node terms first,
     /// branch-free (solid nodes select zeros), so the loop vectorises; then summed in order.
-    fn pre_step_energy(&self, collisions: bool) -> PreStep {
+    fn pre_step_energy(&self) -> PreStep {
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let (wp, wm) = self.collision.omegas();
         let force = self.body_force;
@@ -267,13 +277,11 @@ impl<T: Real> Solver<T> {
                     ];
                     let g: [f64; 9] = raw.map(|v| if fluid { v.to_f64() } else { 0.0 });
                     let pick = |v: f64| if fluid { v } else { 0.0 };
-                    t_e[x] = pick((0..9).map(|i| g[i] * g[i] * INV_W[i]).sum::<f64>() / 6.0);
-                    if collisions {
-                        let (change, phi) = collision_energy_terms(&g, wp, wm, force);
-                        t_c[x] = pick(change);
-                        t_phi[x] = pick(phi);
-                        t_x[x] = pick(weight[x] * (change + phi));
-                    }
+                    t_e[x] = pick(node_energy(&g));
+                    let (change, phi) = collision_energy_terms(&g, wp, wm, force);
+                    t_c[x] = pick(change);
+                    t_phi[x] = pick(phi);
+                    t_x[x] = pick(weight[x] * (change + phi));
                 }
                 let sum = |t: &[f64]| t.iter().sum::<f64>();
                 PreStep {
@@ -284,12 +292,7 @@ impl<T: Real> Solver<T> {
                 }
             })
             .collect();
-        rows.iter().fold(PreStep::default(), |a, r| PreStep {
-            energy: a.energy + r.energy,
-            collision: a.collision + r.collision,
-            dissipation: a.dissipation + r.dissipation,
-            weighted_exchange: a.weighted_exchange + r.weighted_exchange,
-        })
+        rows.into_iter().fold(PreStep::default(), PreStep::add)
     }
 
     /// What node (x + c_x, y + c_y) next to fluid node (x, y) is, for the energy balance.
@@ -340,7 +343,7 @@ impl<T: Real> Solver<T> {
             .into_par_iter()
             .map(|y| {
                 let mut s = PostStep {
-                    energy: self.pre_step_row_energy(y),
+                    energy: self.row_energy(y),
                     ..PostStep::default()
                 };
                 // Nodes with a non-fluid neighbour (or on the lattice's edge): a pass over
@@ -378,37 +381,52 @@ impl<T: Real> Solver<T> {
                 s
             })
             .collect();
-        rows.iter().fold(PostStep::default(), |a, r| PostStep {
-            energy: a.energy + r.energy,
-            obstacles: a.obstacles + r.obstacles,
-            walls: a.walls + r.walls,
-            open: a.open + r.open,
-            periodic: a.periodic + r.periodic,
-        })
+        rows.into_iter().fold(PostStep::default(), PostStep::add)
     }
 
     /// E_q of the fluid nodes of row `y` as stored now.
-    fn pre_step_row_energy(&self, y: usize) -> f64 {
+    fn row_energy(&self, y: usize) -> f64 {
         let nx = self.grid.nx;
         let f = self.row_populations(y);
         let solid = &self.solid[y * nx..(y + 1) * nx];
         let e: Vec<f64> = (0..nx)
             .map(|x| {
                 let fluid = solid[x] == FLUID;
-                let s: f64 = (0..9)
-                    .map(|i| {
-                        let v = if fluid { f[i][x].to_f64() } else { 0.0 };
-                        v * v * INV_W[i]
-                    })
-                    .sum();
-                s / 6.0
+                node_energy(&std::array::from_fn(|i| {
+                    if fluid {
+                        f[i][x].to_f64()
+                    } else {
+                        0.0
+                    }
+                }))
             })
             .collect();
         e.iter().sum()
     }
 }
 
+impl PreStep {
+    fn add(self, r: PreStep) -> PreStep {
+        PreStep {
+            energy: self.energy + r.energy,
+            collision: self.collision + r.collision,
+            dissipation: self.dissipation + r.dissipation,
+            weighted_exchange: self.weighted_exchange + r.weighted_exchange,
+        }
+    }
+}
+
 impl PostStep {
+    fn add(self, r: PostStep) -> PostStep {
+        PostStep {
+            energy: self.energy + r.energy,
+            obstacles: self.obstacles + r.obstacles,
+            walls: self.walls + r.walls,
+            open: self.open + r.open,
+            periodic: self.periodic + r.periodic,
+        }
+    }
+
     fn term(&mut self, m: Meets) -> &mut f64 {
         match m {
             Meets::Obstacle => &mut self.obstacles,

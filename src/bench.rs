@@ -152,6 +152,20 @@ pub struct CoupledBenchResult {
     pub remap_s: f64,
     pub forces_s: f64,
     pub dem_s: f64,
+    /// The fluid stage of one coupled step (kernel, links, boundary passes), median over
+    /// the timed steps, s: less sensitive to a shared host's noise than the totals.
+    pub fluid_step_median_s: f64,
+    /// The bare channel's single step, median, s.
+    pub bare_step_median_s: f64,
+}
+
+/// The median of `times` (seconds per step; 0 when empty).
+fn median_s(mut times: Vec<f64>) -> f64 {
+    if times.is_empty() {
+        return 0.0;
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
 }
 
 /// A periodic-in-x channel (walls top and bottom) filled with a hexagonal, bonded assembly
@@ -234,6 +248,7 @@ pub fn run_coupled_bench<T: Real>(
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
         let mut coupling = Coupling::new(units, [0.5 * h, 0.5 * h], radius_ratio, nx, ny);
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
+        let mut fluid_steps = Vec::with_capacity(steps as usize);
         coupling.map_grains(&mut fluid, &dem.grains, dem.pairs().ends())?;
         let solid_fraction = 1.0 - fluid.fluid_nodes() as f64 / (nx * ny) as f64;
         let total = Instant::now();
@@ -243,7 +258,9 @@ pub fn run_coupled_bench<T: Real>(
             remap_s += t.elapsed().as_secs_f64();
             let t = Instant::now();
             fluid.step();
-            fluid_s += t.elapsed().as_secs_f64();
+            let dt = t.elapsed().as_secs_f64();
+            fluid_s += dt;
+            fluid_steps.push(dt);
             let t = Instant::now();
             coupling.transfer_forces(&fluid, &mut dem, &impulse);
             forces_s += t.elapsed().as_secs_f64();
@@ -255,9 +272,14 @@ pub fn run_coupled_bench<T: Real>(
         // Built only now, so that it shares no cache or memory with the timed coupled steps.
         let mut bare = Solver::<T>::new(bare_cfg)?;
         bare.initialize(|_, _| (1.0, [0.0, 0.0]));
-        let t = Instant::now();
-        bare.run_unfused(steps);
-        let bare_s = t.elapsed().as_secs_f64();
+        let bare_steps: Vec<f64> = (0..steps)
+            .map(|_| {
+                let t = Instant::now();
+                bare.step();
+                t.elapsed().as_secs_f64()
+            })
+            .collect();
+        let bare_s: f64 = bare_steps.iter().sum();
         Ok(CoupledBenchResult {
             nodes: nx * ny,
             solid_fraction,
@@ -270,6 +292,8 @@ pub fn run_coupled_bench<T: Real>(
             remap_s,
             forces_s,
             dem_s,
+            fluid_step_median_s: median_s(fluid_steps),
+            bare_step_median_s: median_s(bare_steps),
         })
     })
 }

@@ -46,8 +46,8 @@ pub(super) fn cmd_bench_coupled(a: CoupledBenchArgs) -> anyhow::Result<()> {
     let total = r.fluid_s + r.remap_s + r.forces_s + r.dem_s;
     let pct = |x: f64| 100.0 * x / total;
     outln!(
-        "coupled ({}): {} links, {} nodes ({:.0} % solid, {:.2} links per node), {} {} grains, {} DEM substeps per step, {} thread(s), {} steps: {:.1} MLUPS (all nodes) = {:.0} % of the same channel without grains ({:.1} MLUPS); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %",
-        precision, clap::ValueEnum::to_possible_value(&a.boundary).map_or_else(String::new, |v| v.get_name().to_string()), r.nodes, 100.0 * r.solid_fraction, r.links_per_node, r.grains, if a.moving { "moving" } else { "fixed" }, r.substeps, threads, a.steps, r.mlups, 100.0 * r.mlups / r.bare_mlups, r.bare_mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s)
+        "coupled ({}): {} links, {} nodes ({:.0} % solid, {:.2} links per node), {} {} grains, {} DEM substeps per step, {} thread(s), {} steps: {:.1} MLUPS (all nodes) = {:.0} % of the same channel without grains ({:.1} MLUPS); time: fluid {:.0} %, remap {:.0} %, forces {:.0} %, DEM {:.0} %; median fluid stage {:.3} ms per step = {:.2}× the bare step's median ({:.3} ms)",
+        precision, clap::ValueEnum::to_possible_value(&a.boundary).map_or_else(String::new, |v| v.get_name().to_string()), r.nodes, 100.0 * r.solid_fraction, r.links_per_node, r.grains, if a.moving { "moving" } else { "fixed" }, r.substeps, threads, a.steps, r.mlups, 100.0 * r.mlups / r.bare_mlups, r.bare_mlups, pct(r.fluid_s), pct(r.remap_s), pct(r.forces_s), pct(r.dem_s), 1e3 * r.fluid_step_median_s, r.fluid_step_median_s / r.bare_step_median_s, 1e3 * r.bare_step_median_s
     );
     Ok(())
 }

@@ -32,12 +32,15 @@ impl BoundaryLinks<'_> {
             return;
         }
         let row_start = g.idx(0, y as isize);
-        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| HalfwayDir::new(g, layout, i));
+        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| {
+            let mut d = HalfwayDir::new(g, layout, i);
+            d.wall_y = y as f64 - 0.5 * d.c[1];
+            d
+        });
         let row = HalfwayRow {
             f: f.0,
             dirs: &dirs,
             row_start,
-            yf: y as f64,
         };
         let with_exchange = exchange.is_some();
         let mut k = 0;
@@ -122,6 +125,9 @@ pub(super) struct HalfwayDir {
     /// Storage of f*_ī and of the new f_i relative to the node's flat index.
     pub(super) out_at: isize,
     pub(super) in_at: isize,
+    /// ½ c_i,x, and (for the row at hand) y − ½ c_i,y: where the link's surface point lies.
+    pub(super) half_cx: f64,
+    pub(super) wall_y: f64,
 }
 
 impl HalfwayDir {
@@ -137,6 +143,8 @@ impl HalfwayDir {
             kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
             out_at: at(layout.outgoing(g, base, OPP[i])),
             in_at: at(layout.incoming(g, base, i)),
+            half_cx: 0.5 * c[0],
+            wall_y: -0.5 * c[1],
         }
     }
 }
@@ -154,7 +162,6 @@ struct HalfwayRow<'a, T> {
     f: *mut T,
     dirs: &'a [HalfwayDir; 9],
     row_start: usize,
-    yf: f64,
 }
 
 impl<T: Real> HalfwayRow<'_, T> {
@@ -183,10 +190,13 @@ impl<T: Real> HalfwayRow<'_, T> {
         let m = &owner.motion;
         for link in run {
             let cell = link.cell as usize;
-            let d = &self.dirs[link.dir as usize];
+            // SAFETY: a link's direction is one of the nine (`Solver::build_row`).
+            let d = self.dirs.get_unchecked(link.dir as usize);
             let c = d.c;
-            let x = (cell - self.row_start) as f64;
-            let wall = [x - 0.5 * c[0], self.yf - 0.5 * c[1]];
+            // Through u32 (a row is far shorter than 2³² nodes): one conversion instruction,
+            // the same value.
+            let x = (cell - self.row_start) as u32 as f64;
+            let wall = [x - d.half_cx, d.wall_y];
             let uw = if MOVES {
                 m.velocity_at(wall)
             } else {

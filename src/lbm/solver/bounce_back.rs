@@ -173,6 +173,8 @@ pub(super) struct BoundaryLinks<'a> {
     pub(super) grid: Grid,
     /// Bounce-back links per row.
     pub(super) bounce: &'a [Vec<BounceLink>],
+    /// Their runs of one owner per row (halfway links).
+    pub(super) link_runs: &'a [Vec<super::halfway::LinkRun>],
     pub(super) periodic: &'a [PeriodicLink],
     pub(super) open: &'a [ZouHeNode],
     pub(super) rows: &'a RowIndex,

@@ -9,6 +9,45 @@ use crate::lbm::grid::Grid;
 use crate::lbm::lattice::{C, OPP, W};
 use crate::lbm::real::Real;
 
+/// A run of one owner's links in a row (links `start..end`, `start` the previous run's
+/// end), with the sum of 6 w_i c_i c_iᵀ over its links in link order: the translational
+/// self-damping, constant while the links are (summed once when they are built, the same
+/// operations in the same order as summing it at every pass).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct LinkRun {
+    pub(super) end: u32,
+    pub(super) kcc: [f64; 3],
+}
+
+impl LinkRun {
+    /// The runs of `links` (one row's).
+    pub(super) fn of(links: &[BounceLink]) -> Vec<LinkRun> {
+        let mut runs = Vec::new();
+        let mut k = 0;
+        while k < links.len() {
+            let o = links[k].owner;
+            let mut kcc = [0.0f64; 3];
+            while k < links.len() && links[k].owner == o {
+                let (_, d) = HalfwayDir::constants(links[k].dir as usize);
+                kcc[0] += d[0];
+                kcc[1] += d[1];
+                kcc[2] += d[2];
+                k += 1;
+            }
+            runs.push(LinkRun { end: k as u32, kcc });
+        }
+        runs
+    }
+}
+
+impl<T: Real> super::Solver<T> {
+    /// The runs of every row's links, after the links changed.
+    pub(super) fn set_link_runs(&mut self) {
+        use rayon::prelude::*;
+        self.link_runs = self.bounce.par_iter().map(|l| LinkRun::of(l)).collect();
+    }
+}
+
 impl BoundaryLinks<'_> {
     /// [`Self::bounce_row`] with the halfway rule: the links taken a run of one owner at a
     /// time, each run by a loop specialised to what its owner needs (moving term, torque,
@@ -43,14 +82,13 @@ impl BoundaryLinks<'_> {
             row_start,
         };
         let with_exchange = exchange.is_some();
+        let runs = &self.link_runs[y];
+        debug_assert_eq!(runs.last().map(|r| r.end as usize), Some(links.len()));
         let mut k = 0;
-        while k < links.len() {
-            let o = links[k].owner as usize;
-            let end = k + links[k..]
-                .iter()
-                .take_while(|l| l.owner as usize == o)
-                .count();
+        for link_run in runs {
+            let end = link_run.end as usize;
             let run = &links[k..end];
+            let o = links[k].owner as usize;
             k = end;
             let obstacle = o < self.n_obstacles;
             let motion = if obstacle { self.motion.get(o) } else { None };
@@ -108,6 +146,10 @@ impl BoundaryLinks<'_> {
                     row.run::<true, true, true, true, true, true>(run, &owner)
                 }
             };
+            let mut sums = sums;
+            if with_exchange && damped {
+                sums[3..6].copy_from_slice(&link_run.kcc);
+            }
             if let Some((sums_out, slots)) = exchange.as_mut() {
                 add_run(sums_out, slots, o, &sums);
             }
@@ -136,16 +178,23 @@ impl HalfwayDir {
         let base = g.idx(0, 0);
         let at = |k: usize| k as isize - base as isize;
         let c = [C[i][0] as f64, C[i][1] as f64];
-        let k = 6.0 * W[i];
+        let (k, kcc) = Self::constants(i);
         HalfwayDir {
             c,
             k,
-            kcc: [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]],
+            kcc,
             out_at: at(layout.outgoing(g, base, OPP[i])),
             in_at: at(layout.incoming(g, base, i)),
             half_cx: 0.5 * c[0],
             wall_y: -0.5 * c[1],
         }
+    }
+
+    /// 6 w_i and 6 w_i c_i c_iᵀ (xx, xy, yy) of direction `i`.
+    pub(super) fn constants(i: usize) -> (f64, [f64; 3]) {
+        let c = [C[i][0] as f64, C[i][1] as f64];
+        let k = 6.0 * W[i];
+        (k, [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]])
     }
 }
 
@@ -219,12 +268,9 @@ impl<T: Real> HalfwayRow<'_, T> {
                 sums[0] += force[0];
                 sums[1] += force[1];
                 if OBSTACLE {
+                    // (The translational self-damping, Σ 6 w c cᵀ, is the run's constant
+                    // `LinkRun::kcc`.)
                     let share = 1.0;
-                    if DAMPED {
-                        sums[3] += share * d.kcc[0];
-                        sums[4] += share * d.kcc[1];
-                        sums[5] += share * d.kcc[2];
-                    }
                     if TORQUE {
                         let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
                         sums[2] += arm[0] * force[1] - arm[1] * force[0];

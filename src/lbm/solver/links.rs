@@ -291,6 +291,7 @@ impl<T: Real> Solver<T> {
                 spans.extend_from_slice(&row.spans);
                 periodic.extend_from_slice(&row.periodic);
                 self.bounce[y] = row.bounce;
+                self.link_runs[y] = super::halfway::LinkRun::of(&self.bounce[y]);
             } else {
                 let r = &self.rows;
                 spans.extend_from_slice(&self.spans[r.spans[y] as usize..r.spans[y + 1] as usize]);
@@ -322,6 +323,7 @@ impl<T: Real> Solver<T> {
             .flat_map(|r| r.periodic.iter().copied())
             .collect();
         self.bounce = rows.into_iter().map(|r| r.bounce).collect();
+        self.set_link_runs();
         for side in Side::ALL {
             let cond = self.sides.get(side).clone();
             if !cond.is_open() {

@@ -127,6 +127,9 @@ pub struct Solver<T: Real> {
     n_obstacles: usize,
     /// Bounce-back links of each interior row, in node order.
     bounce: Vec<Vec<BounceLink>>,
+    /// The runs of one owner in each row's links, with their constant sums
+    /// ([`halfway::LinkRun`]); kept with `bounce` by [`Solver::set_link_runs`].
+    link_runs: Vec<Vec<halfway::LinkRun>>,
     periodic: Vec<PeriodicLink>,
     open: Vec<ZouHeNode>,
     /// Runs of nodes the kernel updates: (flat index of the first node, length), row by
@@ -218,6 +221,7 @@ impl<T: Real> Solver<T> {
             solid,
             n_obstacles,
             bounce: Vec::new(),
+            link_runs: Vec::new(),
             periodic: Vec::new(),
             open: Vec::new(),
             spans: Vec::new(),

@@ -242,6 +242,7 @@ impl<T: Real> Solver<T> {
                 (o - old + n_owners) as u32
             };
         }
+        self.set_link_runs();
         let mut motion = vec![RigidMotion::default(); n_owners];
         for (o, m) in self.motion.iter().enumerate() {
             if let Some(&new) = mapping.get(o).filter(|&&n| n != FLUID) {

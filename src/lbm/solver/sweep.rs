@@ -80,6 +80,7 @@ impl<T: Real> Solver<T> {
         BoundaryLinks {
             grid: self.grid,
             bounce: &self.bounce,
+            link_runs: &self.link_runs,
             periodic: &self.periodic,
             open: &self.open,
             rows: &self.rows,

@@ -74,6 +74,7 @@ pub struct LatticeEnergySummary {
     pub mean_wall_work_w_m: f64,
     pub mean_remap_w_m: f64,
     pub mean_energy_rate_w_m: f64,
+    pub mean_rounding_w_m: f64,
 }
 
 /// The erosion figures (runs with `[erosion]`).
@@ -277,6 +278,7 @@ fn lattice_summary(
         mean_wall_work_w_m: window_mean("lattice_wall_work_w_m"),
         mean_remap_w_m: window_mean("lattice_remap_w_m"),
         mean_energy_rate_w_m: window_mean("lattice_energy_rate_w_m"),
+        mean_rounding_w_m: window_mean("lattice_rounding_w_m"),
     })
 }
 

@@ -27,7 +27,7 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside; 8: the
 /// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`); 9: the energy
 /// budget keeps the lattice energy balance (`EnergyBudget::lattice`).
-pub const CHECKPOINT_FORMAT: u32 = 9;
+pub const CHECKPOINT_FORMAT: u32 = 10;
 
 /// Length of the SHA-256 trailer, bytes.
 const CHECKSUM_LEN: usize = 32;

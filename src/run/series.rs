@@ -76,6 +76,8 @@ pub struct LatticeSample {
     pub walls: f64,
     /// Change between the steps measured (remap), W/m.
     pub between: f64,
+    /// Change by the rounding of the collisions' outputs to the storage precision, W/m.
+    pub rounding: f64,
 }
 
 impl LatticeSample {
@@ -92,6 +94,7 @@ impl LatticeSample {
                 links: nan,
                 walls: nan,
                 between: nan,
+                rounding: nan,
             };
         }
         let per_step = |e: f64| units.power_to_si(e / l.steps as f64);
@@ -105,6 +108,7 @@ impl LatticeSample {
             links: per_step(-l.obstacles),
             walls: per_step(l.walls),
             between: per_step(l.between),
+            rounding: per_step(l.rounding),
         }
     }
 }
@@ -195,6 +199,7 @@ pub const ENERGY_COLUMNS: &[Column<FluidSample>] = &[
     Column { name: "lattice_link_work_w_m", unit: "W/m", meaning: "E_q given by the fluid to obstacles and grains through their links per unit time: the counterpart of I_G (nonzero at rest with interpolated links)", value: |s| s.lattice.links },
     Column { name: "lattice_wall_work_w_m", unit: "W/m", meaning: "E_q given to the fluid by the walls of the sides per unit time (the counterpart of the walls' P_ext)", value: |s| s.lattice.walls },
     Column { name: "lattice_remap_w_m", unit: "W/m", meaning: "change of E_q between the measured steps, outside the solver (nodes covered and refilled by moving grains), per unit time", value: |s| s.lattice.between },
+    Column { name: "lattice_rounding_w_m", unit: "W/m", meaning: "change of E_q by the rounding of the collisions' outputs per unit time: the populations the kernel stored less the formula's exact ones (f64: ~1e-16 of lattice_collision_loss_w_m; f32: the storage precision's own term), booked in the lattice balance", value: |s| s.lattice.rounding },
 ];
 
 /// Columns added when the scenario has grains (after the energy columns).

@@ -17,15 +17,20 @@
 //!   the step, for every fluid node and direction from the solid map and the sides alone,
 //!   so they do not rely on the link lists being complete.
 //!
-//! The balance E_q(after) − E_q(before) − (collisions + boundaries) is then zero up to the
-//! rounding of the stored populations: a check that fails if the kernel's collision is not
-//! the formula's, if streaming loses or duplicates a population, or if a boundary cell is
-//! left unwritten.
+//! The collisions' change is the formula's in exact arithmetic; what the kernel stores
+//! differs from it by the rounding of its arithmetic and of the storage (f32: ~10⁻⁷ of each
+//! population), which is booked as its own term, the stored outputs' change less the
+//! formula's ([`LatticeEnergy::rounding`]). The balance E_q(after) − E_q(before) −
+//! (collisions + rounding + boundaries) is then zero up to the rounding of its own f64
+//! sums, at either precision: a check that fails if the kernel's collision is not the
+//! formula's, if streaming loses or duplicates a population, or if a boundary cell is left
+//! unwritten.
 
 use rayon::prelude::*;
 
-use super::{Solver, FLUID};
+use super::{reference_collision, Kernel, Solver, FLUID};
 use crate::lbm::boundary::{Side, SideCondition};
+use crate::lbm::collide::{collide, Variant};
 use crate::lbm::lattice::{C, W};
 use crate::lbm::real::Real;
 
@@ -43,6 +48,10 @@ pub struct LatticeEnergy {
     pub after: f64,
     /// Change by the collisions (relaxation and forcing): the exact counterpart of −P_V.
     pub collision: f64,
+    /// Change by the rounding of the collisions' outputs: the populations the kernel
+    /// stored less the formula's exact ones (f64: ~10⁻¹⁶ of `collision`; f32: the storage
+    /// precision's own source and sink of E_q).
+    pub rounding: f64,
     /// Σ Φ over the same states ([`crate::lbm::macroscopic::collision_dissipation`], the
     /// relaxation's loss of the
     /// non-equilibrium's quadratic energy; the solver's P_V): the collision change less this
@@ -70,7 +79,13 @@ pub struct LatticeEnergy {
 impl LatticeEnergy {
     /// Every term of the balance, as the sum of changes it is.
     pub fn supplied(&self) -> f64 {
-        self.collision + self.obstacles + self.walls + self.open + self.periodic + self.between
+        self.collision
+            + self.rounding
+            + self.obstacles
+            + self.walls
+            + self.open
+            + self.periodic
+            + self.between
     }
 
     /// E_q(after) − E_q(before) − the terms: zero up to rounding.
@@ -82,6 +97,7 @@ impl LatticeEnergy {
     pub fn error(&self) -> f64 {
         let scale = [
             self.collision,
+            self.rounding,
             self.obstacles,
             self.walls,
             self.open,
@@ -109,6 +125,7 @@ impl LatticeEnergy {
             before: self.before,
             after: next.after,
             collision: self.collision + next.collision,
+            rounding: self.rounding + next.rounding,
             dissipation: self.dissipation + next.dissipation,
             weighted_exchange: self.weighted_exchange + next.weighted_exchange,
             obstacles: self.obstacles + next.obstacles,
@@ -206,6 +223,7 @@ enum Meets {
 struct PreStep {
     energy: f64,
     collision: f64,
+    rounding: f64,
     dissipation: f64,
     weighted_exchange: f64,
 }
@@ -241,6 +259,7 @@ impl<T: Real> Solver<T> {
             before: pre.energy,
             after: post.energy,
             collision: pre.collision,
+            rounding: pre.rounding,
             dissipation: pre.dissipation,
             weighted_exchange: pre.weighted_exchange,
             obstacles: post.obstacles,
@@ -264,9 +283,9 @@ impl<T: Real> Solver<T> {
                 let f = self.row_populations(y);
                 let solid = &self.solid[y * nx..(y + 1) * nx];
                 let weight: Vec<f64> = (0..nx).map(|x| self.node_weight(x, y)).collect();
-                let mut terms = [const { Vec::new() }; 4];
+                let mut terms = [const { Vec::new() }; 5];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
-                let [t_e, t_c, t_phi, t_x] = terms.each_mut().map(|v| &mut v[..nx]);
+                let [t_e, t_c, t_phi, t_x, t_r] = terms.each_mut().map(|v| &mut v[..nx]);
                 // Slices of length nx, so that the loop runs without bounds checks.
                 let (weight, solid) = (&weight[..nx], &solid[..nx]);
                 let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
@@ -282,17 +301,53 @@ impl<T: Real> Solver<T> {
                     t_c[x] = pick(change);
                     t_phi[x] = pick(phi);
                     t_x[x] = pick(weight[x] * (change + phi));
+                    if fluid {
+                        t_r[x] = self.stored_collision_change(raw, &g) - change;
+                    }
                 }
                 let sum = |t: &[f64]| t.iter().sum::<f64>();
                 PreStep {
                     energy: sum(t_e),
                     collision: sum(t_c),
+                    rounding: sum(t_r),
                     dissipation: sum(t_phi),
                     weighted_exchange: sum(t_x),
                 }
             })
             .collect();
         rows.into_iter().fold(PreStep::default(), PreStep::add)
+    }
+
+    /// The change of c_s²/2 Σ g²/w by one node's collision as the kernel stores it: its
+    /// outputs computed as the kernel computes them (the AA kernel's [`collide`] in the
+    /// storage precision; the reference kernel's f64 collision rounded to it), from the
+    /// stored inputs `raw` (`g` in f64).
+    fn stored_collision_change(&self, raw: [T; 9], g: &[f64; 9]) -> f64 {
+        let out: [T; 9] = match self.kernel {
+            Kernel::AaPattern => {
+                let m = &self.model;
+                match self.variant {
+                    Variant::Bgk => collide::<T, false, false>(m, raw),
+                    Variant::BgkForced => collide::<T, false, true>(m, raw),
+                    Variant::Trt => collide::<T, true, false>(m, raw),
+                    Variant::TrtForced => collide::<T, true, true>(m, raw),
+                }
+            }
+            Kernel::Reference => {
+                let (wp, wm) = self.collision.omegas();
+                let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
+                let o = reference_collision(&full, wp, wm, self.body_force);
+                std::array::from_fn(|i| T::from_f64(o[i] - W[i]))
+            }
+        };
+        // Δ(2g + Δ) with Δ = g* − g exact in f64 (both are stored values).
+        (0..9)
+            .map(|i| {
+                let d = out[i].to_f64() - g[i];
+                d * (2.0 * g[i] + d) * INV_W[i]
+            })
+            .sum::<f64>()
+            / 6.0
     }
 
     /// What node (x + c_x, y + c_y) next to fluid node (x, y) is, for the energy balance.
@@ -410,6 +465,7 @@ impl PreStep {
         PreStep {
             energy: self.energy + r.energy,
             collision: self.collision + r.collision,
+            rounding: self.rounding + r.rounding,
             dissipation: self.dissipation + r.dissipation,
             weighted_exchange: self.weighted_exchange + r.weighted_exchange,
         }
@@ -539,7 +595,7 @@ mod tests {
 
     /// A channel with Zou–He pressure sides, a moving top wall, a body force and a disk
     /// at rest; `periodic` instead closes left and right periodically and moves the disk.
-    fn solver(kernel: Kernel, scheme: BoundaryScheme, periodic: bool) -> Solver<f64> {
+    fn solver<T: Real>(kernel: Kernel, scheme: BoundaryScheme, periodic: bool) -> Solver<T> {
         let (nx, ny) = (40, 22);
         let mut sides = Sides::periodic();
         *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
@@ -562,7 +618,7 @@ mod tests {
             solid: disk(nx, ny, 15.3, 10.6, 4.2),
             kernel,
         };
-        let mut s = Solver::<f64>::new(cfg).unwrap();
+        let mut s = Solver::<T>::new(cfg).unwrap();
         s.set_boundary_scheme(scheme);
         s.set_disks(vec![[15.3, 10.6, 4.2]]);
         // A state off equilibrium, so that every term is at work.
@@ -576,7 +632,7 @@ mod tests {
         s
     }
 
-    fn check(s: &mut Solver<f64>, steps: usize, moving: bool, what: &str) -> LatticeEnergy {
+    fn check<T: Real>(s: &mut Solver<T>, steps: usize, moving: bool, what: &str) -> LatticeEnergy {
         let mut total = LatticeEnergy::default();
         for k in 0..steps {
             if moving {
@@ -615,7 +671,7 @@ mod tests {
                 BoundaryScheme::Bouzidi,
                 BoundaryScheme::Quadratic,
             ] {
-                let mut s = solver(kernel, scheme, false);
+                let mut s = solver::<f64>(kernel, scheme, false);
                 let t = check(&mut s, 30, false, &format!("{kernel:?} {scheme:?}"));
                 // Every term is at work: energy supplied by the sides and the moving wall,
                 // lost in the collisions; none through the disk at rest (halfway), a
@@ -643,11 +699,34 @@ mod tests {
             (BoundaryScheme::Halfway, 16),
             (BoundaryScheme::Bouzidi, 16),
         ] {
-            let mut s = solver(Kernel::AaPattern, scheme, true);
+            let mut s = solver::<f64>(Kernel::AaPattern, scheme, true);
             s.set_span_gap_max(gap).unwrap();
             let t = check(&mut s, 24, true, &format!("moving {scheme:?}, gaps {gap}"));
             assert!(t.obstacles != 0.0 && t.periodic.abs() < 1e-15 * t.before);
             assert!(t.between != 0.0, "the remap changes E_q between the steps");
         }
+    }
+
+    /// In f32 storage the kernel's outputs differ from the formula's by ~10⁻⁷ of each
+    /// population, which changes E_q by ~10⁻⁴ of the collision term; booked as the
+    /// rounding term, the balance closes as tightly as at f64 (the same bound: its sums are
+    /// in f64 of values stored exactly), in both kernels, open and periodic sides, at rest
+    /// and moving.
+    #[test]
+    fn lattice_balance_closes_in_f32_with_the_rounding_booked() {
+        for kernel in [Kernel::AaPattern, Kernel::Reference] {
+            let mut s = solver::<f32>(kernel, BoundaryScheme::Halfway, false);
+            let t = check(&mut s, 30, false, &format!("f32 {kernel:?}"));
+            // The rounding is at work, and of the f32 storage's order.
+            let r = (t.rounding / t.collision).abs();
+            assert!(r > 1e-9 && r < 1e-2, "rounding/collision {r:e}");
+        }
+        let mut s = solver::<f32>(Kernel::AaPattern, BoundaryScheme::Bouzidi, true);
+        s.set_span_gap_max(16).unwrap();
+        check(&mut s, 24, true, "f32 moving Bouzidi, gaps 16");
+        // At f64 the rounding is that of f64 arithmetic.
+        let mut s = solver::<f64>(Kernel::AaPattern, BoundaryScheme::Halfway, false);
+        let t = check(&mut s, 10, false, "f64");
+        assert!((t.rounding / t.collision).abs() < 1e-12, "{t:?}");
     }
 }

@@ -22,19 +22,23 @@ pub(super) struct LinkRun {
 impl LinkRun {
     /// The runs of `links` (one row's).
     pub(super) fn of(links: &[BounceLink]) -> Vec<LinkRun> {
+        let kcc: [[f64; 3]; 9] = std::array::from_fn(|i| HalfwayDir::constants(i).1);
         let mut runs = Vec::new();
         let mut k = 0;
         while k < links.len() {
             let o = links[k].owner;
-            let mut kcc = [0.0f64; 3];
+            let mut sum = [0.0f64; 3];
             while k < links.len() && links[k].owner == o {
-                let (_, d) = HalfwayDir::constants(links[k].dir as usize);
-                kcc[0] += d[0];
-                kcc[1] += d[1];
-                kcc[2] += d[2];
+                let d = &kcc[links[k].dir as usize];
+                sum[0] += d[0];
+                sum[1] += d[1];
+                sum[2] += d[2];
                 k += 1;
             }
-            runs.push(LinkRun { end: k as u32, kcc });
+            runs.push(LinkRun {
+                end: k as u32,
+                kcc: sum,
+            });
         }
         runs
     }

@@ -29,6 +29,8 @@ pub(super) struct RowIndex {
 pub(super) struct RowLists {
     pub(super) spans: Vec<(u32, u32)>,
     pub(super) bounce: Vec<BounceLink>,
+    /// The runs of one owner in `bounce`.
+    pub(super) runs: Vec<super::halfway::LinkRun>,
     pub(super) periodic: Vec<PeriodicLink>,
 }
 
@@ -91,6 +93,7 @@ impl<T: Real> Solver<T> {
         let (bounce, periodic) = self.row_links(y, 0, self.grid.nx - 1);
         RowLists {
             spans: self.row_spans(y),
+            runs: super::halfway::LinkRun::of(&bounce),
             bounce,
             periodic,
         }
@@ -261,6 +264,7 @@ impl<T: Real> Solver<T> {
             let r = &self.rows;
             RowLists {
                 spans: self.row_spans_after_change(y, x0, x1),
+                runs: super::halfway::LinkRun::of(&bounce),
                 bounce,
                 periodic: self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize]
                     .to_vec(),
@@ -291,7 +295,7 @@ impl<T: Real> Solver<T> {
                 spans.extend_from_slice(&row.spans);
                 periodic.extend_from_slice(&row.periodic);
                 self.bounce[y] = row.bounce;
-                self.link_runs[y] = super::halfway::LinkRun::of(&self.bounce[y]);
+                self.link_runs[y] = row.runs;
             } else {
                 let r = &self.rows;
                 spans.extend_from_slice(&self.spans[r.spans[y] as usize..r.spans[y + 1] as usize]);
@@ -322,8 +326,7 @@ impl<T: Real> Solver<T> {
             .iter()
             .flat_map(|r| r.periodic.iter().copied())
             .collect();
-        self.bounce = rows.into_iter().map(|r| r.bounce).collect();
-        self.set_link_runs();
+        (self.bounce, self.link_runs) = rows.into_iter().map(|r| (r.bounce, r.runs)).unzip();
         for side in Side::ALL {
             let cond = self.sides.get(side).clone();
             if !cond.is_open() {

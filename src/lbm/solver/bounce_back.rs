@@ -284,7 +284,10 @@ impl BoundaryLinks<'_> {
         let yf = y as f64;
         // Per direction i: c_i, 6 w_i, 6 w_i c_i c_iᵀ (xx, xy, yy), and where f*_ī and the
         // new f_i live relative to the node's flat index (the layout is fixed for the pass).
-        let base = g.idx(0, 0);
+        // Taken at node (2, 2), so that the second node along any c from it still has a
+        // flat index ≥ 0 (at (0, 0) the unsigned index arithmetic overflowed in debug
+        // builds; the offsets are the same).
+        let base = g.idx(2, 2);
         let at = |k: usize| k as isize - base as isize;
         let dirs: [Dir; 9] = std::array::from_fn(|i| {
             let h = super::halfway::HalfwayDir::new(g, layout, i);

@@ -290,7 +290,7 @@ impl BoundaryLinks<'_> {
         let base = g.idx(2, 2);
         let at = |k: usize| k as isize - base as isize;
         let dirs: [Dir; 9] = std::array::from_fn(|i| {
-            let h = super::halfway::HalfwayDir::new(g, layout, i);
+            let h = super::halfway::HalfwayDir::new(g, layout, i, y);
             let c = h.c;
             Dir {
                 c,

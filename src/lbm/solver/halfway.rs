@@ -75,11 +75,7 @@ impl BoundaryLinks<'_> {
             return;
         }
         let row_start = g.idx(0, y as isize);
-        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| {
-            let mut d = HalfwayDir::new(g, layout, i);
-            d.wall_y = y as f64 - 0.5 * d.c[1];
-            d
-        });
+        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| HalfwayDir::new(g, layout, i, y));
         let row = HalfwayRow {
             f: f.0,
             dirs: &dirs,
@@ -111,7 +107,7 @@ impl BoundaryLinks<'_> {
             };
             // Which terms the run needs: (exchange, obstacle, torque, moves, damped,
             // galilean).
-            let sums = match (
+            let mut sums = match (
                 with_exchange,
                 obstacle,
                 motion.is_some(),
@@ -150,7 +146,6 @@ impl BoundaryLinks<'_> {
                     row.run::<true, true, true, true, true, true>(run, &owner)
                 }
             };
-            let mut sums = sums;
             if with_exchange && damped {
                 sums[3..6].copy_from_slice(&link_run.kcc);
             }
@@ -171,14 +166,14 @@ pub(super) struct HalfwayDir {
     /// Storage of f*_ī and of the new f_i relative to the node's flat index.
     pub(super) out_at: isize,
     pub(super) in_at: isize,
-    /// ½ c_i,x, and (for the row at hand) y − ½ c_i,y: where the link's surface point lies.
+    /// ½ c_i,x, and y − ½ c_i,y for the pass's row y: where the link's surface point lies.
     pub(super) half_cx: f64,
     pub(super) wall_y: f64,
 }
 
 impl HalfwayDir {
-    /// Direction `i` in `layout` (fixed for a pass).
-    pub(super) fn new(g: &Grid, layout: Layout, i: usize) -> Self {
+    /// Direction `i` in `layout` (fixed for a pass) for the links of row `y`.
+    pub(super) fn new(g: &Grid, layout: Layout, i: usize, y: usize) -> Self {
         let base = g.idx(0, 0);
         let at = |k: usize| k as isize - base as isize;
         let c = [C[i][0] as f64, C[i][1] as f64];
@@ -190,7 +185,7 @@ impl HalfwayDir {
             out_at: at(layout.outgoing(g, base, OPP[i])),
             in_at: at(layout.incoming(g, base, i)),
             half_cx: 0.5 * c[0],
-            wall_y: -0.5 * c[1],
+            wall_y: y as f64 - 0.5 * c[1],
         }
     }
 

@@ -525,9 +525,11 @@ fn lattice_balance_closes_in_a_coupled_hole_run() {
 /// What the collisions give back to the equilibrium, E_X (docs/validation.md, "What
 /// carries the residual"), is what the complete balance of a steady channel missed: at
 /// H = 32 h, Re ≈ 9.4, TRT τ = 0.6 (scenarios/validation/energy_channel.toml at ΔP = 0.24
-/// Pa), it is 6.1 ‰ of the energy supplied and the complete balance was −6.4 ‰ without it;
-/// with it the balance is −0.38 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is
-/// ∝ Ma², Ma 0.027 here), the balance within 1 ‰.
+/// Pa), it is 6.1 ‰ of the energy supplied and the complete balance is −6.0 ‰ without it;
+/// with it, and with the equilibrium's transport through the open sides, the balance from
+/// rest is +0.033 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is ∝ Ma², Ma 0.027
+/// here), the balance within 0.2 ‰ (what is left grows as Ma² h²: +0.22 ‰ at Re 28 on this
+/// grid, docs/validation.md).
 #[test]
 fn collision_return_closes_the_complete_balance_of_a_channel() {
     let text = std::fs::read_to_string(
@@ -542,7 +544,8 @@ fn collision_return_closes_the_complete_balance_of_a_channel() {
     let steps = sim.resolved.derived.steps;
     sim.advance(steps).unwrap();
     let (_, _, e) = budget(&sim);
-    let supplied = e.flow + e.kinetic_flux + e.compression_flux;
+    let supplied =
+        e.flow + e.equilibrium_kinetic_flux + e.equilibrium_compression_flux + e.viscous_flux;
     let share = e.collision_return / supplied;
     let without = e.complete_balance_error() - share;
     eprintln!(
@@ -554,5 +557,46 @@ fn collision_return_closes_the_complete_balance_of_a_channel() {
         without < -5e-3,
         "without E_X the balance misses it: {without:e}"
     );
-    assert!(e.complete_balance_error().abs() < 1e-3);
+    assert!(e.complete_balance_error().abs() < 2e-4);
+}
+
+/// The complete balance past obstacles (issue 30; docs/science.md §5, "Which flux pairs
+/// with E_V − E_X"): three fixed disks in a channel, scenarios/validation/energy_disks.toml
+/// at ΔP = 0.095 Pa (Re ≈ 10) and half its resolution (50 cells high; the residual of the
+/// continuum pairing does not fall with h, docs/validation.md). With the equilibrium's
+/// transport ρ²|u|²u + c_s²(ρ − 1)²u booked against E_V − E_X the balance from rest to
+/// 8 s closes within 1e-4 (measured −7e-6: what is left is O(u⁴), O(Δρ²) and the open
+/// columns' non-equilibrium); with the continuum's ½ρ|u|²u + e_c u instead it misses by
+/// the kinetic flux the collisions hand back (measured +0.83 ‰, the issue's goal 0.5 ‰).
+#[test]
+fn complete_balance_closes_past_disks_with_the_equilibrium_transport() {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/validation/energy_disks.toml"),
+    )
+    .unwrap()
+    .replace("h_m = 4e-5", "h_m = 8e-5")
+    .replace("pressure_pa = 0.14", "pressure_pa = 0.095");
+    assert!(text.contains("h_m = 8e-5") && text.contains("pressure_pa = 0.095"));
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(&text, dir.path());
+    let steps = sim.resolved.derived.steps;
+    sim.advance(steps).unwrap();
+    let (_, _, e) = budget(&sim);
+    let sink =
+        e.grains + (e.dissipation - e.collision_return) + e.kinetic_change + e.compression_change;
+    let base = e.flow + e.external + e.removal + e.viscous_flux;
+    let continuum = base + e.kinetic_flux + e.compression_flux;
+    let continuum_error = (continuum - sink) / continuum;
+    let kinetic_ratio = e.equilibrium_kinetic_flux / e.kinetic_flux;
+    eprintln!(
+        "disks: complete balance {:e}, with the continuum's fluxes {continuum_error:e}, \
+         equilibrium/continuum kinetic flux {kinetic_ratio}",
+        e.complete_balance_error()
+    );
+    assert!(e.complete_balance_error().abs() < 1e-4);
+    assert!(continuum_error > 5e-4, "{continuum_error:e}");
+    // The flow accelerates at nearly constant density around the disks: the equilibrium
+    // carries about twice the continuum's kinetic flux (measured 1.9).
+    assert!((1.6..2.2).contains(&kinetic_ratio), "{kinetic_ratio}");
 }

@@ -72,6 +72,12 @@ pub struct SurfacePowers {
     /// Compression energy carried in through the open sides, −∮ e_c v·n, e_c = c_s²(ρ
     /// ln(ρ/ρ₀) − ρ + ρ₀): the weakly compressible fluid enters compressed at the inlet.
     pub compression_flux: f64,
+    /// The lattice equilibrium's transport of its energy E_q through the open sides beyond
+    /// the pressure work, −∮ (c_s² ρ(ρ − 1) − p) v·n − ∮ ρ²|v|² v·n, in its kinetic part
+    /// (−∮ ρ²|v|² v·n) and its compression part (−∮ c_s²(ρ − 1)² v·n): what the lattice
+    /// carries where the continuum carries the two fluxes above (docs/science.md §5).
+    pub equilibrium_kinetic_flux: f64,
+    pub equilibrium_compression_flux: f64,
     /// Work of the viscous stress through the open sides, ∮ (σ'·v)·n: what a Newtonian
     /// fluid's energy flux (½ρ|v|² + e_c + p) v − σ'·v carries beyond the terms above.
     pub viscous_flux: f64,
@@ -104,6 +110,8 @@ pub struct EnergyBudget {
     pub flow: Integral,
     pub kinetic_flux: Integral,
     pub compression_flux: Integral,
+    pub equilibrium_kinetic_flux: Integral,
+    pub equilibrium_compression_flux: Integral,
     pub viscous_flux: Integral,
     pub walls: Integral,
     pub grains: Integral,
@@ -145,6 +153,10 @@ pub struct EnergyTotals {
     pub kinetic_flux: f64,
     /// Compression energy brought in through the open sides.
     pub compression_flux: f64,
+    /// The kinetic and compression parts of the lattice equilibrium's transport through
+    /// the open sides ([`SurfacePowers::equilibrium_kinetic_flux`]).
+    pub equilibrium_kinetic_flux: f64,
+    pub equilibrium_compression_flux: f64,
     /// Work of the viscous stress through the open sides.
     pub viscous_flux: f64,
     /// Change of the compression energy.
@@ -171,18 +183,19 @@ impl EnergyTotals {
     /// The complete balance: the same with the terms the paper's steady-state balance
     /// leaves out, the kinetic, compression and viscous-stress energies carried in through
     /// the open sides (supplied) and the change of the compression energy of the weakly
-    /// compressible fluid (stored): (E_F + E_ext + E_R + E_kin,flux + E_c,flux + E_σ,flux −
-    /// E_G − (E_V − E_X) − ΔE_k − ΔE_c) / (E_F + E_ext + E_R + E_kin,flux + E_c,flux +
-    /// E_σ,flux); 0 before anything was supplied. Together the fluxes are the isothermal
-    /// Newtonian fluid's energy flux (½ρ|v|² + e_c + p) v − σ'·v through the open sides.
-    /// E_V less E_X, what the collisions gave back to the equilibrium, is what they
-    /// dissipated (docs/validation.md, "What carries the residual").
+    /// compressible fluid (stored): (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux −
+    /// E_G − (E_V − E_X) − ΔE_k − ΔE_c) / (E_F + E_ext + E_R + E_kin,eq + E_c,eq +
+    /// E_σ,flux); 0 before anything was supplied. E_V less E_X, what the collisions gave
+    /// back to the equilibrium, is what they dissipated; the kinetic and compression
+    /// energies carried in are the equilibrium's transport that pairs with it, not the
+    /// continuum's ½ρ|v|² v and e_c v (docs/science.md §5, "Which flux pairs with E_V −
+    /// E_X"; docs/validation.md, "What carries the residual").
     pub fn complete_balance_error(&self) -> f64 {
         let supplied = self.flow
             + self.external
             + self.removal
-            + self.kinetic_flux
-            + self.compression_flux
+            + self.equilibrium_kinetic_flux
+            + self.equilibrium_compression_flux
             + self.viscous_flux;
         if supplied.abs() > 0.0 {
             (supplied
@@ -204,6 +217,11 @@ impl EnergyBudget {
             flow: Integral::starting(time, surface.flow),
             kinetic_flux: Integral::starting(time, surface.kinetic_flux),
             compression_flux: Integral::starting(time, surface.compression_flux),
+            equilibrium_kinetic_flux: Integral::starting(time, surface.equilibrium_kinetic_flux),
+            equilibrium_compression_flux: Integral::starting(
+                time,
+                surface.equilibrium_compression_flux,
+            ),
             viscous_flux: Integral::starting(time, surface.viscous_flux),
             walls: Integral::starting(time, surface.walls),
             grains: Integral::starting(time, surface.grains),
@@ -224,6 +242,10 @@ impl EnergyBudget {
         self.flow.add(time, p.flow);
         self.kinetic_flux.add(time, p.kinetic_flux);
         self.compression_flux.add(time, p.compression_flux);
+        self.equilibrium_kinetic_flux
+            .add(time, p.equilibrium_kinetic_flux);
+        self.equilibrium_compression_flux
+            .add(time, p.equilibrium_compression_flux);
         self.viscous_flux.add(time, p.viscous_flux);
         self.walls.add(time, p.walls);
         self.grains.add(time, p.grains);
@@ -271,6 +293,14 @@ impl EnergyBudget {
             compression_flux: self
                 .compression_flux
                 .extended(time, s.compression_flux)
+                .energy,
+            equilibrium_kinetic_flux: self
+                .equilibrium_kinetic_flux
+                .extended(time, s.equilibrium_kinetic_flux)
+                .energy,
+            equilibrium_compression_flux: self
+                .equilibrium_compression_flux
+                .extended(time, s.equilibrium_compression_flux)
                 .energy,
             viscous_flux: self.viscous_flux.extended(time, s.viscous_flux).energy,
             compression_change: v.compression - self.initial.compression,
@@ -344,6 +374,7 @@ pub fn surface_powers<T: Real>(
 ) -> SurfacePowers {
     let nx = fluid.grid().nx;
     let (mut flow, mut kinetic_flux, mut compression_flux) = (0.0, 0.0, 0.0);
+    let (mut equilibrium_kinetic_flux, mut equilibrium_compression_flux) = (0.0, 0.0);
     let mut viscous_flux = 0.0;
     for (side, x, inward) in [(Side::Left, 0, 1.0), (Side::Right, nx - 1, -1.0)] {
         if fluid.sides().get(side).is_open() {
@@ -351,6 +382,8 @@ pub fn surface_powers<T: Real>(
             flow += inward * c.pressure_work;
             kinetic_flux += inward * c.kinetic_flux;
             compression_flux += inward * c.compression_flux;
+            equilibrium_kinetic_flux += inward * c.equilibrium_kinetic_flux;
+            equilibrium_compression_flux += inward * c.equilibrium_compression_flux;
             viscous_flux -= inward * c.viscous_work;
         }
     }
@@ -365,6 +398,8 @@ pub fn surface_powers<T: Real>(
         flow: units.power_to_si(flow),
         kinetic_flux: units.power_to_si(kinetic_flux),
         compression_flux: units.power_to_si(compression_flux),
+        equilibrium_kinetic_flux: units.power_to_si(equilibrium_kinetic_flux),
+        equilibrium_compression_flux: units.power_to_si(equilibrium_compression_flux),
         viscous_flux: units.power_to_si(viscous_flux),
         walls: units.power_to_si(walls),
         grains: grains.map_or(0.0, |(d, c)| fluid_to_solid_power(d, c).1),
@@ -559,14 +594,15 @@ mod tests {
         assert_relative_eq!(leaky.balance_error(), 0.01, max_relative = 1e-12);
     }
 
-    /// The complete balance adds the kinetic energy carried in to what is supplied and the
-    /// compression energy to what is stored: a budget that closes only with both does, and
-    /// its paper form shows the missing terms.
+    /// The complete balance adds the kinetic energy the equilibrium carries in to what is
+    /// supplied and the compression energy to what is stored: a budget that closes only
+    /// with both does, and its paper form shows the missing terms. The continuum's fluxes
+    /// (`kinetic_flux`, `compression_flux`) are reported, not booked.
     #[test]
-    fn complete_balance_counts_kinetic_flux_and_compression() {
+    fn complete_balance_counts_the_equilibrium_transport_and_compression() {
         let t = EnergyTotals {
             flow: 8.0,
-            kinetic_flux: 2.0,
+            equilibrium_kinetic_flux: 2.0,
             grains: 4.0,
             dissipation: 3.0,
             kinetic_change: 1.0,
@@ -576,7 +612,7 @@ mod tests {
         assert_eq!(t.complete_balance_error(), 0.0);
         assert_relative_eq!(t.balance_error(), 0.0, epsilon = 1e-15);
         let stored = EnergyTotals {
-            kinetic_flux: 0.0,
+            equilibrium_kinetic_flux: 0.0,
             ..t
         };
         assert_relative_eq!(
@@ -587,11 +623,18 @@ mod tests {
         assert_relative_eq!(stored.balance_error(), 0.0, epsilon = 1e-15);
         // The compression energy carried in is supplied as well.
         let carried = EnergyTotals {
-            kinetic_flux: 1.5,
-            compression_flux: 0.5,
+            equilibrium_kinetic_flux: 1.5,
+            equilibrium_compression_flux: 0.5,
             ..t
         };
         assert_eq!(carried.complete_balance_error(), 0.0);
+        // The continuum's fluxes do not enter it.
+        let continuum = EnergyTotals {
+            kinetic_flux: 1.0,
+            compression_flux: 1.0,
+            ..carried
+        };
+        assert_eq!(continuum.complete_balance_error(), 0.0);
     }
 
     /// The near-grain fraction at d_mean/3 interpolates linearly between the levels 0.30

@@ -38,8 +38,9 @@ pub struct EnergySummary {
     /// (E_F + E_ext + E_R − E_G − E_V − ΔE_k)/(E_F + E_ext + E_R) at the end (the paper's
     /// balance, with the energy E_R left by removed grains).
     pub balance_error: f64,
-    /// The complete balance at the end, with the kinetic energy carried in through the open
-    /// sides and the compression energy (`complete_energy_balance_error`).
+    /// The complete balance at the end, with the kinetic and compression energy the
+    /// equilibrium carries in through the open sides and the compression energy stored
+    /// (`complete_energy_balance_error`).
     pub complete_balance_error: f64,
     /// Time averages over the averaging window (the active erosion window, else the whole
     /// run) from the cumulative energies, W/m: P_F, P_V, P_V^FB, I_G; and I_G/P_F.

@@ -37,6 +37,38 @@ mod tests {
         }
         assert_eq!(super::compression_energy(1.0), 0.0);
     }
+
+    /// The equilibrium's transport of E_q is c_s²ρ(ρ − 1)u + ρ²|u|²u to round-off: the
+    /// populations' own sum c_s²/2 Σ c_i (g_i^eq)²/w_i against the closed form, over
+    /// densities and velocities beyond any run's (|ρ − 1| ≤ 0.1, |u| ≤ 0.3, any direction).
+    /// A wrong weight or a missing (c·u)³ term would miss by O(|u|³).
+    #[test]
+    fn equilibrium_transport_is_the_populations_flux() {
+        use super::super::collide::equilibrium_shifted;
+        use super::super::lattice::{C, W};
+        for k in 0..200 {
+            let t = k as f64;
+            let rho = 1.0 + 0.1 * (0.37 * t).sin();
+            let (speed, angle) = (0.3 * (0.11 * t).cos().abs(), 0.73 * t);
+            let u = [speed * angle.cos(), speed * angle.sin()];
+            let g = equilibrium_shifted(rho, u);
+            let mut flux = [0.0; 2];
+            for i in 0..9 {
+                for (a, f) in flux.iter_mut().enumerate() {
+                    *f += C[i][a] as f64 * g[i] * g[i] / W[i] / 6.0;
+                }
+            }
+            let [kinetic, compression] = super::equilibrium_transport(rho, u);
+            for a in 0..2 {
+                let closed = (rho - 1.0) / 3.0 * u[a] + kinetic[a] + compression[a];
+                assert!(
+                    (flux[a] - closed).abs() < 1e-15,
+                    "ρ = {rho}, u = {u:?}: {} vs {closed}",
+                    flux[a]
+                );
+            }
+        }
+    }
 }
 
 /// Moments of one node.
@@ -390,6 +422,9 @@ impl<T: Real> Solver<T> {
             c.pressure_work += p * u[0];
             c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
             c.compression_flux += compression_energy(rho) * u[0];
+            let [kinetic, compression] = equilibrium_transport(rho, u);
+            c.equilibrium_kinetic_flux += kinetic[0];
+            c.equilibrium_compression_flux += compression[0];
             // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium.
             let s = strain_rate(&g, rho, u, force, tau);
             c.viscous_work += 2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]);
@@ -440,6 +475,19 @@ pub fn compression_energy(rho: f64) -> f64 {
     d * d * (0.5 + d * (-1.0 / 6.0 + d * (1.0 / 12.0 + d * (-1.0 / 20.0 + d / 30.0)))) / 3.0
 }
 
+/// The equilibrium's transport of the lattice energy E_q = c_s²/2 Σ g_i²/w_i at one node
+/// beyond the pressure work p u: c_s²/2 Σ c_i (g_i^eq)²/w_i − c_s²(ρ − 1) u, split into
+/// its kinetic part ρ²|u|² u and its compression part c_s²(ρ − 1)² u. The split is exact
+/// for D2Q9's second-order equilibrium (its fourth moments are isotropic, so the odd
+/// products of g^eq/w sum to 6 c_s² ρ(ρ − 1) u + 6 ρ²|u|² u); the continuum carries ½ρ|u|² u
+/// and e_c u instead (docs/science.md §5, "Which flux pairs with E_V − E_X").
+#[inline]
+pub fn equilibrium_transport(rho: f64, u: [f64; 2]) -> [[f64; 2]; 2] {
+    let (d, uu) = (rho - 1.0, u[0] * u[0] + u[1] * u[1]);
+    let (k, c) = (rho * rho * uu, d * d / 3.0);
+    [[k * u[0], k * u[1]], [c * u[0], c * u[1]]]
+}
+
 /// Volume integrals of the energy budget, lattice units (sums over fluid nodes of
 /// per-node densities, each node an area h²).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -473,6 +521,13 @@ pub struct ColumnFlux {
     /// Σ e_c(ρ) u_x, e_c the compression energy density ([`compression_energy`]): the
     /// compression energy carried through the column.
     pub compression_flux: f64,
+    /// Σ ρ² |u|² u_x: the kinetic part of the equilibrium's transport of the lattice energy
+    /// E_q through the column, twice [`Self::kinetic_flux`] where the flow accelerates at
+    /// constant density.
+    pub equilibrium_kinetic_flux: f64,
+    /// Σ c_s² (ρ − 1)² u_x: the compression part of the same transport beyond the pressure
+    /// work, ≈ 2 [`Self::compression_flux`].
+    pub equilibrium_compression_flux: f64,
     /// Σ (σ'·u)_x = Σ 2ρν (S_xx u_x + S_xy u_y): the work of the viscous stress through the
     /// column (S read from the non-equilibrium, [`strain_rate`]).
     pub viscous_work: f64,

@@ -26,8 +26,9 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// the DEM keeps its bond breaks until located, the erosion bookkeeping counts them by
 /// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside; 8: the
 /// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`); 9: the energy
-/// budget keeps the lattice energy balance (`EnergyBudget::lattice`).
-pub const CHECKPOINT_FORMAT: u32 = 10;
+/// budget keeps the lattice energy balance (`EnergyBudget::lattice`); 10: with its rounding
+/// term; 11: the budget integrates the equilibrium's transport through the open sides.
+pub const CHECKPOINT_FORMAT: u32 = 11;
 
 /// Length of the SHA-256 trailer, bytes.
 const CHECKSUM_LEN: usize = 32;

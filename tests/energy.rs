@@ -440,8 +440,11 @@ fn flow_energy_does_not_depend_on_the_evaluation_interval() {
 
 /// The small hole erosion test at a high cohesion (C/d = 12.7 N/m: nothing erodes, the
 /// grains stay nearly still), 2 s after the pressure step: the cumulative balance error is
-/// below the paper's 2.5 ‰ for high cohesions (measured −1.55 ‰, Ma 0.036 as in the paper;
-/// early on it is larger: the water hammer stores 0.4 % of E_F as compression energy).
+/// below the paper's 2.5 ‰ for high cohesions (measured −1.54 ‰, Ma 0.036 as in the paper;
+/// early on it is larger: the water hammer stores 0.4 % of E_F as compression energy), and
+/// the complete balance below issue 30's 0.5 ‰ (measured +0.43 ‰, all of it from the
+/// start: the trapezoid rule over the water hammer's acoustic waves at
+/// `output.energy_every_steps` = 50 leaves +0.35 ‰ of it; +0.08 ‰ at 1).
 ///
 /// The same run with the populations stored in f32 (`numerics.precision = "f32"`, f − w
 /// kept to 24 bits): E_F, E_V and the balance error must agree with f64 within 1e-4
@@ -463,11 +466,13 @@ fn high_cohesion_hole_run_balances_within_the_papers_figure() {
     sim.advance(steps).unwrap();
     let (_, _, e) = budget(&sim);
     eprintln!(
-        "high cohesion: balance error {:e}, E_G/E_F {:e}",
+        "high cohesion: balance error {:e}, complete {:e}, E_G/E_F {:e}",
         e.balance_error(),
+        e.complete_balance_error(),
         e.grains / e.flow
     );
     assert!(e.balance_error().abs() < 2.5e-3, "{e:?}");
+    assert!(e.complete_balance_error().abs() < 5e-4, "{e:?}");
     assert_eq!(sim.erosion.as_ref().unwrap().eroded_grains, 0);
     let dir32 = tempfile::tempdir().unwrap();
     let mut sim32 = simulation_in::<f32>(&text, dir32.path());

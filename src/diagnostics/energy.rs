@@ -102,6 +102,9 @@ pub struct VolumeTerms {
     pub kinetic: f64,
     /// Compression energy ∫ c_s²(ρ ln(ρ/ρ₀) − ρ + ρ₀) dA, J/m.
     pub compression: f64,
+    /// The equilibrium's energy ∫ (½ρ²|v|²/ρ₀ + c_s²(ρ − ρ₀)²/(2ρ₀)) dA, J/m: what the
+    /// complete balance stores (E_k + the compression energy to first order in ρ − ρ₀).
+    pub equilibrium_energy: f64,
 }
 
 /// The running budget (part of a checkpoint).
@@ -161,6 +164,8 @@ pub struct EnergyTotals {
     pub viscous_flux: f64,
     /// Change of the compression energy.
     pub compression_change: f64,
+    /// Change of the equilibrium's energy ([`VolumeTerms::equilibrium_energy`]).
+    pub equilibrium_energy_change: f64,
     /// Energy of the fluid left by removed grains (`Coupling::removal_energy_j_m`).
     pub removal: f64,
     /// E_X: what the collisions gave back to the equilibrium, which E_V counts as
@@ -182,14 +187,15 @@ impl EnergyTotals {
 
     /// The complete balance: the same with the terms the paper's steady-state balance
     /// leaves out, the kinetic, compression and viscous-stress energies carried in through
-    /// the open sides (supplied) and the change of the compression energy of the weakly
-    /// compressible fluid (stored): (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux −
-    /// E_G − (E_V − E_X) − ΔE_k − ΔE_c) / (E_F + E_ext + E_R + E_kin,eq + E_c,eq +
-    /// E_σ,flux); 0 before anything was supplied. E_V less E_X, what the collisions gave
-    /// back to the equilibrium, is what they dissipated; the kinetic and compression
-    /// energies carried in are the equilibrium's transport that pairs with it, not the
-    /// continuum's ½ρ|v|² v and e_c v (docs/science.md §5, "Which flux pairs with E_V −
-    /// E_X"; docs/validation.md, "What carries the residual").
+    /// the open sides (supplied) and the compression energy of the weakly compressible
+    /// fluid (stored): (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux − E_G − (E_V −
+    /// E_X) − ΔE_eq) / (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux); 0 before
+    /// anything was supplied. E_V less E_X, what the collisions gave back to the
+    /// equilibrium, is what they dissipated; the kinetic and compression energies carried
+    /// in are the equilibrium's transport that pairs with it, not the continuum's ½ρ|v|² v
+    /// and e_c v, and what is stored is the equilibrium's energy ½ρ²|v|² + c_s²(ρ − 1)²/2
+    /// that this transport carries (ΔE_eq ≈ ΔE_k + ΔE_c; docs/science.md §5, "Which flux
+    /// pairs with E_V − E_X").
     pub fn complete_balance_error(&self) -> f64 {
         let supplied = self.flow
             + self.external
@@ -201,8 +207,7 @@ impl EnergyTotals {
             (supplied
                 - self.grains
                 - (self.dissipation - self.collision_return)
-                - self.kinetic_change
-                - self.compression_change)
+                - self.equilibrium_energy_change)
                 / supplied
         } else {
             0.0
@@ -304,6 +309,7 @@ impl EnergyBudget {
                 .energy,
             viscous_flux: self.viscous_flux.extended(time, s.viscous_flux).energy,
             compression_change: v.compression - self.initial.compression,
+            equilibrium_energy_change: v.equilibrium_energy - self.initial.equilibrium_energy,
             removal: 0.0,
             collision_return: self
                 .collision_return
@@ -416,6 +422,7 @@ pub fn volume_terms<T: Real>(fluid: &Solver<T>, units: &Units) -> VolumeTerms {
         body_force: units.power_to_si(s.body_force_power),
         kinetic: units.energy_to_si(s.kinetic),
         compression: units.energy_to_si(s.compression),
+        equilibrium_energy: units.energy_to_si(s.equilibrium_energy),
     }
 }
 
@@ -595,9 +602,10 @@ mod tests {
     }
 
     /// The complete balance adds the kinetic energy the equilibrium carries in to what is
-    /// supplied and the compression energy to what is stored: a budget that closes only
+    /// supplied and the equilibrium's energy to what is stored: a budget that closes only
     /// with both does, and its paper form shows the missing terms. The continuum's fluxes
-    /// (`kinetic_flux`, `compression_flux`) are reported, not booked.
+    /// and stored compression energy (`kinetic_flux`, `compression_flux`,
+    /// `compression_change`) are reported, not booked.
     #[test]
     fn complete_balance_counts_the_equilibrium_transport_and_compression() {
         let t = EnergyTotals {
@@ -606,7 +614,7 @@ mod tests {
             grains: 4.0,
             dissipation: 3.0,
             kinetic_change: 1.0,
-            compression_change: 2.0,
+            equilibrium_energy_change: 3.0,
             ..Default::default()
         };
         assert_eq!(t.complete_balance_error(), 0.0);
@@ -628,10 +636,11 @@ mod tests {
             ..t
         };
         assert_eq!(carried.complete_balance_error(), 0.0);
-        // The continuum's fluxes do not enter it.
+        // The continuum's fluxes and stored energies do not enter it.
         let continuum = EnergyTotals {
             kinetic_flux: 1.0,
             compression_flux: 1.0,
+            compression_change: 1.0,
             ..carried
         };
         assert_eq!(continuum.complete_balance_error(), 0.0);

@@ -326,9 +326,9 @@ impl<T: Real> Solver<T> {
                 let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
                 // Per-node terms first (no reduction in this loop, so it vectorises), then
                 // summed in a fixed order.
-                let mut terms = [const { Vec::new() }; 6];
+                let mut terms = [const { Vec::new() }; 7];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
-                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp] =
+                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp, t_eq] =
                     terms.each_mut().map(|v| &mut v[..nx]);
                 let (wt, wfb) = (&wt[..nx], &wfb[..nx]);
                 for x in 0..nx {
@@ -374,6 +374,8 @@ impl<T: Real> Solver<T> {
                     t_kin[x] = pick(0.5 * r * (u[0] * u[0] + u[1] * u[1]));
                     t_body[x] = pick(force[0] * u[0] + force[1] * u[1]);
                     t_comp[x] = pick(compression_energy(r));
+                    let dr = r - 1.0;
+                    t_eq[x] = pick(0.5 * r * r * (u[0] * u[0] + u[1] * u[1]) + dr * dr / 6.0);
                 }
                 EnergySums {
                     dissipation: lane_sum(t_diss),
@@ -382,6 +384,7 @@ impl<T: Real> Solver<T> {
                     kinetic: lane_sum(t_kin),
                     body_force_power: lane_sum(t_body),
                     compression: lane_sum(t_comp),
+                    equilibrium_energy: lane_sum(t_eq),
                 }
             })
             .collect();
@@ -392,6 +395,7 @@ impl<T: Real> Solver<T> {
             kinetic: a.kinetic + r.kinetic,
             body_force_power: a.body_force_power + r.body_force_power,
             compression: a.compression + r.compression,
+            equilibrium_energy: a.equilibrium_energy + r.equilibrium_energy,
         })
     }
 
@@ -504,6 +508,9 @@ pub struct EnergySums {
     pub body_force_power: f64,
     /// Σ c_s² (ρ ln ρ − ρ + 1): compression energy.
     pub compression: f64,
+    /// Σ (½ ρ²|u|² + c_s²(ρ − 1)²/2): the equilibrium's part of the lattice energy E_q,
+    /// the energy the equilibrium's transport ([`equilibrium_transport`]) carries.
+    pub equilibrium_energy: f64,
 }
 
 /// Sums over the fluid nodes of one column of nodes (lattice units).

@@ -27,7 +27,8 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// region; 7: a SHA-256 trailer over the whole file, the resolved scenario inside; 8: the
 /// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`); 9: the energy
 /// budget keeps the lattice energy balance (`EnergyBudget::lattice`); 10: with its rounding
-/// term; 11: the budget integrates the equilibrium's transport through the open sides.
+/// term; 11: the budget integrates the equilibrium's transport through the open sides and
+/// keeps the equilibrium's energy among its volume terms.
 pub const CHECKPOINT_FORMAT: u32 = 11;
 
 /// Length of the SHA-256 trailer, bytes.

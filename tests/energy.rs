@@ -532,7 +532,7 @@ fn lattice_balance_closes_in_a_coupled_hole_run() {
 /// H = 32 h, Re ≈ 9.4, TRT τ = 0.6 (scenarios/validation/energy_channel.toml at ΔP = 0.24
 /// Pa), it is 6.1 ‰ of the energy supplied and the complete balance is −6.0 ‰ without it;
 /// with it, and with the equilibrium's transport through the open sides, the balance from
-/// rest is +0.033 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is ∝ Ma², Ma 0.027
+/// rest is +0.026 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is ∝ Ma², Ma 0.027
 /// here), the balance within 0.2 ‰ (what is left grows as Ma² h²: +0.22 ‰ at Re 28 on this
 /// grid, docs/validation.md).
 #[test]
@@ -569,10 +569,11 @@ fn collision_return_closes_the_complete_balance_of_a_channel() {
 /// with E_V − E_X"): three fixed disks in a channel, scenarios/validation/energy_disks.toml
 /// at ΔP = 0.095 Pa (Re ≈ 10) and half its resolution (50 cells high; the residual of the
 /// continuum pairing does not fall with h, docs/validation.md). With the equilibrium's
-/// transport ρ²|u|²u + c_s²(ρ − 1)²u booked against E_V − E_X the balance from rest to
-/// 8 s closes within 1e-4 (measured −7e-6: what is left is O(u⁴), O(Δρ²) and the open
-/// columns' non-equilibrium); with the continuum's ½ρ|u|²u + e_c u instead it misses by
-/// the kinetic flux the collisions hand back (measured +0.83 ‰, the issue's goal 0.5 ‰).
+/// transport ρ²|u|²u + c_s²(ρ − 1)²u booked against E_V − E_X, and the equilibrium's
+/// energy stored, the balance from rest to 8 s closes within 1e-4 (measured −3.2e-5, from
+/// the start; over 4–8 s +1e-6: what is left is O(u⁴), O(Δρ²) and the open columns'
+/// non-equilibrium); with the continuum's ½ρ|u|²u + e_c u and E_k + e_c instead it misses
+/// by the kinetic flux the collisions hand back (measured +0.83 ‰, the issue's goal 0.5 ‰).
 #[test]
 fn complete_balance_closes_past_disks_with_the_equilibrium_transport() {
     let text = std::fs::read_to_string(

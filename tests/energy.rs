@@ -25,6 +25,19 @@ fn budget<T: Real>(sim: &Simulation<T>) -> (SurfacePowers, VolumeTerms, EnergyTo
     (s, v, sim.energy_totals(s, v))
 }
 
+/// `scenarios/validation/NAME` with each (from, to) replaced; each must occur.
+fn validation_scenario(name: &str, edits: &[(&str, &str)]) -> String {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/validation")
+        .join(name);
+    let mut text = std::fs::read_to_string(path).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name} has no {from:?}");
+        text = text.replace(from, to);
+    }
+    text
+}
+
 /// Advances until P_V changes by less than `tol` (relative) over `chunk` steps.
 fn run_to_steady(sim: &mut Simulation<f64>, chunk: u64, tol: f64, max_steps: u64) {
     let mut last = budget(sim).1.dissipation;
@@ -533,17 +546,14 @@ fn lattice_balance_closes_in_a_coupled_hole_run() {
 /// Pa), it is 6.1 ‰ of the energy supplied and the complete balance is −6.0 ‰ without it;
 /// with it, and with the equilibrium's transport through the open sides, the balance from
 /// rest is +0.026 ‰ (measured). Tolerances: E_X between 5 and 8 ‰ (it is ∝ Ma², Ma 0.027
-/// here), the balance within 0.2 ‰ (what is left grows as Ma² h²: +0.22 ‰ at Re 28 on this
-/// grid, docs/validation.md).
+/// here), the balance within 0.2 ‰ (what is left grows as Ma² h²: +0.20 ‰ from rest at
+/// Re 28 on this grid, docs/validation.md).
 #[test]
 fn collision_return_closes_the_complete_balance_of_a_channel() {
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios/validation/energy_channel.toml"),
-    )
-    .unwrap()
-    .replace("pressure_pa = 0.72", "pressure_pa = 0.24");
-    assert!(text.contains("pressure_pa = 0.24"));
+    let text = validation_scenario(
+        "energy_channel.toml",
+        &[("pressure_pa = 0.72", "pressure_pa = 0.24")],
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut sim = simulation(&text, dir.path());
     let steps = sim.resolved.derived.steps;
@@ -576,14 +586,13 @@ fn collision_return_closes_the_complete_balance_of_a_channel() {
 /// by the kinetic flux the collisions hand back (measured +0.83 ‰, the goal 0.5 ‰).
 #[test]
 fn complete_balance_closes_past_disks_with_the_equilibrium_transport() {
-    let text = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios/validation/energy_disks.toml"),
-    )
-    .unwrap()
-    .replace("h_m = 4e-5", "h_m = 8e-5")
-    .replace("pressure_pa = 0.14", "pressure_pa = 0.095");
-    assert!(text.contains("h_m = 8e-5") && text.contains("pressure_pa = 0.095"));
+    let text = validation_scenario(
+        "energy_disks.toml",
+        &[
+            ("h_m = 4e-5", "h_m = 8e-5"),
+            ("pressure_pa = 0.14", "pressure_pa = 0.095"),
+        ],
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut sim = simulation(&text, dir.path());
     let steps = sim.resolved.derived.steps;

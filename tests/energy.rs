@@ -38,6 +38,15 @@ fn validation_scenario(name: &str, edits: &[(&str, &str)]) -> String {
     text
 }
 
+/// The cumulative energies at the end of the scenario `text`, run whole.
+fn totals_at_the_end(text: &str) -> EnergyTotals {
+    let dir = tempfile::tempdir().unwrap();
+    let mut sim = simulation(text, dir.path());
+    let steps = sim.resolved.derived.steps;
+    sim.advance(steps).unwrap();
+    budget(&sim).2
+}
+
 /// Advances until P_V changes by less than `tol` (relative) over `chunk` steps.
 fn run_to_steady(sim: &mut Simulation<f64>, chunk: u64, tol: f64, max_steps: u64) {
     let mut last = budget(sim).1.dissipation;
@@ -554,11 +563,7 @@ fn collision_return_closes_the_complete_balance_of_a_channel() {
         "energy_channel.toml",
         &[("pressure_pa = 0.72", "pressure_pa = 0.24")],
     );
-    let dir = tempfile::tempdir().unwrap();
-    let mut sim = simulation(&text, dir.path());
-    let steps = sim.resolved.derived.steps;
-    sim.advance(steps).unwrap();
-    let (_, _, e) = budget(&sim);
+    let e = totals_at_the_end(&text);
     let supplied =
         e.flow + e.equilibrium_kinetic_flux + e.equilibrium_compression_flux + e.viscous_flux;
     let share = e.collision_return / supplied;
@@ -593,11 +598,7 @@ fn complete_balance_closes_past_disks_with_the_equilibrium_transport() {
             ("pressure_pa = 0.14", "pressure_pa = 0.095"),
         ],
     );
-    let dir = tempfile::tempdir().unwrap();
-    let mut sim = simulation(&text, dir.path());
-    let steps = sim.resolved.derived.steps;
-    sim.advance(steps).unwrap();
-    let (_, _, e) = budget(&sim);
+    let e = totals_at_the_end(&text);
     let sink =
         e.grains + (e.dissipation - e.collision_return) + e.kinetic_change + e.compression_change;
     let base = e.flow + e.external + e.removal + e.viscous_flux;

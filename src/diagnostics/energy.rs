@@ -72,11 +72,12 @@ pub struct SurfacePowers {
     /// Compression energy carried in through the open sides, −∮ e_c v·n, e_c = c_s²(ρ
     /// ln(ρ/ρ₀) − ρ + ρ₀): the weakly compressible fluid enters compressed at the inlet.
     pub compression_flux: f64,
-    /// The lattice equilibrium's transport of its energy E_q through the open sides beyond
-    /// the pressure work, −∮ (c_s² ρ(ρ − 1) − p) v·n − ∮ ρ²|v|² v·n, in its kinetic part
-    /// (−∮ ρ²|v|² v·n) and its compression part (−∮ c_s²(ρ − 1)² v·n): what the lattice
-    /// carries where the continuum carries the two fluxes above (docs/science.md §5).
+    /// The lattice equilibrium's transport of its energy E_q in through the open sides
+    /// beyond the pressure work, where the continuum carries the two fluxes above
+    /// (`lbm::macroscopic::equilibrium_transport`, docs/science.md §5): its kinetic part
+    /// −∮ ρ²|v|² v·n,
     pub equilibrium_kinetic_flux: f64,
+    /// and its compression part −∮ c_s²(ρ − 1)² v·n.
     pub equilibrium_compression_flux: f64,
     /// Work of the viscous stress through the open sides, ∮ (σ'·v)·n: what a Newtonian
     /// fluid's energy flux (½ρ|v|² + e_c + p) v − σ'·v carries beyond the terms above.
@@ -187,8 +188,8 @@ impl EnergyTotals {
 
     /// The complete balance: the same with the terms the paper's steady-state balance
     /// leaves out, the kinetic, compression and viscous-stress energies carried in through
-    /// the open sides (supplied) and the compression energy of the weakly compressible
-    /// fluid (stored): (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux − E_G − (E_V −
+    /// the open sides (supplied) and the kinetic plus compression energy of the weakly
+    /// compressible fluid (stored): (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux − E_G − (E_V −
     /// E_X) − ΔE_eq) / (E_F + E_ext + E_R + E_kin,eq + E_c,eq + E_σ,flux); 0 before
     /// anything was supplied. E_V less E_X, what the collisions gave back to the
     /// equilibrium, is what they dissipated; the kinetic and compression energies carried

@@ -39,7 +39,7 @@ pub struct EnergySummary {
     /// balance, with the energy E_R left by removed grains).
     pub balance_error: f64,
     /// The complete balance at the end, with the kinetic and compression energy the
-    /// equilibrium carries in through the open sides and the compression energy stored
+    /// equilibrium carries in through the open sides and the equilibrium's energy stored
     /// (`complete_energy_balance_error`).
     pub complete_balance_error: f64,
     /// Time averages over the averaging window (the active erosion window, else the whole

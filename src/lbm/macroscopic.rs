@@ -58,9 +58,9 @@ mod tests {
                     *f += C[i][a] as f64 * g[i] * g[i] / W[i] / 6.0;
                 }
             }
-            let [kinetic, compression] = super::equilibrium_transport(rho, u);
-            for a in 0..2 {
-                let closed = (rho - 1.0) / 3.0 * u[a] + kinetic[a] + compression[a];
+            for (a, n) in [[1.0, 0.0], [0.0, 1.0]].into_iter().enumerate() {
+                let [kinetic, compression] = super::equilibrium_transport(rho, u, n);
+                let closed = (rho - 1.0) / 3.0 * u[a] + kinetic + compression;
                 assert!(
                     (flux[a] - closed).abs() < 1e-15,
                     "ρ = {rho}, u = {u:?}: {} vs {closed}",
@@ -371,11 +371,12 @@ impl<T: Real> Solver<T> {
                     t_diss[x] = pick(density);
                     t_fb[x] = if fluid { wfb[x] * density } else { 0.0 };
                     t_strain[x] = pick(strain);
-                    t_kin[x] = pick(0.5 * r * (u[0] * u[0] + u[1] * u[1]));
+                    let usq = u[0] * u[0] + u[1] * u[1];
+                    t_kin[x] = pick(0.5 * r * usq);
                     t_body[x] = pick(force[0] * u[0] + force[1] * u[1]);
                     t_comp[x] = pick(compression_energy(r));
                     let dr = r - 1.0;
-                    t_eq[x] = pick(0.5 * r * r * (u[0] * u[0] + u[1] * u[1]) + dr * dr / 6.0);
+                    t_eq[x] = pick(0.5 * r * r * usq + dr * dr / 6.0);
                 }
                 EnergySums {
                     dissipation: lane_sum(t_diss),
@@ -426,9 +427,9 @@ impl<T: Real> Solver<T> {
             c.pressure_work += p * u[0];
             c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
             c.compression_flux += compression_energy(rho) * u[0];
-            let [kinetic, compression] = equilibrium_transport(rho, u);
-            c.equilibrium_kinetic_flux += kinetic[0];
-            c.equilibrium_compression_flux += compression[0];
+            let [kinetic, compression] = equilibrium_transport(rho, u, [1.0, 0.0]);
+            c.equilibrium_kinetic_flux += kinetic;
+            c.equilibrium_compression_flux += compression;
             // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium.
             let s = strain_rate(&g, rho, u, force, tau);
             c.viscous_work += 2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]);
@@ -480,16 +481,17 @@ pub fn compression_energy(rho: f64) -> f64 {
 }
 
 /// The equilibrium's transport of the lattice energy E_q = c_s²/2 Σ g_i²/w_i at one node
-/// beyond the pressure work p u: c_s²/2 Σ c_i (g_i^eq)²/w_i − c_s²(ρ − 1) u, split into
-/// its kinetic part ρ²|u|² u and its compression part c_s²(ρ − 1)² u. The split is exact
-/// for D2Q9's second-order equilibrium (its fourth moments are isotropic, so the odd
-/// products of g^eq/w sum to 6 c_s² ρ(ρ − 1) u + 6 ρ²|u|² u); the continuum carries ½ρ|u|² u
-/// and e_c u instead (docs/science.md §5, "Which flux pairs with E_V − E_X").
+/// along the unit vector `n`, beyond the pressure work p u·n: c_s²/2 Σ (c_i·n)(g_i^eq)²/w_i
+/// − c_s²(ρ − 1) u·n, split into its kinetic part ρ²|u|² u·n and its compression part
+/// c_s²(ρ − 1)² u·n (returned in that order). The split is exact for D2Q9's second-order
+/// equilibrium (its fourth moments are isotropic, so the odd products of g^eq/w sum to
+/// 6 c_s² ρ(ρ − 1) u + 6 ρ²|u|² u); the continuum carries ½ρ|u|² u and e_c u instead
+/// (docs/science.md §5, "Which flux pairs with E_V − E_X").
 #[inline]
-pub fn equilibrium_transport(rho: f64, u: [f64; 2]) -> [[f64; 2]; 2] {
-    let (d, uu) = (rho - 1.0, u[0] * u[0] + u[1] * u[1]);
-    let (k, c) = (rho * rho * uu, d * d / 3.0);
-    [[k * u[0], k * u[1]], [c * u[0], c * u[1]]]
+pub fn equilibrium_transport(rho: f64, u: [f64; 2], n: [f64; 2]) -> [f64; 2] {
+    let (d, un) = (rho - 1.0, u[0] * n[0] + u[1] * n[1]);
+    let uu = u[0] * u[0] + u[1] * u[1];
+    [rho * rho * uu * un, d * d / 3.0 * un]
 }
 
 /// Volume integrals of the energy budget, lattice units (sums over fluid nodes of

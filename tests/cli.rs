@@ -120,6 +120,36 @@ fn invalid_scenario_fails_with_the_key_named() {
         .stderr(predicate::str::contains("missing.toml"));
 }
 
+/// A rolling strength without rolling stiffness would cap a moment that does not exist:
+/// refused, naming the key, its value and what it needs; a negative one likewise.
+#[test]
+fn a_rolling_strength_needs_a_rolling_stiffness() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/ci/grains_box.toml");
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    for (edit, needle) in [
+        (
+            "bond_rolling_strength_ratio = 0.01",
+            "needs grains.contact.bond_rolling_ratio > 0",
+        ),
+        (
+            "bond_rolling_ratio = 0.1, bond_rolling_eta = -0.5",
+            "must be ≥ 0",
+        ),
+    ] {
+        let bad = dir.path().join("bad.toml");
+        std::fs::write(
+            &bad,
+            text.replace("contact = { ", &format!("contact = {{ {edit}, ")),
+        )
+        .unwrap();
+        erosim().arg("check").arg(&bad).assert().failure().stderr(
+            predicate::str::contains("grains.contact.bond_rolling")
+                .and(predicate::str::contains(needle)),
+        );
+    }
+}
+
 #[test]
 fn run_writes_every_output_and_refuses_to_overwrite() {
     let dir = tempfile::tempdir().unwrap();

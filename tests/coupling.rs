@@ -177,6 +177,61 @@ fn two_step_mean_hands_the_mean_of_the_last_two_forces() {
     }
 }
 
+/// The frozen-flow diagnostic (`grains.freeze_hydrodynamic_forces_s`): over the window the
+/// forces the grains receive are summed, and from the freeze on each grain keeps their
+/// mean, with no fluid damping, whatever the fluid does next. A free disk in a decaying
+/// periodic flow whose force changes every step: the held force is the window's mean to
+/// round-off, and stays so while the flow goes on changing.
+#[test]
+fn frozen_flow_holds_the_window_mean() {
+    let n = 40usize;
+    let units = water_units();
+    let mut fluid = periodic_fluid_at_rest(n, n);
+    fluid.initialize(|_, y| (1.0, [0.02 + 0.005 * (0.3 * y as f64).sin(), 0.0]));
+    let mut g = Grains::new();
+    g.push(
+        [20.0 * units.h, 20.0 * units.h],
+        4.5 * units.h,
+        2600.0,
+        false,
+    );
+    let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
+    dem.dt = units.dt;
+    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+    let (window, after) = (12, 15);
+    let (mut sum_f, mut sum_t) = ([0.0f64; 2], 0.0f64);
+    let mut forces = Vec::new();
+    for step in 0..window + after {
+        let impulse = coupling
+            .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
+            .unwrap();
+        fluid.step();
+        if step < window {
+            coupling.transfer_forces(&fluid, &mut dem, &impulse);
+            coupling.sum_held_forces(&dem);
+            let (f, t) = (dem.grains.ext_force[0], dem.grains.ext_torque[0]);
+            sum_f = [sum_f[0] + f[0], sum_f[1] + f[1]];
+            sum_t += t;
+            forces.push(f[0]);
+        } else {
+            coupling.hold_forces(&mut dem);
+            let mean = [sum_f[0] / window as f64, sum_f[1] / window as f64];
+            let got = dem.grains.ext_force[0];
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-30);
+            assert!(
+                close(got[0], mean[0]) && close(got[1], mean[1]),
+                "step {step}: held {got:?}, window mean {mean:?}"
+            );
+            assert!(close(dem.grains.ext_torque[0], sum_t / window as f64));
+            assert_eq!(dem.grains.ext_damping[0], [0.0; 4], "no fluid damping");
+        }
+        dem.step();
+    }
+    let spread = forces.iter().cloned().fold(f64::NAN, f64::max)
+        - forces.iter().cloned().fold(f64::NAN, f64::min);
+    assert!(spread > 0.0, "the force changed over the window");
+}
+
 /// The local remap (only moved grains unstamped and restamped, only changed nodes sent to
 /// the solver) gives exactly the solid map a whole rebuild gives: 60 grains of r_h = 0.7 r
 /// (their hydrodynamic disks never overlap), a sixth of them jittering by 1e-3 h per step

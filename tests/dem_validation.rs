@@ -15,6 +15,8 @@ fn law(tan_phi: f64, restitution: f64) -> ContactLaw {
         cohesion_s_per_d: 0.0,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(restitution),
         bond_rolling_ratio: 0.0,
+        bond_rolling_strength: None,
+        bond_rolling_eta: None,
         wall_cohesion_per_d: None,
     }
 }

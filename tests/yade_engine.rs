@@ -225,6 +225,51 @@ fn import_writes_a_scenario_of_the_same_case_and_erosims_model_runs_it() {
     assert!(c.total_fx_relative_difference.abs() < 5e-3, "{c:?}");
 }
 
+/// The harness's `DAMP`, `MOMENT`, `ALPHAKR` and `ETAROLL` come over into erosim's keys
+/// (`local_damping`, `bond_rolling_ratio`, `bond_rolling_eta`), both in the imported
+/// scenario and in the DEM that `yade held` / `yade free` build; an export without them
+/// (older harness) or with YADE's defaults gives none.
+#[test]
+fn import_carries_the_harness_damping_and_bond_moment() {
+    let dir = tempfile::tempdir().unwrap();
+    let export = dir.path().join("export");
+    std::fs::create_dir(&export).unwrap();
+    for f in ["setup.json", "LBM.log", "assembly.csv", "bonds.csv"] {
+        std::fs::copy(data("tiny_rf0.6").join(f), export.join(f)).unwrap();
+    }
+    let setup = std::fs::read_to_string(export.join("setup.json")).unwrap();
+    let setup = setup.replace(
+        "\"DAMP\": 0.0,",
+        "\"DAMP\": 0.2, \"MOMENT\": 1, \"ALPHAKR\": 1.5, \"ETAROLL\": 0.1,",
+    );
+    std::fs::write(export.join("setup.json"), setup).unwrap();
+    let file = dir.path().join("case.toml");
+    common::erosim()
+        .args(["import", "yade"])
+        .arg(&export)
+        .arg("--out")
+        .arg(&file)
+        .assert()
+        .success();
+    let sc = erosim::scenario::Scenario::from_file(&file).unwrap();
+    let g = sc.grains.as_ref().unwrap();
+    assert_eq!(g.local_damping, 0.2);
+    assert_eq!(g.contact.bond_rolling_ratio, 1.5);
+    assert_eq!(g.contact.bond_rolling_eta, Some(0.1));
+    let dem =
+        erosim::coupling::yade_lbm::dem_of_export(&YadeExport::read(&export).unwrap()).unwrap();
+    assert_eq!(dem.local_damping, 0.2);
+    assert_eq!(dem.law.bond_rolling_ratio, 1.5);
+    assert_eq!(dem.law.bond_rolling_eta, Some(0.1));
+    // The committed export (DAMP 0, no MOMENT key): none of them.
+    let plain =
+        erosim::coupling::yade_lbm::dem_of_export(&YadeExport::read(&data("tiny_rf0.6")).unwrap())
+            .unwrap();
+    assert_eq!(plain.local_damping, 0.0);
+    assert_eq!(plain.law.bond_rolling_ratio, 0.0);
+    assert_eq!(plain.law.bond_rolling_eta, None);
+}
+
 #[test]
 fn a_bond_list_naming_an_unknown_grain_is_refused() {
     let dir = tempfile::tempdir().unwrap();

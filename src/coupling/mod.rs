@@ -20,11 +20,13 @@
 //! overlap is a fraction of a node). Owner k of the solid map is grain k; the scenario's
 //! fixed disks are the first grains (fixed ones).
 
+mod held;
 mod motion;
 mod removal;
 mod stamp;
 pub mod yade_lbm;
 
+pub use held::{FreezePhase, HeldForces, HOLD_WINDOW_S};
 pub use motion::{FluidVelocity, HydroForce};
 
 use crate::dem::{Dem, Grains, PairEnds};
@@ -76,6 +78,8 @@ pub struct Coupling {
     pub fluid_velocity: FluidVelocity,
     /// Which force the grains receive (see [`HydroForce`]).
     pub hydro_force: HydroForce,
+    /// The frozen-flow diagnostic's forces (`grains.freeze_hydrodynamic_forces_s`).
+    held: HeldForces,
     /// Grain ids, forces (N/m) and torques (N) handed over at the last step, for
     /// [`HydroForce::TwoStepMean`]; empty before the first step.
     last_force: (Vec<u32>, Vec<[f64; 2]>, Vec<f64>),
@@ -113,6 +117,7 @@ impl Coupling {
             fluid_velocity: FluidVelocity::default(),
             hydro_force: HydroForce::default(),
             last_force: Default::default(),
+            held: HeldForces::default(),
         }
     }
 

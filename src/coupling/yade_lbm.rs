@@ -303,7 +303,8 @@ pub fn held_ramp(
 
 /// The DEM of an export: its discs (density `RHOS`), the walls the harness's discs touch
 /// (bottom y = t, top y = t + H, inlet x = t: walls 0, 1, 2), the contact law of its keys
-/// (`KND`, `KSKN`, `FRIC`; no damping, no rolling resistance), exactly its bonds.
+/// (`KND`, `KSKN`, `FRIC`), the harness's damping and bond moment ([`YadeExport::dem_rules`]),
+/// exactly its bonds.
 pub fn dem_of_export(e: &YadeExport) -> anyhow::Result<Dem> {
     let mut grains = Grains::new();
     let rho_s = e.param("RHOS")?;
@@ -324,6 +325,7 @@ pub fn dem_of_export(e: &YadeExport) -> anyhow::Result<Dem> {
         Wall::new([0.0, t + e.height], [0.0, -1.0]),
         Wall::new([t, 0.0], [1.0, 0.0]),
     ];
+    let rules = e.dem_rules()?;
     let law = ContactLaw {
         kn_per_d: e.param("KND")?,
         ks_over_kn: e.param("KSKN")?,
@@ -331,12 +333,15 @@ pub fn dem_of_export(e: &YadeExport) -> anyhow::Result<Dem> {
         cohesion_n_per_d: 0.0,
         cohesion_s_per_d: 0.0,
         damping_ratio: 0.0,
-        bond_rolling_ratio: 0.0,
+        bond_rolling_ratio: rules.bond_rolling_ratio,
+        bond_rolling_strength: None,
+        bond_rolling_eta: rules.bond_rolling_eta,
         wall_cohesion_per_d: None,
     };
     let r_max = e.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
     let mut dem = Dem::new(grains, walls, law);
     dem.dt = e.dem_dt;
+    dem.local_damping = rules.local_damping;
     let listed: Vec<ListedBond> = e
         .bonds
         .iter()

@@ -44,6 +44,15 @@ pub struct ContactLaw {
     /// bonded grains roll freely about each other).
     #[serde(default)]
     pub bond_rolling_ratio: f64,
+    /// Rolling strength of a bond as a rolling cohesion, η_c: its moment is capped at
+    /// η_c C_n d_ij/2, beyond which the bonded grains roll plastically and the bond holds
+    /// (erosim's choice: neither the paper's law nor YADE's). None: no such cap.
+    #[serde(default)]
+    pub bond_rolling_strength: Option<f64>,
+    /// YADE's `etaRoll` (`Law2_ScGeom6D_CohFrictPhys_CohesionMoment`): the bond's moment is
+    /// capped at η min(r_a, r_b) |F_n|. None (YADE's −1): no such cap.
+    #[serde(default)]
+    pub bond_rolling_eta: Option<f64>,
     /// [C_n/d, C_s/d] of grain–wall bonds, N/m; None: those of grain–grain bonds (the
     /// paper's case).
     #[serde(default)]
@@ -73,6 +82,8 @@ impl ContactLaw {
             cohesion_s_per_d: cohesion_per_d,
             damping_ratio: 0.0,
             bond_rolling_ratio: 0.0,
+            bond_rolling_strength: None,
+            bond_rolling_eta: None,
             wall_cohesion_per_d: None,
         }
     }
@@ -283,10 +294,43 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
     out.torque_b = -rb * ft_tot;
     if s.bonded && s.kr > 0.0 {
         s.moment -= s.kr * k.w_rel * dt;
+        if let Some(cap) = rolling_strength(law, s, k, fn_el) {
+            let excess = s.moment.abs() - cap;
+            if excess > 0.0 {
+                // Plastic rolling at the cap: the excess rotation excess/k_r is worked
+                // against the cap, as sliding is against the Coulomb bound.
+                let work = cap * excess / s.kr;
+                out.friction_work += work;
+                s.friction_energy += work;
+                s.moment = cap.copysign(s.moment);
+            }
+        }
         out.torque_b += s.moment;
         out.torque_a -= s.moment;
     }
     out
+}
+
+/// The bond's rolling strength, N·m/m: the sum of the caps the law sets (the rolling
+/// cohesion η_c C_n d_ij/2, YADE's η min(r_a, r_b) |F_n|, a wall's branch counted as the
+/// grain's); None without either (elastic, no limit).
+#[inline(always)]
+fn rolling_strength(law: &ContactLaw, s: &ContactState, k: &Kinematics, fn_el: f64) -> Option<f64> {
+    if law.bond_rolling_strength.is_none() && law.bond_rolling_eta.is_none() {
+        return None;
+    }
+    let cohesive = law
+        .bond_rolling_strength
+        .map_or(0.0, |eta| eta * s.cn * 0.5 * k.d_ij);
+    let r_min = if k.branch_b > 0.0 {
+        k.branch_a.min(k.branch_b)
+    } else {
+        k.branch_a
+    };
+    let frictional = law
+        .bond_rolling_eta
+        .map_or(0.0, |eta| eta * r_min * fn_el.abs());
+    Some(cohesive + frictional)
 }
 
 fn lose(s: &mut ContactState) {
@@ -416,6 +460,58 @@ mod tests {
         let mut s = ContactState::bond(&plain, d, 0.0);
         let o = update(&mut s, &plain, &turning, dt);
         assert_eq!(o.torque_b, 0.0);
+    }
+
+    /// A rolling strength caps the bond's moment and turns the rotation beyond it into
+    /// plastic rolling, the bond held: under a steady relative rotation the moment rises as
+    /// −k_r θ to the cap and stays there, and the work dissipated is the cap times the
+    /// rotation past the elastic limit, θ − M_max/k_r (rigid-plastic, exactly as sliding).
+    /// The rolling cohesion gives M_max = η_c C_n d/2; YADE's etaRoll gives η r |F_n|.
+    #[test]
+    fn bond_rolling_strength_caps_the_moment_and_dissipates_the_rest() {
+        let d = 4.72e-4;
+        let (w, dt, n) = (0.3, 1e-6, 4000);
+        let mut cohesive = ContactLaw::paper(1.27);
+        cohesive.bond_rolling_ratio = 1.0;
+        cohesive.bond_rolling_strength = Some(0.02);
+        let mut frictional = cohesive;
+        frictional.bond_rolling_strength = None;
+        frictional.bond_rolling_eta = Some(0.1);
+        let fn_ = 0.2 * 1.27 * d;
+        for (law, overlap) in [(cohesive, 0.0), (frictional, fn_ / (150e6 * d))] {
+            let mut s = ContactState::bond(&law, d, 0.0);
+            let cap = match law.bond_rolling_strength {
+                Some(eta) => eta * s.cn * 0.5 * d,
+                None => 0.1 * 0.5 * d * fn_,
+            };
+            let turning = Kinematics {
+                w_rel: w,
+                branch_a: 0.5 * d,
+                branch_b: 0.5 * d,
+                ..still(overlap)
+            };
+            assert!(
+                s.kr * w * dt * (n as f64) > 2.0 * cap,
+                "the rotation passes the cap"
+            );
+            let mut o = Outcome::default();
+            for _ in 0..n {
+                o = update(&mut s, &law, &turning, dt);
+                assert!(s.moment.abs() <= cap * (1.0 + 1e-12) && s.bonded);
+            }
+            assert!(
+                (o.torque_b + cap).abs() < 1e-9 * cap,
+                "at the cap: {:e} {cap:e}",
+                o.torque_b
+            );
+            let plastic = w * dt * n as f64 - cap / s.kr;
+            assert!(
+                (s.friction_energy - cap * plastic).abs() < 1e-6 * cap * plastic,
+                "dissipated {:e}, expected {:e}",
+                s.friction_energy,
+                cap * plastic
+            );
+        }
     }
 
     #[test]

@@ -134,6 +134,8 @@ fn grow(spec: &PackingSpec, phi_guess: f64) -> anyhow::Result<(Packing, f64)> {
         cohesion_s_per_d: 0.0,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(0.3),
         bond_rolling_ratio: 0.0,
+        bond_rolling_strength: None,
+        bond_rolling_eta: None,
         wall_cohesion_per_d: None,
     };
     let mut dem = Dem::new(grains, walls, law);

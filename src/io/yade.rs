@@ -74,6 +74,18 @@ pub struct YadeExport {
     pub bonds: Vec<ExportBond>,
 }
 
+/// The harness's DEM rules beyond the paper's law, in erosim's keys.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YadeDemRules {
+    /// `DAMP`, YADE's Newton (Cundall) damping of the coupled phase: `grains.local_damping`.
+    pub local_damping: f64,
+    /// With `MOMENT` = 1, `ALPHAKR` (YADE's k_r = α k_s r₁r₂; erosim's k_r = α k_s (d_ij/2)²,
+    /// the same for equal radii): `grains.contact.bond_rolling_ratio`; 0 without a moment.
+    pub bond_rolling_ratio: f64,
+    /// With `MOMENT` = 1 and `ETAROLL` ≥ 0: `grains.contact.bond_rolling_eta`.
+    pub bond_rolling_eta: Option<f64>,
+}
+
 impl YadeExport {
     /// A parameter of the harness (`setup.json: params.KEY`) as a number.
     pub fn param(&self, key: &str) -> anyhow::Result<f64> {
@@ -86,6 +98,25 @@ impl YadeExport {
                     self.dir.display()
                 )
             })
+    }
+
+    /// The harness's DEM rules that erosim carries over, from `DAMP`, `MOMENT`, `ALPHAKR`
+    /// and `ETAROLL` (absent in older exports: no damping, no moment, YADE's defaults).
+    pub fn dem_rules(&self) -> anyhow::Result<YadeDemRules> {
+        let or = |k: &str, default: f64| {
+            if self.params.contains_key(k) {
+                self.param(k)
+            } else {
+                Ok(default)
+            }
+        };
+        let moment = or("MOMENT", 0.0)? != 0.0;
+        let eta = or("ETAROLL", -1.0)?;
+        Ok(YadeDemRules {
+            local_damping: or("DAMP", 0.0)?,
+            bond_rolling_ratio: if moment { or("ALPHAKR", 2.0)? } else { 0.0 },
+            bond_rolling_eta: (moment && eta >= 0.0).then_some(eta),
+        })
     }
 
     /// RadFactor: the radius the fluid sees over the DEM radius.
@@ -370,6 +401,18 @@ impl YadeExport {
         let critical = (rho_s * std::f64::consts::PI * 2.0 * r_min / (4.0 * knd)).sqrt();
         let dt_fraction = self.dt_lb / (self.ratio as f64 * critical) * (1.0 + 1e-9);
         let hold = p("HOLD")? != 0.0 && ramp > 0;
+        let rules = self.dem_rules()?;
+        let mut dem_keys = String::new();
+        if rules.local_damping > 0.0 {
+            dem_keys += &format!("local_damping = {}\n", rules.local_damping);
+        }
+        let mut rolling = String::new();
+        if rules.bond_rolling_ratio > 0.0 {
+            rolling += &format!(", bond_rolling_ratio = {}", rules.bond_rolling_ratio);
+        }
+        if let Some(eta) = rules.bond_rolling_eta {
+            rolling += &format!(", bond_rolling_eta = {eta}");
+        }
         Ok(format!(
             r#"# Imported by `erosim import yade {dir}` from the YADE-LBM harness's export
 # (../shared/yade/hole_erosion.py): the same case with erosim's own coupling model.
@@ -421,7 +464,7 @@ bonds_csv = "{bonds}"
 hydrodynamic_radius_ratio = {rf}
 hydrodynamic_force = "two_step_mean"
 hold_during_ramp = {hold}
-contact = {{ kn_over_d_n_m2 = {knd:e}, ks_over_kn = {kskn}, friction_angle_deg = {fric}, cohesion_n_over_d_n_m = {cd}, cohesion_s_over_d_n_m = {cd} }}
+{dem_keys}contact = {{ kn_over_d_n_m2 = {knd:e}, ks_over_kn = {kskn}, friction_angle_deg = {fric}, cohesion_n_over_d_n_m = {cd}, cohesion_s_over_d_n_m = {cd}{rolling} }}
 assembly = {{ x_m = {ax:e}, y_m = {ay:e}, width_m = {aw:e}, height_m = {ah:e}, csv = "{assembly}" }}
 
 [erosion]

@@ -28,8 +28,9 @@ const CHECKPOINT_TAG: &[u8; 8] = b"erosimck";
 /// engine-compatible coupling's state (`grains.coupling_model = "yade_lbm"`); 9: the energy
 /// budget keeps the lattice energy balance (`EnergyBudget::lattice`); 10: with its rounding
 /// term; 11: the budget integrates the equilibrium's transport through the open sides and
-/// keeps the equilibrium's energy among its volume terms.
-pub const CHECKPOINT_FORMAT: u32 = 11;
+/// keeps the equilibrium's energy among its volume terms; 12: the coupling keeps the
+/// frozen-flow diagnostic's force sums.
+pub const CHECKPOINT_FORMAT: u32 = 12;
 
 /// Length of the SHA-256 trailer, bytes.
 const CHECKSUM_LEN: usize = 32;

@@ -78,6 +78,8 @@ pub fn resolve_grains(
         cohesion_s_per_d: c.cohesion_s_over_d_n_m,
         damping_ratio: ContactLaw::damping_ratio_for_restitution(spec.restitution),
         bond_rolling_ratio: c.bond_rolling_ratio,
+        bond_rolling_strength: c.bond_rolling_strength_ratio,
+        bond_rolling_eta: c.bond_rolling_eta,
         wall_cohesion_per_d: wall_cohesion(c)?,
     };
     let (w, h) = assembly_size(spec, domain)?;
@@ -314,6 +316,33 @@ fn check_ranges(spec: &GrainsSpec) -> Result<(), ScenarioError> {
     ];
     for (key, v, ok, allowed) in rules {
         check_range(key, v, ok(v), allowed)?;
+    }
+    for (key, v) in [
+        (
+            "grains.contact.bond_rolling_strength_ratio",
+            c.bond_rolling_strength_ratio,
+        ),
+        ("grains.contact.bond_rolling_eta", c.bond_rolling_eta),
+    ] {
+        if let Some(v) = v {
+            check_range(key, v, v >= 0.0, "must be ≥ 0 (unset: no rolling strength)")?;
+            if c.bond_rolling_ratio == 0.0 {
+                return Err(ScenarioError::Invalid {
+                    key: key.into(),
+                    value: v.to_string(),
+                    allowed: "needs grains.contact.bond_rolling_ratio > 0 (a rolling strength caps the bond's moment, and bonds without rolling stiffness carry none)".into(),
+                });
+            }
+        }
+    }
+    if let Some(t) = spec.freeze_hydrodynamic_forces_s {
+        let key = "grains.freeze_hydrodynamic_forces_s";
+        check_range(
+            key,
+            t,
+            t >= 0.0,
+            "must be ≥ 0 s (the time from which the grains' hydrodynamic forces are held)",
+        )?;
     }
     Ok(())
 }

@@ -6,7 +6,7 @@ mod build;
 pub mod engine;
 
 use crate::counters::StageTimes;
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, FreezePhase};
 use crate::dem::Dem;
 use crate::diagnostics::breakage::{HoleMap, LocatedBreak};
 use crate::diagnostics::energy::{self, EnergyBudget};
@@ -435,6 +435,13 @@ impl<T: Real> Simulation<T> {
         let held =
             limits.hold_grains_during_ramp && self.steps() < self.resolved.derived.ramp_steps;
         let measure = self.measures_next_step();
+        let freeze = FreezePhase::at(
+            self.time_s(),
+            self.resolved
+                .grains
+                .as_ref()
+                .and_then(|g| g.spec.freeze_hydrodynamic_forces_s),
+        );
         match (&mut self.grains, &mut self.coupling) {
             (Some(dem), None) if self.engine.is_some() => {
                 let engine = self.engine.as_mut().expect("checked");
@@ -482,7 +489,14 @@ impl<T: Real> Simulation<T> {
                 self.times.remap_s += t.elapsed().as_secs_f64();
                 step_fluid(&mut self.fluid, &mut self.energy, measure);
                 let t = std::time::Instant::now();
-                coupling.transfer_forces(&self.fluid, dem, &impulse);
+                match freeze {
+                    FreezePhase::Frozen => coupling.hold_forces(dem),
+                    FreezePhase::Averaging => {
+                        coupling.transfer_forces(&self.fluid, dem, &impulse);
+                        coupling.sum_held_forces(dem);
+                    }
+                    FreezePhase::Coupled => coupling.transfer_forces(&self.fluid, dem, &impulse),
+                }
                 self.times.forces_s += t.elapsed().as_secs_f64();
                 if !held {
                     let t = std::time::Instant::now();

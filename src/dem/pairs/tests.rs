@@ -20,6 +20,8 @@ fn vectorised_contact_pass_matches_the_reference_update() {
         let law = ContactLaw {
             damping_ratio,
             bond_rolling_ratio: rolling,
+            bond_rolling_strength: None,
+            bond_rolling_eta: None,
             ..ContactLaw::paper(1.27)
         };
         let mut g = Grains::new();

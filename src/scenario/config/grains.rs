@@ -113,6 +113,12 @@ pub struct GrainsSpec {
     /// k_n·δ₀ (≫ C for the generator's ~10⁻⁴ d): see docs/reproduction.md.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub remove_overlaps_before_bonding: bool,
+    /// Diagnostic (a frozen flow field): from this time on, s, each grain keeps the mean
+    /// hydrodynamic force and torque it received over the 0.1 s before, and loses the
+    /// fluid's damping of its motion, so the fluid no longer answers the grains' motion
+    /// (the fluid itself goes on past the grains as they were). None: off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub freeze_hydrodynamic_forces_s: Option<f64>,
     pub assembly: AssemblySpec,
 }
 
@@ -169,6 +175,15 @@ pub struct ContactSpec {
     /// grains roll freely about each other.
     #[serde(default)]
     pub bond_rolling_ratio: f64,
+    /// Rolling strength of bonds as a rolling cohesion, η_c (with `bond_rolling_ratio` > 0):
+    /// a bond's moment is capped at η_c C_n d_ij/2, beyond which the grains roll plastically
+    /// and the bond holds. erosim's choice, neither the paper's law nor YADE's. Unset: no cap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_rolling_strength_ratio: Option<f64>,
+    /// YADE's `etaRoll` (with `bond_rolling_ratio` > 0): a bond's moment is capped at
+    /// η min(r_a, r_b) |F_n|. Unset (YADE's −1): no cap.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bond_rolling_eta: Option<f64>,
     /// Tensile and shear cohesion of grain–wall bonds, C/d, N/m; unset: the grain–grain
     /// values (the paper does not tell them apart). Set to study the grains left glued to
     /// the walls.
@@ -199,6 +214,8 @@ impl Default for ContactSpec {
             cohesion_n_over_d_n_m: 0.0,
             cohesion_s_over_d_n_m: 0.0,
             bond_rolling_ratio: 0.0,
+            bond_rolling_strength_ratio: None,
+            bond_rolling_eta: None,
             wall_cohesion_n_over_d_n_m: None,
             wall_cohesion_s_over_d_n_m: None,
         }

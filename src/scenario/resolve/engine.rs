@@ -119,5 +119,12 @@ pub(super) fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
             "must be \"ladd\" (the engine's)",
         );
     }
+    if let Some(t) = g.freeze_hydrodynamic_forces_s {
+        return refuse(
+            "grains.freeze_hydrodynamic_forces_s",
+            t.to_string(),
+            "must be left unset (a diagnostic of erosim's coupling only)",
+        );
+    }
     Ok(())
 }

@@ -1,54 +1,58 @@
 #!/usr/bin/env python3
-"""Where the skeleton's kinetic energy sits: translational against rotational, near the
-hole against the bulk, at each `grains.csv` sample of a run (output.grains on).
+"""Where the skeleton's energy sits and where the fluid feeds it: the grains' translational
+and rotational kinetic energy, and the fluid-to-grain power I_G, near the hole and in the
+bulk, at each `grains.csv` sample of a run (output.grains on).
 
-    python3 scripts/skeleton_energy.py RUN_DIR [RUN_DIR ...]
+    python3 scripts/skeleton_energy.py RUN_DIR [RUN_DIR ...] [--csv]
 
-Near the hole: centre within 2 d_mean of the initial hole band (scenario's
+Near the hole: centre within 2 d_mean of the initial hole band (the scenario's
 grains.assembly.remove_band), as the breakage diagnostics count "near" (docs/outputs.md).
-Energies in J/m (per metre of depth): ½ m v², ½ I ω² with m = ρ_s π r², I = ½ m r².
-Prints one table per run; with --csv writes RUN_DIR/skeleton_energy.csv.
+Per metre of depth: KE_t = Σ ½ m v², KE_r = Σ ½ I ω² (J/m; m = ρ_s π r², I = ½ m r²),
+I_G = Σ F_h·v + T_h ω (W/m; F_h, T_h the hydrodynamic force and torque of the sample).
+Prints one table per run; with --csv writes RUN_DIR/skeleton_energy.csv with the columns
+time_s, grains_near, grains_bulk, then kinetic_translational_, kinetic_rotational_ (J/m)
+and fluid_to_grain_power_ (W/m), each _near and _bulk.
 """
-import sys, csv, math, tomllib, pathlib
-import numpy as np
+import math
+import pathlib
+import sys
+import tomllib
+
+import pandas as pd
+
 
 def analyse(run):
     run = pathlib.Path(run)
     sc = tomllib.loads((run / "scenario.toml").read_text())
-    g = sc["grains"]; a = g["assembly"]
-    rho = g.get("density_kg_m3", 2600.0)
+    g = sc["grains"]
+    a = g["assembly"]
     band = a.get("remove_band", {"y_m": 0.0, "width_m": 0.0})
     y0, half = band["y_m"] + a.get("y_m", 0.0), 0.5 * band["width_m"]
     dm = a.get("d_mean_m", 4.72e-4)
-    cols = None; rows = {}
-    with open(run / "grains.csv") as f:
-        r = csv.reader(f); head = next(r); ix = {k: i for i, k in enumerate(head)}
-        data = np.array([[float(v) for v in row] for row in r])
-    t = data[:, ix["time_s"]]
-    out = []
-    for ti in np.unique(t):
-        d = data[t == ti]
-        free = d[:, ix["fixed"]] == 0
-        d = d[free]
-        rr = d[:, ix["radius_m"]]; m = rho * math.pi * rr**2
-        v2 = d[:, ix["vx_m_s"]]**2 + d[:, ix["vy_m_s"]]**2
-        w = d[:, ix["omega_rad_s"]]
-        kt = 0.5 * m * v2; kr = 0.25 * m * rr**2 * w**2
-        near = np.abs(d[:, ix["y_m"]] - y0) < half + 2 * dm
-        out.append((ti, near.sum(), (~near).sum(), kt[near].sum(), kr[near].sum(), kt[~near].sum(), kr[~near].sum(),
-                    np.sqrt(np.mean(w[~near]**2)), np.sqrt(np.mean(v2[~near]))))
+    df = pd.read_csv(run / "grains.csv")
+    df = df[df.fixed == 0].copy()
+    m = g.get("density_kg_m3", 2600.0) * math.pi * df.radius_m**2
+    df["kt"] = 0.5 * m * (df.vx_m_s**2 + df.vy_m_s**2)
+    df["kr"] = 0.25 * m * df.radius_m**2 * df.omega_rad_s**2
+    df["ig"] = (df.fx_hydro_n_m * df.vx_m_s + df.fy_hydro_n_m * df.vy_m_s
+                + df.torque_hydro_n * df.omega_rad_s)
+    df["region"] = (abs(df.y_m - y0) < half + 2 * dm).map({True: "near", False: "bulk"})
+    t = df.pivot_table(index="time_s", columns="region", values=["kt", "kr", "ig"],
+                       aggfunc="sum", fill_value=0.0)
+    n = df.pivot_table(index="time_s", columns="region", values="id", aggfunc="count",
+                       fill_value=0)
+    out = pd.DataFrame({"grains_near": n.get("near", 0), "grains_bulk": n.get("bulk", 0)})
+    for key, name in [("kt", "kinetic_translational"), ("kr", "kinetic_rotational"),
+                      ("ig", "fluid_to_grain_power")]:
+        for r in ["near", "bulk"]:
+            out[f"{name}_{r}"] = t[key][r] if r in t[key] else 0.0
     return out
 
+
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    for run in args:
+    for run in [a for a in sys.argv[1:] if not a.startswith("--")]:
         out = analyse(run)
         print(f"# {run}")
-        print("time_s  n_near n_bulk  KEt_near   KEr_near   KEt_bulk   KEr_bulk  (J/m)  rms_w_bulk(rad/s) rms_v_bulk(m/s)")
-        for o in out:
-            print(f"{o[0]:6.2f} {o[1]:6d} {o[2]:6d}  {o[3]:.3e}  {o[4]:.3e}  {o[5]:.3e}  {o[6]:.3e}  {o[7]:.3e} {o[8]:.3e}")
+        print(out.to_string(float_format=lambda x: f"{x:.3e}"))
         if "--csv" in sys.argv:
-            with open(pathlib.Path(run) / "skeleton_energy.csv", "w") as f:
-                f.write("time_s,grains_near,grains_bulk,kinetic_translational_near_j_m,kinetic_rotational_near_j_m,kinetic_translational_bulk_j_m,kinetic_rotational_bulk_j_m,rms_omega_bulk_rad_s,rms_speed_bulk_m_s\n")
-                for o in out:
-                    f.write(",".join(str(x) for x in o) + "\n")
+            out.to_csv(pathlib.Path(run) / "skeleton_energy.csv")

@@ -178,10 +178,11 @@ fn two_step_mean_hands_the_mean_of_the_last_two_forces() {
 }
 
 /// The frozen-flow diagnostic (`grains.freeze_hydrodynamic_forces_s`): over the window the
-/// forces the grains receive are summed, and from the freeze on each grain keeps their
-/// mean, with no fluid damping, whatever the fluid does next. A free disk in a decaying
-/// periodic flow whose force changes every step: the held force is the window's mean to
-/// round-off, and stays so while the flow goes on changing.
+/// fluid's forces on the grains are summed, and from the freeze on each grain keeps their
+/// mean, with no fluid damping, whatever the fluid does next. In a decaying periodic flow
+/// whose force changes every step: a fixed disk (no motion, so the handed force is the
+/// fluid's alone) is held at the window's mean to round-off, and a free one keeps one
+/// constant force with no damping while the flow goes on changing.
 #[test]
 fn frozen_flow_holds_the_window_mean() {
     let n = 40usize;
@@ -190,7 +191,13 @@ fn frozen_flow_holds_the_window_mean() {
     fluid.initialize(|_, y| (1.0, [0.02 + 0.005 * (0.3 * y as f64).sin(), 0.0]));
     let mut g = Grains::new();
     g.push(
-        [20.0 * units.h, 20.0 * units.h],
+        [10.0 * units.h, 20.0 * units.h],
+        4.5 * units.h,
+        2600.0,
+        true,
+    );
+    g.push(
+        [28.0 * units.h, 20.0 * units.h],
         4.5 * units.h,
         2600.0,
         false,
@@ -201,6 +208,7 @@ fn frozen_flow_holds_the_window_mean() {
     let (window, after) = (12, 15);
     let (mut sum_f, mut sum_t) = ([0.0f64; 2], 0.0f64);
     let mut forces = Vec::new();
+    let mut held_free = None;
     for step in 0..window + after {
         let impulse = coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
@@ -223,7 +231,9 @@ fn frozen_flow_holds_the_window_mean() {
                 "step {step}: held {got:?}, window mean {mean:?}"
             );
             assert!(close(dem.grains.ext_torque[0], sum_t / window as f64));
-            assert_eq!(dem.grains.ext_damping[0], [0.0; 4], "no fluid damping");
+            let free = (dem.grains.ext_force[1], dem.grains.ext_torque[1]);
+            assert_eq!(*held_free.get_or_insert(free), free, "one held force");
+            assert_eq!(dem.grains.ext_damping[1], [0.0; 4], "no fluid damping");
         }
         dem.step();
     }

@@ -17,9 +17,9 @@ mod common;
 use std::path::Path;
 
 use erosim::analysis::engine_comparison::compare_forces;
-use erosim::coupling::yade_lbm::held_ramp;
 use erosim::io::yade::{read_held_forces, read_velocity_field, YadeExport};
 use erosim::lbm::shell::ShellRules;
+use erosim::simulation::harness::held_ramp;
 
 fn data(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -257,13 +257,13 @@ fn import_carries_the_harness_damping_and_bond_moment() {
     assert_eq!(g.contact.bond_rolling_ratio, 1.5);
     assert_eq!(g.contact.bond_rolling_eta, Some(0.1));
     let dem =
-        erosim::coupling::yade_lbm::dem_of_export(&YadeExport::read(&export).unwrap()).unwrap();
+        erosim::simulation::harness::dem_of_export(&YadeExport::read(&export).unwrap()).unwrap();
     assert_eq!(dem.local_damping, 0.2);
     assert_eq!(dem.law.bond_rolling_ratio, 1.5);
     assert_eq!(dem.law.bond_rolling_eta, Some(0.1));
     // The committed export (DAMP 0, no MOMENT key): none of them.
     let plain =
-        erosim::coupling::yade_lbm::dem_of_export(&YadeExport::read(&data("tiny_rf0.6")).unwrap())
+        erosim::simulation::harness::dem_of_export(&YadeExport::read(&data("tiny_rf0.6")).unwrap())
             .unwrap();
     assert_eq!(plain.local_damping, 0.0);
     assert_eq!(plain.law.bond_rolling_ratio, 0.0);

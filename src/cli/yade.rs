@@ -4,9 +4,9 @@ use anyhow::bail;
 
 use super::{YadeFreeArgs, YadeHeldArgs};
 use crate::analysis::engine_comparison::compare_forces;
-use crate::coupling::yade_lbm::{free_run, held_ramp, FreeSample};
 use crate::io::yade::{read_held_forces, read_velocity_field, write_held_forces, YadeExport};
 use crate::lbm::shell::{EngineRule, ShellRules};
+use crate::simulation::harness::{free_run, held_ramp, FreeSample};
 
 /// The engine's rules less those named (`--without`), and whether the two-step mean stays.
 pub(super) fn rules_without(names: &[String]) -> anyhow::Result<(ShellRules, bool)> {
@@ -54,7 +54,7 @@ fn held_with_erosim_model(
     e: &YadeExport,
     out: &std::path::Path,
     flow_step: u64,
-) -> anyhow::Result<crate::coupling::yade_lbm::HeldRamp> {
+) -> anyhow::Result<crate::simulation::harness::HeldRamp> {
     let scenario = out.join("imported.toml");
     e.write_erosim_scenario(&scenario)?;
     let resolved = super::load(Some(&scenario), Some(1))?;
@@ -81,7 +81,7 @@ fn held_with_erosim_model(
             torque: g.ext_torque[k],
         })
         .collect();
-    Ok(crate::coupling::yade_lbm::HeldRamp {
+    Ok(crate::simulation::harness::HeldRamp {
         forces,
         lb_steps: sim.steps(),
         flow_rate,

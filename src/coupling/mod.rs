@@ -36,6 +36,17 @@ use motion::Motions;
 use stamp::{MapEdit, Stamp};
 
 /// The coupling's data: where each grain was last stamped, and the motion the fluid saw.
+/// What the fluid exerts on one grain.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GrainHydro {
+    /// Hydrodynamic force, N/m.
+    pub force: [f64; 2],
+    /// Hydrodynamic torque, N.
+    pub torque: f64,
+    /// Power F·V + T ω, W/m.
+    pub power: f64,
+}
+
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Coupling {
     pub units: Units,

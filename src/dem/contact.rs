@@ -60,6 +60,16 @@ pub struct ContactLaw {
 }
 
 impl ContactLaw {
+    /// [η_c, η] of the bond's rolling strength ([`rolling_strength`]; an unset one 0), or
+    /// None when neither is set (an elastic moment without limit).
+    #[inline(always)]
+    pub fn rolling_strengths(&self) -> Option<[f64; 2]> {
+        match (self.bond_rolling_strength, self.bond_rolling_eta) {
+            (None, None) => None,
+            (c, e) => Some([c.unwrap_or(0.0), e.unwrap_or(0.0)]),
+        }
+    }
+
     /// The law of a grain–wall bond: this one with the wall cohesions, where set.
     pub fn for_wall(&self) -> ContactLaw {
         match self.wall_cohesion_per_d {
@@ -294,7 +304,8 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
     out.torque_b = -rb * ft_tot;
     if s.bonded && s.kr > 0.0 {
         s.moment -= s.kr * k.w_rel * dt;
-        if let Some(cap) = rolling_strength(law, s, k, fn_el) {
+        if let Some(eta) = law.rolling_strengths() {
+            let cap = rolling_strength(eta, s.cn, ra, rb, fn_el);
             let excess = s.moment.abs() - cap;
             if excess > 0.0 {
                 // Plastic rolling at the cap: the excess rotation excess/k_r is worked
@@ -311,26 +322,17 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
     out
 }
 
-/// The bond's rolling strength, N·m/m: the sum of the caps the law sets (the rolling
-/// cohesion η_c C_n d_ij/2, YADE's η min(r_a, r_b) |F_n|, a wall's branch counted as the
-/// grain's); None without either (elastic, no limit).
+/// A bond's rolling strength, N·m/m, for the law's [η_c, η] ([`ContactLaw::rolling_strengths`]):
+/// the rolling cohesion η_c C_n d_ij/2 plus YADE's η min(r_a, r_b) |F_n|, with d_ij/2 and
+/// the radii read off the branch lengths r_a, r_b (a wall's r_b = 0: the grain's r_a).
 #[inline(always)]
-fn rolling_strength(law: &ContactLaw, s: &ContactState, k: &Kinematics, fn_el: f64) -> Option<f64> {
-    if law.bond_rolling_strength.is_none() && law.bond_rolling_eta.is_none() {
-        return None;
-    }
-    let cohesive = law
-        .bond_rolling_strength
-        .map_or(0.0, |eta| eta * s.cn * 0.5 * k.d_ij);
-    let r_min = if k.branch_b > 0.0 {
-        k.branch_a.min(k.branch_b)
+pub fn rolling_strength(eta: [f64; 2], cn: f64, ra: f64, rb: f64, fn_el: f64) -> f64 {
+    let (half_dij, r_min) = if rb > 0.0 {
+        (2.0 * ra * rb / (ra + rb), ra.min(rb))
     } else {
-        k.branch_a
+        (ra, ra)
     };
-    let frictional = law
-        .bond_rolling_eta
-        .map_or(0.0, |eta| eta * r_min * fn_el.abs());
-    Some(cohesive + frictional)
+    eta[0] * cn * half_dij + eta[1] * r_min * fn_el.abs()
 }
 
 fn lose(s: &mut ContactState) {

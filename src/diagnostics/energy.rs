@@ -19,6 +19,7 @@
 //! one (grains, ramps), and every `output.energy_every_steps` steps for the volume terms
 //! (P_V, P_V^FB, the body force, E_k), which need a pass over the fluid.
 
+use crate::coupling::GrainHydro;
 use serde::{Deserialize, Serialize};
 
 use crate::coupling::Coupling;
@@ -318,17 +319,6 @@ impl EnergyBudget {
                 .energy,
         }
     }
-}
-
-/// What the fluid exerts on one grain.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GrainHydro {
-    /// Hydrodynamic force, N/m.
-    pub force: [f64; 2],
-    /// Hydrodynamic torque, N.
-    pub torque: f64,
-    /// Power F·V + T ω, W/m.
-    pub power: f64,
 }
 
 /// The motion the fluid saw in the last step for each grain: the grains' mean velocity

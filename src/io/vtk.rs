@@ -85,7 +85,7 @@ pub fn write_fields_vti(
 pub fn write_grains_vtp(
     path: &Path,
     dem: &crate::dem::Dem,
-    hydro: &[crate::diagnostics::energy::GrainHydro],
+    hydro: &[crate::coupling::GrainHydro],
     time_s: f64,
     title: &str,
 ) -> anyhow::Result<()> {

@@ -4,6 +4,7 @@
 
 mod build;
 pub mod engine;
+pub mod harness;
 
 use crate::counters::StageTimes;
 use crate::coupling::{Coupling, FreezePhase};

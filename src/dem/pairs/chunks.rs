@@ -1,13 +1,77 @@
-//! The pair table's arrays cut into disjoint ranges, for the contact passes over chunks of
-//! pairs in parallel ([`PairTable::kinematics_and_contacts`]).
+//! The drivers of the contact passes ([`PairTable::fill_kinematics`],
+//! [`PairTable::kinematics_and_contacts`]) with their chunk sizes, and the pair table's
+//! arrays cut into disjoint ranges that chunks of pairs take in parallel.
 
-use super::passes::{contact_kernel, grain_pair_kinematics, Bodies, ContactInput, HeldState};
+use super::passes::{
+    contact_kernel, flagged, grain_pair_kinematics, Bodies, ContactInput, HeldState,
+};
 use super::{Motion, PairEnds, PairTable};
 use crate::dem::contact::ContactLaw;
 use crate::dem::grains::Grains;
 use crate::dem::walls::Wall;
 
 impl PairTable {
+    /// Fills the kinematics of every pair from the grains (and walls) at their current
+    /// positions and velocities: normal n from a to b, overlap, the velocity of b's contact
+    /// point relative to a's (v + ω × r with r = r_a n for a, −r_b n for b; a wall moves
+    /// rigidly and does not rotate) along n and along t = (−n_y, n_x), ω_b − ω_a.
+    pub(in crate::dem) fn fill_kinematics(
+        &mut self,
+        g: &Grains,
+        walls: &[Wall],
+        scratch: &mut Bodies,
+    ) {
+        self.prepare(g, scratch);
+        let m = self.len();
+        let mut mo = std::mem::take(&mut self.motion);
+        mo.resize(m);
+        let pass = self.chunk_pass(g, walls, scratch, None);
+        // SAFETY: one range, the whole table.
+        unsafe { pass.kinematics(0..m, &mut mo) };
+        self.motion = mo;
+    }
+
+    /// [`Self::fill_kinematics`] then [`Self::update_contacts`], a chunk of pairs at a
+    /// time in parallel, the chunk's kinematics in a scratch of its own that stays in
+    /// cache (the table's are not filled; the pairs left to [`update`] read their chunk's).
+    /// Every pair's results are computed as in the two passes, so they are the same, bit
+    /// for bit, whatever the chunks and the thread count.
+    pub(in crate::dem) fn kinematics_and_contacts(
+        &mut self,
+        law: &ContactLaw,
+        g: &Grains,
+        walls: &[Wall],
+        scratch: &mut Bodies,
+        dt: f64,
+    ) {
+        use rayon::prelude::*;
+        self.prepare(g, scratch);
+        let m = self.len();
+        let chunk = m
+            .div_ceil(4 * rayon::current_num_threads())
+            .clamp(PAIR_CHUNK_MIN, PAIR_CHUNK_MAX);
+        // One scratch per chunk, kept from one call to the next (no allocation).
+        let mut chunk_motion = std::mem::take(&mut self.chunk_motion);
+        chunk_motion.resize_with(m.div_ceil(chunk), Motion::default);
+        let pass = self.chunk_pass(g, walls, scratch, Some((law, dt)));
+        // SAFETY: the chunks are disjoint ranges of pairs.
+        chunk_motion
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, mo)| unsafe {
+                let r = c * chunk..m.min((c + 1) * chunk);
+                mo.resize(r.len());
+                pass.kinematics(r.clone(), mo);
+                pass.contacts(r, mo);
+            });
+        // The pairs left to `update`, with the kinematics their chunk left in its scratch.
+        for k in flagged(&self.outcomes.slow[..m]) {
+            let kin = chunk_motion[k / chunk].at(k % chunk, self.ends[k], g);
+            self.update_one(k, &kin, law, dt);
+        }
+        self.chunk_motion = chunk_motion;
+    }
+
     /// The arrays of the table as ranges that chunks of pairs can take in parallel.
     pub(super) fn chunk_pass<'a>(
         &'a mut self,
@@ -19,9 +83,15 @@ impl PairTable {
         let m = self.len();
         let (st, o) = (&mut self.states, &mut self.outcomes);
         let (torque_a, torque_b) = o.torque.split_at_mut(m);
-        let (tan_phi, damped, dt) = law.map_or((0.0, false, 0.0), |(l, dt)| {
-            (l.tan_friction, l.damping_ratio > 0.0, dt)
-        });
+        let (tan_phi, damped, rolling_strengths, dt) =
+            law.map_or((0.0, false, None, 0.0), |(l, dt)| {
+                (
+                    l.tan_friction,
+                    l.damping_ratio > 0.0,
+                    l.rolling_strengths(),
+                    dt,
+                )
+            });
         ChunkPass {
             g,
             walls,
@@ -32,6 +102,7 @@ impl PairTable {
             wall_pairs: &self.walls,
             tan_phi,
             damped,
+            rolling_strengths,
             dt,
             held: HeldState {
                 active: &st.active,
@@ -100,6 +171,7 @@ pub(super) struct ChunkPass<'a> {
     wall_pairs: &'a [u32],
     tan_phi: f64,
     damped: bool,
+    rolling_strengths: Option<[f64; 2]>,
     dt: f64,
     held: HeldState<'a>,
     fs: Disjoint<f64>,
@@ -187,6 +259,7 @@ impl ChunkPass<'_> {
             &input,
             self.tan_phi,
             self.damped,
+            self.rolling_strengths,
             self.dt,
             self.fs.range(r.clone()),
             self.fn_.range(r.clone()),

@@ -1,77 +1,14 @@
-//! The contact passes over the pair table: the kinematics of every pair, the vectorised
-//! contact law with the few exceptional pairs through the reference [`update`], and the
-//! sums per grain.
+//! The contact passes' kernels over the pair table: the kinematics of one pair, the
+//! vectorised contact law with the few exceptional pairs through the reference [`update`],
+//! and the sums per grain (driven over chunks of pairs by `chunks`).
 
-use super::chunks::{PAIR_CHUNK_MAX, PAIR_CHUNK_MIN};
-use super::{Motion, PairTable};
-use crate::dem::contact::{update, ContactLaw, Kinematics, Outcome};
+use super::PairTable;
+use crate::dem::contact::{rolling_strength, update, ContactLaw, Kinematics, Outcome};
 use crate::dem::grains::Grains;
-use crate::dem::walls::Wall;
 
 impl PairTable {
-    /// Fills the kinematics of every pair from the grains (and walls) at their current
-    /// positions and velocities: normal n from a to b, overlap, the velocity of b's contact
-    /// point relative to a's (v + ω × r with r = r_a n for a, −r_b n for b; a wall moves
-    /// rigidly and does not rotate) along n and along t = (−n_y, n_x), ω_b − ω_a.
-    pub(in crate::dem) fn fill_kinematics(
-        &mut self,
-        g: &Grains,
-        walls: &[Wall],
-        scratch: &mut Bodies,
-    ) {
-        self.prepare(g, scratch);
-        let m = self.len();
-        let mut mo = std::mem::take(&mut self.motion);
-        mo.resize(m);
-        let pass = self.chunk_pass(g, walls, scratch, None);
-        // SAFETY: one range, the whole table.
-        unsafe { pass.kinematics(0..m, &mut mo) };
-        self.motion = mo;
-    }
-
-    /// [`Self::fill_kinematics`] then [`Self::update_contacts`], a chunk of pairs at a
-    /// time in parallel, the chunk's kinematics in a scratch of its own that stays in
-    /// cache (the table's are not filled; the pairs left to [`update`] read their chunk's).
-    /// Every pair's results are computed as in the two passes, so they are the same, bit
-    /// for bit, whatever the chunks and the thread count.
-    pub(in crate::dem) fn kinematics_and_contacts(
-        &mut self,
-        law: &ContactLaw,
-        g: &Grains,
-        walls: &[Wall],
-        scratch: &mut Bodies,
-        dt: f64,
-    ) {
-        use rayon::prelude::*;
-        self.prepare(g, scratch);
-        let m = self.len();
-        let chunk = m
-            .div_ceil(4 * rayon::current_num_threads())
-            .clamp(PAIR_CHUNK_MIN, PAIR_CHUNK_MAX);
-        // One scratch per chunk, kept from one call to the next (no allocation).
-        let mut chunk_motion = std::mem::take(&mut self.chunk_motion);
-        chunk_motion.resize_with(m.div_ceil(chunk), Motion::default);
-        let pass = self.chunk_pass(g, walls, scratch, Some((law, dt)));
-        // SAFETY: the chunks are disjoint ranges of pairs.
-        chunk_motion
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(c, mo)| unsafe {
-                let r = c * chunk..m.min((c + 1) * chunk);
-                mo.resize(r.len());
-                pass.kinematics(r.clone(), mo);
-                pass.contacts(r, mo);
-            });
-        // The pairs left to `update`, with the kinematics their chunk left in its scratch.
-        for k in flagged(&self.outcomes.slow[..m]) {
-            let kin = chunk_motion[k / chunk].at(k % chunk, self.ends[k], g);
-            self.update_one(k, &kin, law, dt);
-        }
-        self.chunk_motion = chunk_motion;
-    }
-
     /// Sizes the scratch arrays for the table and gathers the grains into `scratch`.
-    fn prepare(&mut self, g: &Grains, scratch: &mut Bodies) {
+    pub(super) fn prepare(&mut self, g: &Grains, scratch: &mut Bodies) {
         let m = self.len();
         scratch.fill(g);
         assert!(
@@ -191,7 +128,7 @@ impl PairTable {
     }
 
     /// [`update`] for pair `k`, its outcome stored in `outcomes`.
-    fn update_one(&mut self, k: usize, kin: &Kinematics, law: &ContactLaw, dt: f64) {
+    pub(super) fn update_one(&mut self, k: usize, kin: &Kinematics, law: &ContactLaw, dt: f64) {
         let mut s = self.states.get(k);
         let out: Outcome = update(&mut s, law, kin, dt);
         self.states.set(k, &s);
@@ -350,6 +287,7 @@ pub(super) fn contact_kernel(
     input: &ContactInput<'_>,
     tan_phi: f64,
     damped: bool,
+    rolling_strengths: Option<[f64; 2]>,
     dt: f64,
     fs: &mut [f64],
     fn_: &mut [f64],
@@ -441,6 +379,19 @@ pub(super) fn contact_kernel(
         } else {
             moment[k]
         };
+        // A rolling strength (off in the paper's law: the branch is loop-invariant).
+        let (mom, fw_roll) = match rolling_strengths {
+            Some(eta) if rolls => {
+                let cap = rolling_strength(eta, cn[k], ra[k], rb[k], fn_el);
+                let excess = mom.abs() - cap;
+                if excess > 0.0 {
+                    (cap.copysign(mom), cap * excess / kr[k])
+                } else {
+                    (mom, 0.0)
+                }
+            }
+            _ => (mom, 0.0),
+        };
         let (ta, tb) = if rolls {
             (ta - mom, tb + mom)
         } else {
@@ -450,7 +401,7 @@ pub(super) fn contact_kernel(
         fn_[k] = if fast { fn_el } else { fn_[k] };
         moment[k] = if fast { mom } else { moment[k] };
         friction_energy[k] = if fast {
-            friction_energy[k] + fw
+            friction_energy[k] + fw + fw_roll
         } else {
             friction_energy[k]
         };
@@ -471,7 +422,7 @@ pub(super) fn contact_kernel(
         };
         torque_a[k] = if fast { ta } else { 0.0 };
         torque_b[k] = if fast { tb } else { 0.0 };
-        friction_work[k] = if fast { fw } else { 0.0 };
+        friction_work[k] = if fast { fw + fw_roll } else { 0.0 };
         damping_work[k] = if fast { dw } else { 0.0 };
         slow[k] = left;
     }

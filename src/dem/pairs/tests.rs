@@ -10,18 +10,25 @@ use rand::{Rng, SeedableRng};
 /// gives applied to each pair, over every kind of pair: bonds that hold, break in
 /// tension or in shear (and are then lost or slide), frictional contacts that stick,
 /// slide or are lost, contacts that start, pairs out of reach, with and without
-/// dashpots still to set, with and without rolling stiffness; one of them fixed grains
+/// dashpots still to set, with and without rolling stiffness, with rolling strengths
+/// that cap the moment (the rolling cohesion, YADE's etaRoll); one of them fixed grains
 /// and a wall.
 #[test]
 fn vectorised_contact_pass_matches_the_reference_update() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let d = 4.72e-4;
-    for (damping_ratio, rolling) in [(0.0, 0.0), (0.2, 0.0), (0.2, 0.5)] {
+    for (damping_ratio, rolling, strength, eta) in [
+        (0.0, 0.0, None, None),
+        (0.2, 0.0, None, None),
+        (0.2, 0.5, None, None),
+        (0.0, 0.5, Some(0.01), None),
+        (0.2, 0.5, Some(0.01), Some(0.1)),
+    ] {
         let law = ContactLaw {
             damping_ratio,
             bond_rolling_ratio: rolling,
-            bond_rolling_strength: None,
-            bond_rolling_eta: None,
+            bond_rolling_strength: strength,
+            bond_rolling_eta: eta,
             ..ContactLaw::paper(1.27)
         };
         let mut g = Grains::new();

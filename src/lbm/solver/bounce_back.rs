@@ -2,23 +2,12 @@
 //! momentum exchange (force, torque, self-damping per owner), periodic and open sides.
 
 use super::layout::Layout;
-use super::links::RowIndex;
+use super::link_types::{add_run, BlockSums, BoundaryLinks, HalfwayDir, Interpolated};
 use super::SharedPtr;
-use crate::lbm::boundary::{
-    zou_he, BounceLink, BoundaryScheme, OpenTarget, PeriodicLink, RigidMotion, ZouHeNode,
-};
+use crate::lbm::boundary::{zou_he, BoundaryScheme, PeriodicLink, RigidMotion, ZouHeNode};
 use crate::lbm::grid::Grid;
 use crate::lbm::lattice::{C, OPP, W};
 use crate::lbm::real::Real;
-
-/// The momentum exchange of the bounce-back links of one block of rows, per owner met
-/// (in the order met): force x, y; then, for obstacles, the torque about the centre and
-/// the self-damping [β_xx, β_xy, β_yy, β_r] (see [`Solver::obstacle_link_damping`]).
-#[derive(Default)]
-pub(super) struct BlockSums {
-    pub(super) owners: Vec<u32>,
-    pub(super) sums: Vec<[f64; 7]>,
-}
 
 /// The owner of the links the bounce-back pass is at, looked up once per run of its links.
 pub(super) struct LinkOwner<'a> {
@@ -54,22 +43,6 @@ pub(super) struct Dir {
     pub(super) own2_out_at: isize,
     /// 1/|c_i|² (1 or ½; 0 for the rest direction, which has no links).
     pub(super) inv_c2: f64,
-}
-
-/// What the interpolated links need besides the halfway ones.
-pub(super) struct Interpolated<'a> {
-    /// Per obstacle: centre and radius of its disk, lattice units (r = 0: not a disk;
-    /// r < 0: the solid lies outside the circle of radius |r|).
-    pub(super) disks: &'a [[f64; 3]],
-    /// The interior solid map, to tell whether the next node into the fluid is fluid.
-    pub(super) solid: &'a [u32],
-    /// Which interpolation: Bouzidi's linear rules, the central rule or the quadratic ones.
-    pub(super) scheme: BoundaryScheme,
-    /// The stored distances, per row: where the row's slots start (one per link, written
-    /// only by the pass over that row), and which rows and owners are recomputed.
-    pub(super) rows: &'a [SharedPtr<f64>],
-    pub(super) row_stale: &'a [bool],
-    pub(super) owner_stale: &'a [bool],
 }
 
 /// The fraction q ∈ (0, 1] of the link from the fluid node `x` (lattice units) along −c
@@ -150,73 +123,6 @@ fn link_distance(
 /// into the fluid are fluid).
 const QUADRATIC_FLAG: f64 = 2.0;
 
-/// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's.
-#[inline(never)]
-pub(super) fn add_run(sums: &mut BlockSums, slots: &mut [u32], owner: usize, run: &[f64; 7]) {
-    if owner == usize::MAX {
-        return;
-    }
-    let mut slot = slots[owner];
-    if slot == u32::MAX {
-        slot = sums.owners.len() as u32;
-        slots[owner] = slot;
-        sums.owners.push(owner as u32);
-        sums.sums.push([0.0; 7]);
-    }
-    for (a, b) in sums.sums[slot as usize].iter_mut().zip(run) {
-        *a += b;
-    }
-}
-
-/// The boundary passes: what they need of the solver.
-pub(super) struct BoundaryLinks<'a> {
-    pub(super) grid: Grid,
-    /// Bounce-back links per row.
-    pub(super) bounce: &'a [Vec<BounceLink>],
-    /// Their runs of one owner per row (halfway links).
-    pub(super) link_runs: &'a [Vec<super::halfway::LinkRun>],
-    pub(super) periodic: &'a [PeriodicLink],
-    pub(super) open: &'a [ZouHeNode],
-    pub(super) rows: &'a RowIndex,
-    pub(super) motion: &'a [RigidMotion],
-    pub(super) wall_velocity: [[f64; 2]; 4],
-    pub(super) n_obstacles: usize,
-    pub(super) body_force: [f64; 2],
-    pub(super) ramp: OpenRamp,
-    /// Set for [`crate::lbm::boundary::BoundaryScheme::Bouzidi`].
-    pub(super) interpolated: Option<Interpolated<'a>>,
-    /// [`crate::lbm::boundary::MomentumExchange::GalileanInvariant`].
-    pub(super) galilean_invariant: bool,
-}
-
-/// Scaling of the open-boundary targets while they are ramped up: density
-/// ρ_ref + s (ρ − ρ_ref), velocity s u.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct OpenRamp {
-    pub scale: f64,
-    pub reference_density: f64,
-}
-
-impl OpenRamp {
-    /// Targets applied in full.
-    pub const FULL: OpenRamp = OpenRamp {
-        scale: 1.0,
-        reference_density: 1.0,
-    };
-
-    fn apply(&self, target: OpenTarget) -> OpenTarget {
-        if self.scale == 1.0 {
-            return target;
-        }
-        match target {
-            OpenTarget::Density(rho) => OpenTarget::Density(
-                self.reference_density + self.scale * (rho - self.reference_density),
-            ),
-            OpenTarget::Velocity(u) => OpenTarget::Velocity([self.scale * u[0], self.scale * u[1]]),
-        }
-    }
-}
-
 impl BoundaryLinks<'_> {
     /// The passes for the links of row `y` only, without force accounting.
     ///
@@ -290,7 +196,7 @@ impl BoundaryLinks<'_> {
         let base = g.idx(2, 2);
         let at = |k: usize| k as isize - base as isize;
         let dirs: [Dir; 9] = std::array::from_fn(|i| {
-            let h = super::halfway::HalfwayDir::new(g, layout, i, y);
+            let h = HalfwayDir::new(g, layout, i, y);
             let c = h.c;
             Dir {
                 c,

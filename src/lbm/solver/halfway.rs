@@ -1,48 +1,11 @@
 //! The halfway bounce-back links, a run of one owner at a time, each run through a loop
 //! specialised to the terms its owner needs.
 
-use super::bounce_back::{add_run, BlockSums, BoundaryLinks};
 use super::layout::Layout;
+use super::link_types::{add_run, BlockSums, BoundaryLinks, HalfwayDir, LinkRun};
 use super::SharedPtr;
 use crate::lbm::boundary::{BounceLink, RigidMotion};
-use crate::lbm::grid::Grid;
-use crate::lbm::lattice::{C, OPP, W};
 use crate::lbm::real::Real;
-
-/// A run of one owner's links in a row (links `start..end`, `start` the previous run's
-/// end), with the sum of 6 w_i c_i c_iᵀ over its links in link order: the translational
-/// self-damping, constant while the links are (summed once when they are built, the same
-/// operations in the same order as summing it at every pass).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct LinkRun {
-    pub(super) end: u32,
-    pub(super) kcc: [f64; 3],
-}
-
-impl LinkRun {
-    /// The runs of `links` (one row's).
-    pub(super) fn of(links: &[BounceLink]) -> Vec<LinkRun> {
-        let kcc: [[f64; 3]; 9] = std::array::from_fn(|i| HalfwayDir::constants(i).1);
-        let mut runs = Vec::new();
-        let mut k = 0;
-        while k < links.len() {
-            let o = links[k].owner;
-            let mut sum = [0.0f64; 3];
-            while k < links.len() && links[k].owner == o {
-                let d = &kcc[links[k].dir as usize];
-                sum[0] += d[0];
-                sum[1] += d[1];
-                sum[2] += d[2];
-                k += 1;
-            }
-            runs.push(LinkRun {
-                end: k as u32,
-                kcc: sum,
-            });
-        }
-        runs
-    }
-}
 
 impl<T: Real> super::Solver<T> {
     /// The runs of every row's links, after the links changed.
@@ -153,47 +116,6 @@ impl BoundaryLinks<'_> {
                 add_run(sums_out, slots, o, &sums);
             }
         }
-    }
-}
-
-/// Constants of one lattice direction for the halfway links (see [`super::bounce_back::Dir`]).
-pub(super) struct HalfwayDir {
-    pub(super) c: [f64; 2],
-    /// 6 w_i.
-    pub(super) k: f64,
-    /// 6 w_i c_i c_iᵀ: xx, xy, yy.
-    pub(super) kcc: [f64; 3],
-    /// Storage of f*_ī and of the new f_i relative to the node's flat index.
-    pub(super) out_at: isize,
-    pub(super) in_at: isize,
-    /// ½ c_i,x, and y − ½ c_i,y for the pass's row y: where the link's surface point lies.
-    pub(super) half_cx: f64,
-    pub(super) wall_y: f64,
-}
-
-impl HalfwayDir {
-    /// Direction `i` in `layout` (fixed for a pass) for the links of row `y`.
-    pub(super) fn new(g: &Grid, layout: Layout, i: usize, y: usize) -> Self {
-        let base = g.idx(0, 0);
-        let at = |k: usize| k as isize - base as isize;
-        let c = [C[i][0] as f64, C[i][1] as f64];
-        let (k, kcc) = Self::constants(i);
-        HalfwayDir {
-            c,
-            k,
-            kcc,
-            out_at: at(layout.outgoing(g, base, OPP[i])),
-            in_at: at(layout.incoming(g, base, i)),
-            half_cx: 0.5 * c[0],
-            wall_y: y as f64 - 0.5 * c[1],
-        }
-    }
-
-    /// 6 w_i and 6 w_i c_i c_iᵀ (xx, xy, yy) of direction `i`.
-    pub(super) fn constants(i: usize) -> (f64, [f64; 3]) {
-        let c = [C[i][0] as f64, C[i][1] as f64];
-        let k = 6.0 * W[i];
-        (k, [k * c[0] * c[0], k * c[0] * c[1], k * c[1] * c[1]])
     }
 }
 

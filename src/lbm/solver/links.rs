@@ -1,6 +1,7 @@
 //! The links of each row: the kernel's spans, the bounce-back, periodic and open links,
 //! built from the solid map (whole, or only the rows and x-stretches a remap changed).
 
+use super::link_types::{LinkRun, RowIndex};
 use super::{Solver, SolverError, FLUID};
 use crate::lbm::boundary::{BounceLink, OpenTarget, PeriodicLink, Side, SideCondition, ZouHeNode};
 use crate::lbm::lattice::C;
@@ -15,22 +16,13 @@ pub(super) enum Source {
     Open,
 }
 
-/// Where each row's spans and links start in their (row-ordered) lists; entry y + 1 ends
-/// row y.
-#[derive(Clone, Debug, Default)]
-pub(super) struct RowIndex {
-    pub(super) spans: Vec<u32>,
-    pub(super) periodic: Vec<u32>,
-    pub(super) open: Vec<u32>,
-}
-
 /// What [`Solver::build_row`] finds in one row.
 #[derive(Default)]
 pub(super) struct RowLists {
     pub(super) spans: Vec<(u32, u32)>,
     pub(super) bounce: Vec<BounceLink>,
     /// The runs of one owner in `bounce`.
-    pub(super) runs: Vec<super::halfway::LinkRun>,
+    pub(super) runs: Vec<LinkRun>,
     pub(super) periodic: Vec<PeriodicLink>,
 }
 
@@ -93,7 +85,7 @@ impl<T: Real> Solver<T> {
         let (bounce, periodic) = self.row_links(y, 0, self.grid.nx - 1);
         RowLists {
             spans: self.row_spans(y),
-            runs: super::halfway::LinkRun::of(&bounce),
+            runs: LinkRun::of(&bounce),
             bounce,
             periodic,
         }
@@ -264,7 +256,7 @@ impl<T: Real> Solver<T> {
             let r = &self.rows;
             RowLists {
                 spans: self.row_spans_after_change(y, x0, x1),
-                runs: super::halfway::LinkRun::of(&bounce),
+                runs: LinkRun::of(&bounce),
                 bounce,
                 periodic: self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize]
                     .to_vec(),

@@ -19,6 +19,7 @@ mod distances;
 mod energy;
 mod halfway;
 mod layout;
+mod link_types;
 mod links;
 mod obstacles;
 mod reference;
@@ -35,11 +36,11 @@ use crate::lbm::boundary::{
 use crate::lbm::collide::{Collision, Model, Variant};
 use crate::lbm::grid::Grid;
 use crate::lbm::real::Real;
-use links::RowIndex;
+use link_types::RowIndex;
 
-pub use bounce_back::OpenRamp;
 pub use energy::{collision_energy_change, LatticeEnergy};
 pub use layout::Layout;
+pub use link_types::OpenRamp;
 pub use links::DENSE_SPAN_GAP_MAX;
 pub use reference::reference_collision;
 pub use state::SolverState;
@@ -128,8 +129,8 @@ pub struct Solver<T: Real> {
     /// Bounce-back links of each interior row, in node order.
     bounce: Vec<Vec<BounceLink>>,
     /// The runs of one owner in each row's links, with their constant sums
-    /// ([`halfway::LinkRun`]); kept with `bounce` by [`Solver::set_link_runs`].
-    link_runs: Vec<Vec<halfway::LinkRun>>,
+    /// ([`link_types::LinkRun`]); kept with `bounce` by [`Solver::set_link_runs`].
+    link_runs: Vec<Vec<link_types::LinkRun>>,
     periodic: Vec<PeriodicLink>,
     open: Vec<ZouHeNode>,
     /// Runs of nodes the kernel updates: (flat index of the first node, length), row by

@@ -1,8 +1,8 @@
 //! The solver's state: what a checkpoint keeps ([`SolverState`]), initial conditions, and
 //! reading and writing populations.
 
-use super::bounce_back::OpenRamp;
 use super::layout::Layout;
+use super::link_types::OpenRamp;
 use super::{Solver, SolverError};
 use crate::lbm::boundary::RigidMotion;
 use crate::lbm::collide::equilibrium_shifted;

@@ -2,8 +2,8 @@
 //! bands of rows in parallel, the momentum-exchange sums, the fused double step.
 
 use super::aa::AaKernel;
-use super::bounce_back::{BlockSums, BoundaryLinks, Interpolated};
 use super::layout::Layout;
+use super::link_types::{BlockSums, BoundaryLinks, Interpolated};
 use super::links::LINK_BLOCK_ROWS;
 use super::{Kernel, SharedPtr, Solver};
 use crate::lbm::boundary::BoundaryScheme;

@@ -43,7 +43,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// The module path of a file: src/a/b.rs → [a, b]; src/a/mod.rs → [a]; src/lib.rs → [].
+/// The module path of a file: `a/b.rs` under src → [a, b]; `a/mod.rs` → [a]; `lib.rs` → [].
 fn module_of(file: &Path) -> Vec<String> {
     let rel = file.strip_prefix(src()).unwrap();
     let mut parts: Vec<String> = rel

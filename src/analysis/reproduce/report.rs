@@ -311,6 +311,19 @@ fn law_line(law: Option<&fit::LinearThresholdFit>, bound: Option<f64>) -> String
     }
 }
 
+/// The range a curve column's quantity can take: fractions in [0, 1], counts ≥ 0, the
+/// rest unbounded.
+fn physical_range(column: &str) -> (f64, f64) {
+    match column {
+        "eroded_fraction"
+        | "frictional_ratio"
+        | "frictional_ratio_near_hole"
+        | "frictional_ratio_bulk" => (0.0, 1.0),
+        "broken_bonds_near_hole" | "broken_bonds_bulk" => (0.0, f64::INFINITY),
+        _ => (f64::NEG_INFINITY, f64::INFINITY),
+    }
+}
+
 /// The ensemble plots of campaign `name`: (file, panels).
 fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(String, Vec<Panel>)> {
     // The mean as a line over the shaded 95 % interval (`ensemble_curves.csv` has them all).
@@ -336,12 +349,15 @@ fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(Stri
                 .iter()
                 .map(|e| (label(e), stat_points(e, column, &|s| s.mean)))
                 .collect(),
-            // Band k under line k; none for a single run.
+            // Band k under line k, clipped to what the quantity can be (a Student interval
+            // of 3 replicates with outcomes 0, ½ and 1 reaches far outside [0, 1]); none
+            // for a single run.
             bands: curves
                 .iter()
                 .map(|e| {
-                    let lo = stat_points(e, column, &|s| s.mean - s.ci95);
-                    let hi = stat_points(e, column, &|s| s.mean + s.ci95);
+                    let (min, max) = physical_range(column);
+                    let lo = stat_points(e, column, &|s| (s.mean - s.ci95).clamp(min, max));
+                    let hi = stat_points(e, column, &|s| (s.mean + s.ci95).clamp(min, max));
                     if e.runs > 1 && lo.len() == hi.len() {
                         lo.iter().zip(&hi).map(|(l, h)| (l.0, l.1, h.1)).collect()
                     } else {
@@ -397,5 +413,40 @@ fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(Stri
             ],
         )],
         _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::ensemble::stat;
+
+    /// Three replicates ending at M_e/M_0 = 0, ½ and 1 give a Student interval of ±1.24
+    /// about ½: the drawn band stays in [0, 1], while an unbounded quantity's band is the
+    /// interval itself.
+    #[test]
+    fn bands_stay_inside_what_the_quantity_can_be() {
+        let s = stat([0.0, 0.5, 1.0]);
+        assert!(s.mean - s.ci95 < -0.5 && s.mean + s.ci95 > 1.5, "{s:?}");
+        let curve = EnsembleCurve {
+            cohesion_n_over_d_n_m: 0.506,
+            pressure_drop_pa: 0.15,
+            runs: 3,
+            time_s: vec![0.0, 1.0],
+            stats: vec![vec![s, s]; CURVE_COLUMNS.len()],
+        };
+        for (name, column) in [
+            ("fig4_6_laws", "eroded_fraction"),
+            ("fig10_energy", "energy_balance_error"),
+        ] {
+            let plots = curve_plots(name, std::slice::from_ref(&curve), 1.0);
+            let band = &plots[0].1[0].bands[0];
+            let (lo, hi) = (band[0].1, band[0].2);
+            if column == "eroded_fraction" {
+                assert_eq!((lo, hi), (0.0, 1.0));
+            } else {
+                assert_eq!((lo, hi), (s.mean - s.ci95, s.mean + s.ci95));
+            }
+        }
     }
 }

@@ -338,7 +338,7 @@ fn same_forces_as_the_exports_lattice(export: &str, off: &[&str], rules: ShellRu
     let resolved = engine_scenario(dir.path(), export, &[("grains.engine_rules_off", off)]);
     let ramp = resolved.derived.ramp_steps;
     let mut sim = erosim::simulation::Simulation::<f64>::new(resolved).unwrap();
-    assert!(sim.coupling.is_none() && sim.engine.is_some());
+    assert!(sim.fluid_model.coupling().is_none() && sim.fluid_model.engine().is_some());
     let steps = 300;
     assert!(steps < ramp, "the discs stay held: {ramp}");
     sim.advance(steps).unwrap();
@@ -351,7 +351,7 @@ fn same_forces_as_the_exports_lattice(export: &str, off: &[&str], rules: ShellRu
     for n in 0..steps {
         cpl.lb_step(&discs, dp * ((n + 1) as f64 / ramp as f64).min(1.0));
     }
-    let engine = &sim.engine.as_ref().unwrap().coupling;
+    let engine = &sim.fluid_model.engine().unwrap().coupling;
     let scale = cpl
         .force
         .iter()

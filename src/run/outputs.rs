@@ -298,7 +298,8 @@ impl Outputs {
             self.sample(sim, fields)?;
         }
         if let (true, Some(csv), Some(dem)) = (due.grains, &mut self.grains, &sim.grains) {
-            let hydro = crate::diagnostics::energy::grain_hydrodynamics(dem, sim.coupling.as_ref());
+            let hydro =
+                crate::diagnostics::energy::grain_hydrodynamics(dem, sim.fluid_model.coupling());
             let g = &dem.grains;
             for (k, h) in hydro.iter().enumerate() {
                 csv.push(&[
@@ -384,7 +385,8 @@ impl Outputs {
         if let Some(dem) = &sim.grains {
             let name = files::grains_vtp(step);
             let path = self.dir.file(&name);
-            let hydro = crate::diagnostics::energy::grain_hydrodynamics(dem, sim.coupling.as_ref());
+            let hydro =
+                crate::diagnostics::energy::grain_hydrodynamics(dem, sim.fluid_model.coupling());
             write_grains_vtp(&path, dem, &hydro, t, &self.title)?;
             self.grain_entries.push((t, name));
             self.files.push(path);

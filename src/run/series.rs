@@ -416,7 +416,7 @@ fn fluid_sample<T: Real>(
 fn grain_sample<T: Real>(sim: &Simulation<T>) -> Option<GrainSample> {
     let dem = sim.grains.as_ref()?;
     let (hydro_force, fluid_to_solid_power) =
-        energy::fluid_to_solid_power(dem, sim.coupling.as_ref());
+        energy::fluid_to_solid_power(dem, sim.fluid_model.coupling());
     Some(GrainSample {
         grains: dem.grains.len(),
         counts: dem.contact_counts(),

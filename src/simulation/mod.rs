@@ -86,11 +86,9 @@ pub struct Simulation<T: Real> {
     pub grains: Option<Dem>,
     /// Bonds made at the start.
     pub initial_bonds: usize,
-    /// The grain–fluid coupling, when the grains are coupled with erosim's model.
-    pub coupling: Option<Coupling>,
-    /// The paper's engine in place of `coupling` and of stepping `fluid`, with
-    /// `grains.coupling_model = "yade_lbm"` ([`engine`]).
-    pub engine: Option<engine::EngineFluid>,
+    /// How the fluid and the grains meet: not at all, through erosim's coupling, or
+    /// through the paper's engine.
+    pub fluid_model: FluidModel,
     /// Eroded mass bookkeeping, when `[erosion]` is set.
     pub erosion: Option<ErosionTracker>,
     /// The energy budget (diagnostics::energy).
@@ -113,6 +111,35 @@ pub struct Simulation<T: Real> {
     state_before_step: Option<(u64, Vec<u8>)>,
     /// Wall time of the last step, s.
     last_step_wall_s: f64,
+}
+
+/// How the fluid and the grains meet.
+pub enum FluidModel {
+    /// No grains, or grains beside the fluid without interacting (`grains.coupled = false`).
+    Bare,
+    /// erosim's coupling: the grains resolved on `fluid` as moving obstacles.
+    Resolved(Box<Coupling>),
+    /// The paper's engine in place of the coupling and of stepping `fluid`, with
+    /// `grains.coupling_model = "yade_lbm"` ([`engine`]).
+    Engine(Box<engine::EngineFluid>),
+}
+
+impl FluidModel {
+    /// erosim's coupling, when the grains are coupled with it.
+    pub fn coupling(&self) -> Option<&Coupling> {
+        match self {
+            FluidModel::Resolved(c) => Some(c.as_ref()),
+            _ => None,
+        }
+    }
+
+    /// The paper's engine, with `grains.coupling_model = "yade_lbm"`.
+    pub fn engine(&self) -> Option<&engine::EngineFluid> {
+        match self {
+            FluidModel::Engine(e) => Some(e.as_ref()),
+            _ => None,
+        }
+    }
 }
 
 /// The energy terms of the energy budget last evaluated by a step, with that step.
@@ -158,10 +185,11 @@ impl<T: Real> Simulation<T> {
             g.spec.coupled
                 && g.spec.coupling_model == crate::scenario::config::CouplingModel::YadeLbm
         });
-        let (coupling, engine) = if engine_model {
-            (None, Some(engine::EngineFluid::new(&resolved)?))
+        let fluid_model = if engine_model {
+            FluidModel::Engine(Box::new(engine::EngineFluid::new(&resolved)?))
         } else {
-            (build::coupling(&resolved), None)
+            build::coupling(&resolved)
+                .map_or(FluidModel::Bare, |c| FluidModel::Resolved(Box::new(c)))
         };
         let erosion = build::erosion_tracker(&resolved, grains.as_ref());
         let mut sim = Simulation {
@@ -169,8 +197,7 @@ impl<T: Real> Simulation<T> {
             fluid,
             grains,
             initial_bonds,
-            coupling,
-            engine,
+            fluid_model,
             erosion,
             energy: EnergyBudget::default(),
             initial_mean_diameter_m: 0.0,
@@ -204,12 +231,12 @@ impl<T: Real> Simulation<T> {
         let state = SimState {
             fluid: self.fluid.state(),
             grains: self.grains.as_ref(),
-            coupling: self.coupling.clone(),
+            coupling: self.fluid_model.coupling().cloned(),
             erosion: self.erosion.clone(),
             initial_bonds: self.initial_bonds,
             energy: self.energy.clone(),
             pending_removal: self.pending_removal.clone(),
-            engine: self.engine.as_ref().map(|e| e.snapshot()),
+            engine: self.fluid_model.engine().map(|e| e.snapshot()),
         };
         Ok(bincode::serialize(&state)?)
     }
@@ -220,15 +247,17 @@ impl<T: Real> Simulation<T> {
         let state: SimState<Dem> = bincode::deserialize(bytes)?;
         self.fluid.restore(state.fluid)?;
         self.grains = state.grains;
-        self.coupling = state.coupling;
         self.erosion = state.erosion;
         self.initial_bonds = state.initial_bonds;
         self.energy = state.energy;
         self.pending_removal = state.pending_removal;
-        match (&mut self.engine, state.engine) {
-            (Some(e), Some(snapshot)) => e.restore(snapshot)?,
-            (None, None) => {}
-            _ => anyhow::bail!("the checkpoint and the scenario differ in `grains.coupling_model`"),
+        match (&mut self.fluid_model, state.coupling, state.engine) {
+            (FluidModel::Resolved(c), Some(saved), None) => **c = saved,
+            (FluidModel::Engine(e), None, Some(snapshot)) => e.restore(snapshot)?,
+            (FluidModel::Bare, None, None) => {}
+            _ => anyhow::bail!(
+                "the checkpoint and the scenario differ in `grains.coupled` or `grains.coupling_model`"
+            ),
         }
         self.evaluated = EvaluatedTerms::default();
         Ok(())
@@ -239,7 +268,9 @@ impl<T: Real> Simulation<T> {
         energy::surface_powers(
             &self.fluid,
             &self.resolved.units,
-            self.grains.as_ref().map(|d| (d, self.coupling.as_ref())),
+            self.grains
+                .as_ref()
+                .map(|d| (d, self.fluid_model.coupling())),
         )
     }
 
@@ -251,7 +282,10 @@ impl<T: Real> Simulation<T> {
         volume: energy::VolumeTerms,
     ) -> energy::EnergyTotals {
         let mut t = self.energy.totals(self.time_s(), surface, volume);
-        t.removal = self.coupling.as_ref().map_or(0.0, |c| c.removal_energy_j_m);
+        t.removal = self
+            .fluid_model
+            .coupling()
+            .map_or(0.0, |c| c.removal_energy_j_m);
         t
     }
 
@@ -260,10 +294,10 @@ impl<T: Real> Simulation<T> {
     pub fn hydrodynamic_disks(&self) -> Option<Vec<([f64; 2], f64)>> {
         let dem = self.grains.as_ref()?;
         let g = &dem.grains;
-        let ratio = |k| match (&self.coupling, &self.engine) {
-            (Some(c), _) => Some(c.hydrodynamic_ratio(k)),
-            (None, Some(e)) => Some(e.coupling.rad_factor),
-            (None, None) => None,
+        let ratio = |k| match &self.fluid_model {
+            FluidModel::Resolved(c) => Some(c.hydrodynamic_ratio(k)),
+            FluidModel::Engine(e) => Some(e.coupling.rad_factor),
+            FluidModel::Bare => None,
         };
         (0..g.len())
             .map(|k| Some((g.pos[k], g.radius[k] * ratio(k)?)))
@@ -272,10 +306,10 @@ impl<T: Real> Simulation<T> {
 
     /// r_h/r of the free grains as the fluid sees them (1 without a coupling).
     pub fn hydrodynamic_radius_ratio(&self) -> f64 {
-        match (&self.coupling, &self.engine) {
-            (Some(c), _) => c.radius_ratio,
-            (None, Some(e)) => e.coupling.rad_factor,
-            (None, None) => 1.0,
+        match &self.fluid_model {
+            FluidModel::Resolved(c) => c.radius_ratio,
+            FluidModel::Engine(e) => e.coupling.rad_factor,
+            FluidModel::Bare => 1.0,
         }
     }
 
@@ -326,7 +360,8 @@ impl<T: Real> Simulation<T> {
     fn measures_next_step(&self) -> bool {
         let every = self.resolved.derived.lattice_energy_every_steps;
         let k = self.steps();
-        self.engine.is_none() && ((k + 1).is_multiple_of(every) || (k + 2).is_multiple_of(every))
+        self.fluid_model.engine().is_none()
+            && ((k + 1).is_multiple_of(every) || (k + 2).is_multiple_of(every))
     }
 
     /// Adds the surface powers of the present state to the budget at `time`.
@@ -413,14 +448,23 @@ impl<T: Real> Simulation<T> {
             .map_or(1, |g| g.substeps)
     }
 
-    /// One time step. Stages:
-    /// 1. remap (coupled grains): nodes covered and uncovered by the grains, links carrying
-    ///    the grains' surface velocities;
-    /// 2. fluid: stream and collide, then the boundary passes (walls, obstacles and grains by
-    ///    bounce-back, with the momentum exchanged on each link);
-    /// 3. hydrodynamic force and torque → grains (coupled grains);
-    /// 4. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
-    ///    held constant.
+    /// One time step, in this order (with erosim's coupling; [`FluidModel`] says which
+    /// stages a run has):
+    /// 1. the open sides' ramp for this step;
+    /// 2. the grains' largest displacement since the last remap against its limit;
+    /// 3. removal: the grains removed at the end of the last step leave the fluid;
+    /// 4. remap: nodes covered and uncovered by the grains, links carrying the grains'
+    ///    surface velocities;
+    /// 5. fluid: stream and collide, then the boundary passes (walls, obstacles and grains
+    ///    by bounce-back, with the momentum exchanged on each link);
+    /// 6. hydrodynamic force and torque → grains (held from the freeze on with
+    ///    `grains.freeze_hydrodynamic_forces_s`);
+    /// 7. grains: `substeps` DEM steps (contacts, bonds, velocity Verlet) with that force
+    ///    held constant (none while the grains are held during the ramp);
+    /// 8. the energy budget's terms, then the grains past the removal plane are removed.
+    ///
+    /// With the paper's engine, stages 2–6 are one LB step of the engine, and the engine's
+    /// state is mirrored into `fluid` after the DEM substeps.
     pub fn step(&mut self) -> anyhow::Result<()> {
         self.step_mirroring(true)
     }
@@ -443,9 +487,8 @@ impl<T: Real> Simulation<T> {
                 .as_ref()
                 .and_then(|g| g.spec.freeze_hydrodynamic_forces_s),
         );
-        match (&mut self.grains, &mut self.coupling) {
-            (Some(dem), None) if self.engine.is_some() => {
-                let engine = self.engine.as_mut().expect("checked");
+        match (&mut self.grains, &mut self.fluid_model) {
+            (Some(dem), FluidModel::Engine(engine)) => {
                 let t = std::time::Instant::now();
                 let scale = ramp_scale(self.fluid.steps(), self.resolved.derived.ramp_steps);
                 engine.lb_step(dem, scale);
@@ -464,7 +507,7 @@ impl<T: Real> Simulation<T> {
                 engine.mirror(&mut self.fluid, dem, whole)?;
                 self.times.remap_s += t.elapsed().as_secs_f64();
             }
-            (Some(dem), Some(coupling)) => {
+            (Some(dem), FluidModel::Resolved(coupling)) => {
                 if let Some((k, moved)) = coupling.largest_step_displacement(&dem.grains) {
                     let limit = limits.max_step_displacement_h;
                     if moved > limit {
@@ -505,7 +548,7 @@ impl<T: Real> Simulation<T> {
                     self.times.dem_s += t.elapsed().as_secs_f64();
                 }
             }
-            (Some(dem), None) => {
+            (Some(dem), FluidModel::Bare) => {
                 step_fluid(&mut self.fluid, &mut self.energy, measure);
                 if !held {
                     let t = std::time::Instant::now();
@@ -543,7 +586,7 @@ impl<T: Real> Simulation<T> {
         }
         let ids: Vec<u32> = gone.iter().map(|&k| dem.grains.id[k]).collect();
         let mapping = dem.remove_grains(&ids);
-        if self.coupling.is_some() {
+        if self.fluid_model.coupling().is_some() {
             // Composed with a removal the coupling has not seen yet.
             self.pending_removal = Some(match self.pending_removal.take() {
                 Some(first) => first.iter().map(|m| m.and_then(|i| mapping[i])).collect(),
@@ -557,7 +600,7 @@ impl<T: Real> Simulation<T> {
     pub fn advance(&mut self, n: u64) -> anyhow::Result<()> {
         let advanced = self.advance_steps(n);
         // The engine's state, whole, for whatever reads the fluid next.
-        if let (Some(e), Some(dem)) = (&mut self.engine, &self.grains) {
+        if let (FluidModel::Engine(e), Some(dem)) = (&mut self.fluid_model, &self.grains) {
             e.mirror(&mut self.fluid, dem, true)?;
         }
         advanced

@@ -178,11 +178,10 @@ fn two_step_mean_hands_the_mean_of_the_last_two_forces() {
 }
 
 /// The frozen-flow diagnostic (`grains.freeze_hydrodynamic_forces_s`): over the window the
-/// fluid's forces on the grains are summed, and from the freeze on each grain keeps their
-/// mean, with no fluid damping, whatever the fluid does next. In a decaying periodic flow
-/// whose force changes every step: a fixed disk (no motion, so the handed force is the
-/// fluid's alone) is held at the window's mean to round-off, and a free one keeps one
-/// constant force with no damping while the flow goes on changing.
+/// handed forces and the self-damping are summed, and from the freeze on each grain keeps
+/// their means whatever the fluid does next. In a decaying periodic flow whose force
+/// changes every step, a fixed disk and a free one are held at the window's means to
+/// round-off: force, torque and damping.
 #[test]
 fn frozen_flow_holds_the_window_mean() {
     let n = 40usize;
@@ -206,9 +205,8 @@ fn frozen_flow_holds_the_window_mean() {
     dem.dt = units.dt;
     let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
     let (window, after) = (12, 15);
-    let (mut sum_f, mut sum_t) = ([0.0f64; 2], 0.0f64);
+    let mut sums = [([0.0f64; 2], 0.0f64, [0.0f64; 4]); 2];
     let mut forces = Vec::new();
-    let mut held_free = None;
     for step in 0..window + after {
         let impulse = coupling
             .map_grains(&mut fluid, &dem.grains, dem.pairs().ends())
@@ -217,26 +215,34 @@ fn frozen_flow_holds_the_window_mean() {
         if step < window {
             coupling.transfer_forces(&fluid, &mut dem, &impulse);
             coupling.sum_held_forces(&dem);
-            let (f, t) = (dem.grains.ext_force[0], dem.grains.ext_torque[0]);
-            sum_f = [sum_f[0] + f[0], sum_f[1] + f[1]];
-            sum_t += t;
-            forces.push(f[0]);
+            let g = &dem.grains;
+            for (k, s) in sums.iter_mut().enumerate() {
+                s.0 = [s.0[0] + g.ext_force[k][0], s.0[1] + g.ext_force[k][1]];
+                s.1 += g.ext_torque[k];
+                s.2 = std::array::from_fn(|a| s.2[a] + g.ext_damping[k][a]);
+            }
+            forces.push(g.ext_force[1][0]);
         } else {
             coupling.hold_forces(&mut dem);
-            let mean = [sum_f[0] / window as f64, sum_f[1] / window as f64];
-            let got = dem.grains.ext_force[0];
+            let g = &dem.grains;
+            let n = window as f64;
             let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-30);
-            assert!(
-                close(got[0], mean[0]) && close(got[1], mean[1]),
-                "step {step}: held {got:?}, window mean {mean:?}"
-            );
-            assert!(close(dem.grains.ext_torque[0], sum_t / window as f64));
-            let free = (dem.grains.ext_force[1], dem.grains.ext_torque[1]);
-            assert_eq!(*held_free.get_or_insert(free), free, "one held force");
-            assert_eq!(dem.grains.ext_damping[1], [0.0; 4], "no fluid damping");
+            for (k, s) in sums.iter().enumerate() {
+                assert!(
+                    close(g.ext_force[k][0], s.0[0] / n) && close(g.ext_force[k][1], s.0[1] / n),
+                    "step {step}, grain {k}: held {:?}, window mean {:?}",
+                    g.ext_force[k],
+                    [s.0[0] / n, s.0[1] / n]
+                );
+                assert!(close(g.ext_torque[k], s.1 / n));
+                for a in 0..4 {
+                    assert!(close(g.ext_damping[k][a], s.2[a] / n), "damping {a}");
+                }
+            }
         }
         dem.step();
     }
+    assert!(sums[1].2[0] > 0.0, "the free disk is damped by the fluid");
     let spread = forces.iter().cloned().fold(f64::NAN, f64::max)
         - forces.iter().cloned().fold(f64::NAN, f64::min);
     assert!(spread > 0.0, "the force changed over the window");

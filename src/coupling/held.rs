@@ -1,8 +1,9 @@
 //! A frozen flow field, as a diagnostic (`grains.freeze_hydrodynamic_forces_s`): from the
-//! freeze on, each grain keeps the mean hydrodynamic force and torque it received over
-//! the window before it, and the fluid's damping of its motion is gone. One step's force
-//! is not held: it carries the remap impulses and the acoustic waves of that step, which
-//! held for good would load a grain far beyond its steady drag.
+//! freeze on, each grain keeps the means, over the window before it, of the force and
+//! torque the fluid gives it at rest and of its linear damping β, so a grain moving through
+//! the frozen field feels F − β v, and the fluid no longer answers the grains' motion. One
+//! step's force is not held: it carries the remap impulses and the acoustic waves of that
+//! step, which held for good would load a grain far beyond its steady drag.
 
 use super::Coupling;
 use crate::dem::Dem;
@@ -33,39 +34,55 @@ impl FreezePhase {
     }
 }
 
-/// The sums of each grain's applied force and torque over the window, by grain id.
+/// One grain's sums over the window.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct WindowSums {
+    /// Handed force (N/m) and torque (N).
+    force: [f64; 2],
+    torque: f64,
+    /// Self-damping [β_xx, β_xy, β_yy, β_r].
+    damping: [f64; 4],
+    steps: u64,
+}
+
+/// The sums of each grain's handed force, torque and damping over the window, by grain id.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct HeldForces {
-    sums: BTreeMap<u32, ([f64; 2], f64, u64)>,
+    sums: BTreeMap<u32, WindowSums>,
     /// The mean forces are on the grains (the freeze has begun).
     pub applied: bool,
 }
 
 impl Coupling {
-    /// Adds the forces the grains received this step to the window's sums.
+    /// Adds this step's handed force and torque (the fluid's force at the grain held at
+    /// rest: the links' force plus the self-damping term β V) and the self-damping β to
+    /// the window's sums.
     pub fn sum_held_forces(&mut self, dem: &Dem) {
         let g = &dem.grains;
         for k in 0..g.len() {
-            let e = self.held.sums.entry(g.id[k]).or_insert(([0.0; 2], 0.0, 0));
-            e.0[0] += g.ext_force[k][0];
-            e.0[1] += g.ext_force[k][1];
-            e.1 += g.ext_torque[k];
-            e.2 += 1;
+            let e = self.held.sums.entry(g.id[k]).or_default();
+            e.force[0] += g.ext_force[k][0];
+            e.force[1] += g.ext_force[k][1];
+            e.torque += g.ext_torque[k];
+            for (s, b) in e.damping.iter_mut().zip(g.ext_damping[k]) {
+                *s += b;
+            }
+            e.steps += 1;
         }
     }
 
-    /// At the first frozen step: each grain gets its window mean (its present force if it
-    /// had none) and no fluid damping; later steps leave the held forces as they are.
+    /// At the first frozen step: each grain gets its window means (its present ones if it
+    /// had none); later steps leave them as they are.
     pub fn hold_forces(&mut self, dem: &mut Dem) {
         if self.held.applied {
             return;
         }
         for k in 0..dem.grains.len() {
-            if let Some(&(f, t, n)) = self.held.sums.get(&dem.grains.id[k]) {
-                let n = n as f64;
-                dem.set_external(k, [f[0] / n, f[1] / n], t / n);
+            if let Some(s) = self.held.sums.get(&dem.grains.id[k]) {
+                let n = s.steps as f64;
+                dem.set_external(k, [s.force[0] / n, s.force[1] / n], s.torque / n);
+                dem.set_damping(k, s.damping.map(|b| b / n));
             }
-            dem.set_damping(k, [0.0; 4]);
         }
         self.held.applied = true;
     }

@@ -113,10 +113,10 @@ pub struct GrainsSpec {
     /// k_n·δ₀ (≫ C for the generator's ~10⁻⁴ d): see docs/reproduction.md.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub remove_overlaps_before_bonding: bool,
-    /// Diagnostic (a frozen flow field): from this time on, s, each grain keeps the mean
-    /// hydrodynamic force and torque it received over the 0.1 s before, and loses the
-    /// fluid's damping of its motion, so the fluid no longer answers the grains' motion
-    /// (the fluid itself goes on past the grains as they were). None: off.
+    /// Diagnostic (a frozen flow field): from this time on, s, each grain keeps the means
+    /// over the 0.1 s before of the force and torque the fluid gives it at rest and of its
+    /// linear damping β (it feels F − β v moving through the frozen field), and the fluid
+    /// no longer answers the grains' motion. None: off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub freeze_hydrodynamic_forces_s: Option<f64>,
     pub assembly: AssemblySpec,

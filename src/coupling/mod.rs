@@ -292,15 +292,12 @@ impl Coupling {
             let mut force = [u.force_to_si(f[0] + j[0]), u.force_to_si(f[1] + j[1])];
             let mut torque = u.torque_to_si(fluid.obstacle_torque(k));
             // The part due to the grain's own motion (Ladd's term, −β V_seen) acts in the
-            // substeps on the current velocity instead: held over the substeps, it is a
-            // feedback lagged by a step, and bonded grains vibrate in rotation with periods
-            // of a few fluid steps, which a damping lagged by more than a quarter period
-            // drives instead of damping (measured: at rest, no flow, 12–17 cells per grain,
-            // the grains' rotation grew ×10⁸ per 0.1 s until every bond broke). Momentum:
-            // the fluid gave −β V_seen Δt, the grain receives about −β ΔX; the difference
-            // telescopes over the steps (V_seen combines the last step means ΔX/Δt with
-            // weights summing to 1), so it stays of order β Δt |V| and does not drift
-            // (tests/coupling.rs).
+            // substeps on the current velocity instead: held over the substeps it would be
+            // a feedback lagged by a step, which drives the bonded grains' rotational
+            // vibrations (periods of a few fluid steps) instead of damping them
+            // (docs/validation.md, "Coupled runs: stability"). The momentum difference,
+            // −β V_seen Δt given against about −β ΔX received, telescopes over the steps
+            // and does not drift (tests/coupling.rs).
             let d = damping.get(k).copied().unwrap_or([0.0; 4]);
             let b_si = [
                 u.damping_to_si(d[0]),

@@ -155,8 +155,9 @@ mod tick_tests {
             .collect()
     }
 
-    /// Issue 21: the law plots labelled every x tick "0.0". Distinct ticks get distinct
-    /// labels on axes of every magnitude, zero is "0" or "0.0…" and never negative.
+    /// Distinct ticks get distinct labels on axes of every magnitude (a fixed number of
+    /// decimals labels every tick of a 1e-7 axis "0.0"); zero is "0" or "0.0…" and never
+    /// negative.
     #[test]
     fn tick_labels_tell_ticks_apart() {
         for (lo, hi) in [

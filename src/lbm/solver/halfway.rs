@@ -18,10 +18,9 @@ impl<T: Real> super::Solver<T> {
 impl BoundaryLinks<'_> {
     /// [`Self::bounce_row`] with the halfway rule: the links taken a run of one owner at a
     /// time, each run by a loop specialised to what its owner needs (moving term, torque,
-    /// self-damping, the momentum exchange at all), with the run's sums in registers. The
-    /// same operations in the same order as the halfway links of the generic pass they
-    /// replaced (commit c755bae), so the same results,
-    /// bit for bit.
+    /// self-damping, the momentum exchange at all), with the run's sums in registers: per
+    /// link the same operations in the same order whichever loop takes it, so a run's
+    /// results do not depend on which terms its owner needs.
     ///
     /// # Safety
     /// As [`Self::bounce_row`].

@@ -1,4 +1,4 @@
-//! The lattice's own energy balance (issue 30; docs/science.md §5, "The lattice's own energy
+//! The lattice's own energy balance (docs/science.md §5, "The lattice's own energy
 //! balance"), lattice units.
 //!
 //! The energy is the quadratic form of the stored populations g_i = f_i − w_i,

@@ -245,16 +245,7 @@ pub fn resolve(
         )?),
     };
     check_engine_model(&sc)?;
-    // The filled scenario names its grain files by absolute paths, so that it re-runs (and a
-    // run resumes) from any folder, as it lists the disks inline.
-    if let Some(g) = sc.grains.as_mut() {
-        let absolute = |f: &mut String| {
-            let p = base_dir.join(&*f);
-            *f = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
-        };
-        g.assembly.csv.as_mut().map(absolute);
-        g.bonds_csv.as_mut().map(absolute);
-    }
+    absolute_grain_files(&mut sc, base_dir);
     let limits = run_limits(&n, grains.as_ref())?;
     let erosion = match &sc.erosion {
         None => None,
@@ -268,17 +259,7 @@ pub fn resolve(
     };
     let (ramp_steps, energy_every_steps, lattice_energy_every_steps) =
         ramp_and_energy_steps(&sc, dt)?;
-    for (k, p) in sc.output.probes.iter().enumerate() {
-        for (axis, v, size) in [("x_m", p.x_m, eff[0]), ("y_m", p.y_m, eff[1])] {
-            if !(v.is_finite() && (0.0..=size).contains(&v)) {
-                return Err(invalid(
-                    format!("output.probe[{k}].{axis}"),
-                    v,
-                    format!("must lie in the domain, [0, {size:.6e}] m"),
-                ));
-            }
-        }
-    }
+    check_probes(&sc, eff)?;
     let memory_bytes = memory_estimate(
         n.precision,
         nx,
@@ -341,6 +322,35 @@ pub fn resolve(
         grains,
         erosion,
     })
+}
+
+/// The filled scenario names its grain files by absolute paths, so that it re-runs (and a
+/// run resumes) from any folder, as it lists the disks inline.
+fn absolute_grain_files(sc: &mut Scenario, base_dir: &Path) {
+    if let Some(g) = sc.grains.as_mut() {
+        let absolute = |f: &mut String| {
+            let p = base_dir.join(&*f);
+            *f = std::fs::canonicalize(&p).unwrap_or(p).display().to_string();
+        };
+        g.assembly.csv.as_mut().map(absolute);
+        g.bonds_csv.as_mut().map(absolute);
+    }
+}
+
+/// Every `[[output.probe]]` lies in the domain (`eff`, m).
+fn check_probes(sc: &Scenario, eff: [f64; 2]) -> Result<(), ScenarioError> {
+    for (k, p) in sc.output.probes.iter().enumerate() {
+        for (axis, v, size) in [("x_m", p.x_m, eff[0]), ("y_m", p.y_m, eff[1])] {
+            if !(v.is_finite() && (0.0..=size).contains(&v)) {
+                return Err(invalid(
+                    format!("output.probe[{k}].{axis}"),
+                    v,
+                    format!("must lie in the domain, [0, {size:.6e}] m"),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Bytes a run needs (estimate): the populations, per node the solid map and the

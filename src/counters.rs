@@ -15,6 +15,22 @@ pub struct SolverTimes {
     pub boundaries_s: f64,
 }
 
+/// A stage's wall-time counter started: [`Stopwatch::add_to`] adds the time since to a
+/// [`StageTimes`] field (or any counter, s).
+#[derive(Clone, Copy, Debug)]
+pub struct Stopwatch(std::time::Instant);
+
+impl Stopwatch {
+    pub fn start() -> Self {
+        Stopwatch(std::time::Instant::now())
+    }
+
+    /// Adds the seconds since the start to `counter`.
+    pub fn add_to(self, counter: &mut f64) {
+        *counter += self.0.elapsed().as_secs_f64();
+    }
+}
+
 /// Wall time spent in the coupling and grain stages of the steps so far, s.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StageTimes {

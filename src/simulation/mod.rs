@@ -6,7 +6,7 @@ mod build;
 pub mod engine;
 pub mod harness;
 
-use crate::counters::StageTimes;
+use crate::counters::{StageTimes, Stopwatch};
 use crate::coupling::{Coupling, FreezePhase};
 use crate::dem::Dem;
 use crate::diagnostics::breakage::{HoleMap, LocatedBreak};
@@ -489,23 +489,23 @@ impl<T: Real> Simulation<T> {
         );
         match (&mut self.grains, &mut self.fluid_model) {
             (Some(dem), FluidModel::Engine(engine)) => {
-                let t = std::time::Instant::now();
+                let t = Stopwatch::start();
                 let scale = ramp_scale(self.fluid.steps(), self.resolved.derived.ramp_steps);
                 engine.lb_step(dem, scale);
-                self.times.forces_s += t.elapsed().as_secs_f64();
+                t.add_to(&mut self.times.forces_s);
                 if !held {
-                    let t = std::time::Instant::now();
+                    let t = Stopwatch::start();
                     // The engine's first LB step is followed by two LB steps' worth of DEM
                     // iterations (its LB clock lags by one LB step).
                     let n = if self.fluid.steps() == 0 { 2 * n } else { n };
                     run_substeps(dem, n, started, self.fluid.steps() + 1)?;
-                    self.times.dem_s += t.elapsed().as_secs_f64();
+                    t.add_to(&mut self.times.dem_s);
                 }
-                let t = std::time::Instant::now();
+                let t = Stopwatch::start();
                 let every = self.resolved.derived.energy_every_steps;
                 let whole = (self.fluid.steps() + 1).is_multiple_of(every) || whole_mirror;
                 engine.mirror(&mut self.fluid, dem, whole)?;
-                self.times.remap_s += t.elapsed().as_secs_f64();
+                t.add_to(&mut self.times.remap_s);
             }
             (Some(dem), FluidModel::Resolved(coupling)) => {
                 if let Some((k, moved)) = coupling.largest_step_displacement(&dem.grains) {
@@ -524,15 +524,15 @@ impl<T: Real> Simulation<T> {
                         .into());
                     }
                 }
-                let t = std::time::Instant::now();
+                let t = Stopwatch::start();
                 if let Some(mapping) = self.pending_removal.take() {
                     coupling.remove(&mapping, &mut self.fluid)?;
                 }
                 let impulse =
                     coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs().ends())?;
-                self.times.remap_s += t.elapsed().as_secs_f64();
+                t.add_to(&mut self.times.remap_s);
                 step_fluid(&mut self.fluid, &mut self.energy, measure);
-                let t = std::time::Instant::now();
+                let t = Stopwatch::start();
                 match freeze {
                     FreezePhase::Frozen => coupling.hold_forces(dem),
                     FreezePhase::Averaging => {
@@ -541,28 +541,28 @@ impl<T: Real> Simulation<T> {
                     }
                     FreezePhase::Coupled => coupling.transfer_forces(&self.fluid, dem, &impulse),
                 }
-                self.times.forces_s += t.elapsed().as_secs_f64();
+                t.add_to(&mut self.times.forces_s);
                 if !held {
-                    let t = std::time::Instant::now();
+                    let t = Stopwatch::start();
                     run_substeps(dem, n, started, self.fluid.steps())?;
-                    self.times.dem_s += t.elapsed().as_secs_f64();
+                    t.add_to(&mut self.times.dem_s);
                 }
             }
             (Some(dem), FluidModel::Bare) => {
                 step_fluid(&mut self.fluid, &mut self.energy, measure);
                 if !held {
-                    let t = std::time::Instant::now();
+                    let t = Stopwatch::start();
                     run_substeps(dem, n, started, self.fluid.steps())?;
-                    self.times.dem_s += t.elapsed().as_secs_f64();
+                    t.add_to(&mut self.times.dem_s);
                 }
             }
             (None, _) => step_fluid(&mut self.fluid, &mut self.energy, measure),
         }
-        let t = std::time::Instant::now();
+        let t = Stopwatch::start();
         // Before the removal: I_G pairs each grain's force with its motion.
         self.observe_energy(true);
         self.remove_eroded();
-        self.times.diagnostics_s += t.elapsed().as_secs_f64();
+        t.add_to(&mut self.times.diagnostics_s);
         Ok(())
     }
 

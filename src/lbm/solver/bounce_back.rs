@@ -86,7 +86,7 @@ fn disk_distance(disk: Option<&[f64; 3]>, x: [f64; 2], c: [f64; 2], inv_c2: f64)
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn link_distance(
-    g: &Grid,
+    grid: &Grid,
     ip: &Interpolated<'_>,
     o: usize,
     x: f64,
@@ -102,9 +102,9 @@ fn link_distance(
         );
         nx_ >= 0
             && ny_ >= 0
-            && (nx_ as usize) < g.nx
-            && (ny_ as usize) < g.ny
-            && ip.solid[ny_ as usize * g.nx + nx_ as usize] == super::FLUID
+            && (nx_ as usize) < grid.nx
+            && (ny_ as usize) < grid.ny
+            && ip.solid[ny_ as usize * grid.nx + nx_ as usize] == super::FLUID
     };
     let next_fluid = q != 0.5 && (q < 0.5 || ip.scheme != BoundaryScheme::Bouzidi) && fluid_at(1);
     // Below ½ every rule needs the next node (else halfway).
@@ -184,19 +184,19 @@ impl BoundaryLinks<'_> {
         mut exchange: Option<(&mut BlockSums, &mut [u32])>,
         ip: &Interpolated<'_>,
     ) {
-        let g = &self.grid;
+        let grid = &self.grid;
         let f = f.0;
-        let row_start = g.idx(0, y as isize);
+        let row_start = grid.idx(0, y as isize);
         let yf = y as f64;
         // Per direction i: c_i, 6 w_i, 6 w_i c_i c_iᵀ (xx, xy, yy), and where f*_ī and the
         // new f_i live relative to the node's flat index (the layout is fixed for the pass).
         // Taken at node (2, 2), so that the second node along any c from it still has a
         // flat index ≥ 0 (at (0, 0) the unsigned index arithmetic overflowed in debug
         // builds; the offsets are the same).
-        let base = g.idx(2, 2);
+        let base = grid.idx(2, 2);
         let at = |k: usize| k as isize - base as isize;
         let dirs: [Dir; 9] = std::array::from_fn(|i| {
-            let h = HalfwayDir::new(g, layout, i, y);
+            let h = HalfwayDir::new(grid, layout, i, y);
             let c = h.c;
             Dir {
                 c,
@@ -204,14 +204,18 @@ impl BoundaryLinks<'_> {
                 kcc: h.kcc,
                 out_at: h.out_at,
                 in_at: h.in_at,
-                next_out_at: at(layout.incoming(g, base, OPP[i])),
-                own_out_at: at(layout.outgoing(g, base, i)),
+                next_out_at: at(layout.incoming(grid, base, OPP[i])),
+                own_out_at: at(layout.outgoing(grid, base, i)),
                 next2_out_at: at(layout.incoming(
-                    g,
-                    (base as isize + g.offset(i)) as usize,
+                    grid,
+                    (base as isize + grid.offset(i)) as usize,
                     OPP[i],
                 )),
-                own2_out_at: at(layout.incoming(g, (base as isize + 2 * g.offset(i)) as usize, i)),
+                own2_out_at: at(layout.incoming(
+                    grid,
+                    (base as isize + 2 * grid.offset(i)) as usize,
+                    i,
+                )),
                 inv_c2: if i == 0 {
                     0.0
                 } else {
@@ -262,7 +266,7 @@ impl BoundaryLinks<'_> {
             let (q, next_fluid, quadratic) = if o < self.n_obstacles {
                 let slot = ip.rows[y].0.add(k);
                 let stored = if ip.row_stale[y] || ip.owner_stale[o] {
-                    let v = link_distance(g, ip, o, x, y, c, d.inv_c2);
+                    let v = link_distance(grid, ip, o, x, y, c, d.inv_c2);
                     slot.write(v);
                     v
                 } else {
@@ -341,9 +345,9 @@ impl BoundaryLinks<'_> {
                 let mut force = [-m * c[0], -m * c[1]];
                 if self.galilean_invariant && owner.moves {
                     // −u_w (f*_ī − f_i): the deviations from w differ as the populations do.
-                    let d = out - incoming;
-                    force[0] -= uw[0] * d;
-                    force[1] -= uw[1] * d;
+                    let deviation = out - incoming;
+                    force[0] -= uw[0] * deviation;
+                    force[1] -= uw[1] * deviation;
                 }
                 run[0] += force[0];
                 run[1] += force[1];
@@ -381,17 +385,18 @@ impl BoundaryLinks<'_> {
         periodic: &[PeriodicLink],
         open: &[ZouHeNode],
     ) {
-        let g = &self.grid;
+        let grid = &self.grid;
         let f = f.0;
         for link in periodic {
             let (cell, i) = (link.cell as usize, link.dir as usize);
-            let v = f.add(layout.outgoing(g, link.source as usize, i)).read();
-            f.add(layout.incoming(g, cell, i)).write(v);
+            let v = f.add(layout.outgoing(grid, link.source as usize, i)).read();
+            f.add(layout.incoming(grid, cell, i)).write(v);
         }
         for node in open {
             let cell = node.cell as usize;
-            let mut pop: [f64; 9] =
-                std::array::from_fn(|i| f.add(layout.incoming(g, cell, i)).read().to_f64() + W[i]);
+            let mut pop: [f64; 9] = std::array::from_fn(|i| {
+                f.add(layout.incoming(grid, cell, i)).read().to_f64() + W[i]
+            });
             zou_he(
                 &mut pop,
                 node.side,
@@ -401,7 +406,7 @@ impl BoundaryLinks<'_> {
             let n = node.side.inward_normal();
             for i in 0..9 {
                 if C[i][0] * n[0] + C[i][1] * n[1] == 1 {
-                    f.add(layout.incoming(g, cell, i))
+                    f.add(layout.incoming(grid, cell, i))
                         .write(T::from_f64(pop[i] - W[i]));
                 }
             }

@@ -31,13 +31,13 @@ impl BoundaryLinks<'_> {
         y: usize,
         mut exchange: Option<(&mut BlockSums, &mut [u32])>,
     ) {
-        let g = &self.grid;
+        let grid = &self.grid;
         let links = &self.bounce[y][..];
         if links.is_empty() {
             return;
         }
-        let row_start = g.idx(0, y as isize);
-        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| HalfwayDir::new(g, layout, i, y));
+        let row_start = grid.idx(0, y as isize);
+        let dirs: [HalfwayDir; 9] = std::array::from_fn(|i| HalfwayDir::new(grid, layout, i, y));
         let row = HalfwayRow {
             f: f.0,
             dirs: &dirs,

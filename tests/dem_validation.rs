@@ -229,10 +229,10 @@ fn bonded_pair_holds_below_tensile_strength_and_breaks_above() {
     let (dem, cn) = pulled_pair(1.0 - 1e-9, 60_000);
     let c = dem.contact_counts();
     assert_eq!((c.contacts, c.bonded), (1, 1), "holds just below C_n");
-    let fn_ = dem.pairs().state(0).fn_;
+    let normal_force = dem.pairs().state(0).normal_force;
     assert!(
-        (fn_ + cn * (1.0 - 1e-9)).abs() < 1e-10 * cn,
-        "static tension {fn_} vs −C_n(1 − 1e-9)"
+        (normal_force + cn * (1.0 - 1e-9)).abs() < 1e-10 * cn,
+        "static tension {normal_force} vs −C_n(1 − 1e-9)"
     );
     let (dem, _) = pulled_pair(1.0 + 1e-9, 60_000);
     assert_eq!(dem.contact_counts().contacts, 0, "breaks just above C_n");
@@ -264,7 +264,7 @@ fn broken_pair_recontacts_frictionally() {
         (1, 1),
         "back in contact, frictional"
     );
-    assert!(dem.pairs().state(0).cn == 0.0 && dem.pairs().state(0).fn_ > 0.0);
+    assert!(dem.pairs().state(0).cn == 0.0 && dem.pairs().state(0).normal_force > 0.0);
     dem.grains.ext_force[0] = [-1e-3 * cn, 0.0];
     dem.grains.ext_force[1] = [1e-3 * cn, 0.0];
     dem.run(60_000);
@@ -291,10 +291,10 @@ fn grain_wall_bond_thresholds() {
         l.damping_ratio = 1.0;
         let mut dem = Dem::new(g, vec![Wall::new([0.0, 0.0], [0.0, 1.0])], l);
         assert_eq!(dem.bond_all(1e-7), 1);
-        let fn_ = fn_over_cn * cohesion;
-        let limit = cohesion + fn_.max(0.0) * tan_phi;
+        let normal_force = fn_over_cn * cohesion;
+        let limit = cohesion + normal_force.max(0.0) * tan_phi;
         let ft = ft_over_limit * limit;
-        dem.grains.ext_force[0] = [ft, -fn_];
+        dem.grains.ext_force[0] = [ft, -normal_force];
         dem.grains.ext_torque[0] = R * ft;
         dem.run(100_000);
         dem.contact_counts()
@@ -444,7 +444,7 @@ fn contact_history_survives_rebuilds() {
     assert!(after.bonded && after.active);
     assert_eq!(after.overlap0, before.overlap0);
     assert!(
-        (after.fn_ - before.fn_).abs() < 1e-9 * before.cn,
+        (after.normal_force - before.normal_force).abs() < 1e-9 * before.cn,
         "rigid translation leaves the bond unloaded"
     );
 }

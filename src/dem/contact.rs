@@ -138,7 +138,7 @@ pub struct ContactState {
     /// Elastic tangential force along t, N/m.
     pub fs: f64,
     /// Elastic normal force of the last update, N/m (> 0 compression).
-    pub fn_: f64,
+    pub normal_force: f64,
     /// Rolling stiffness of the bond, N·m/rad per metre of depth (0: none, or broken).
     #[serde(default)]
     pub kr: f64,
@@ -178,7 +178,7 @@ impl ContactState {
         if !self.active {
             return 0.0;
         }
-        0.5 * self.fn_ * self.fn_ / self.kn
+        0.5 * self.normal_force * self.normal_force / self.kn
             + if self.ks > 0.0 {
                 0.5 * self.fs * self.fs / self.ks
             } else {
@@ -295,7 +295,7 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
     }
     out.damping_work = damping_power * dt;
     s.fs = fs;
-    s.fn_ = fn_el;
+    s.normal_force = fn_el;
     s.friction_energy += out.friction_work;
     s.damping_energy += out.damping_work;
     let [nx, ny] = k.normal;
@@ -375,7 +375,7 @@ mod tests {
         let mut s = s0;
         let o = update(&mut s, &law, &still(stretch(s0.cn * (1.0 - 1e-9))), 1e-6);
         assert!(!o.broke && s.bonded && s.active);
-        assert!((s.fn_ + s0.cn * (1.0 - 1e-9)).abs() < 1e-12 * s0.cn);
+        assert!((s.normal_force + s0.cn * (1.0 - 1e-9)).abs() < 1e-12 * s0.cn);
         let mut s = s0;
         let o = update(&mut s, &law, &still(stretch(s0.cn * (1.0 + 1e-9))), 1e-6);
         assert!(
@@ -389,9 +389,9 @@ mod tests {
     #[test]
     fn bond_shear_threshold_is_exact() {
         let (law, s0) = bonded_pair();
-        let fn_ = 0.3 * s0.cn;
-        let overlap = fn_ / s0.kn;
-        let limit = s0.cs + fn_ * law.tan_friction;
+        let normal_force = 0.3 * s0.cn;
+        let overlap = normal_force / s0.kn;
+        let limit = s0.cs + normal_force * law.tan_friction;
         let dt = 1e-6;
         // One update with the tangential displacement that loads F_s to a fraction of the limit.
         let shear = |frac: f64| Kinematics {
@@ -405,7 +405,7 @@ mod tests {
         let o = update(&mut s, &law, &shear(1.0 + 1e-9), dt);
         assert!(o.broke && !s.bonded && s.active && s.cn == 0.0 && s.cs == 0.0);
         assert!(
-            (s.fs.abs() - fn_ * law.tan_friction).abs() < 1e-12 * limit,
+            (s.fs.abs() - normal_force * law.tan_friction).abs() < 1e-12 * limit,
             "slides at the frictional limit"
         );
         assert!(o.friction_work > 0.0);
@@ -479,12 +479,12 @@ mod tests {
         let mut frictional = cohesive;
         frictional.bond_rolling_strength = None;
         frictional.bond_rolling_eta = Some(0.1);
-        let fn_ = 0.2 * 1.27 * d;
-        for (law, overlap) in [(cohesive, 0.0), (frictional, fn_ / (150e6 * d))] {
+        let normal_force = 0.2 * 1.27 * d;
+        for (law, overlap) in [(cohesive, 0.0), (frictional, normal_force / (150e6 * d))] {
             let mut s = ContactState::bond(&law, d, 0.0);
             let cap = match law.bond_rolling_strength {
                 Some(eta) => eta * s.cn * 0.5 * d,
-                None => 0.1 * 0.5 * d * fn_,
+                None => 0.1 * 0.5 * d * normal_force,
             };
             let turning = Kinematics {
                 w_rel: w,

@@ -286,15 +286,15 @@ pub fn zou_he(f: &mut [f64; 9], side: Side, target: OpenTarget, force: [f64; 2])
             fmt = f[i];
         }
     }
-    let fn_ = force[0] * n[0] as f64 + force[1] * n[1] as f64;
+    let normal_force = force[0] * n[0] as f64 + force[1] * n[1] as f64;
     let ft_ = force[0] * t[0] as f64 + force[1] * t[1] as f64;
     let (jn, jt) = match target {
         OpenTarget::Density(rho) => (rho - s0 - 2.0 * s_out, -0.5 * ft_),
         OpenTarget::Velocity(u) => {
             let un = u[0] * n[0] as f64 + u[1] * n[1] as f64;
             let ut = u[0] * t[0] as f64 + u[1] * t[1] as f64;
-            let rho = (s0 + 2.0 * s_out - 0.5 * fn_) / (1.0 - un);
-            (rho * un - 0.5 * fn_, rho * ut - 0.5 * ft_)
+            let rho = (s0 + 2.0 * s_out - 0.5 * normal_force) / (1.0 - un);
+            (rho * un - 0.5 * normal_force, rho * ut - 0.5 * ft_)
         }
     };
     for i in 0..9 {

@@ -42,7 +42,7 @@ struct States {
     cs: Vec<f64>,
     overlap0: Vec<f64>,
     fs: Vec<f64>,
-    fn_: Vec<f64>,
+    normal_force: Vec<f64>,
     kr: Vec<f64>,
     moment: Vec<f64>,
     dash_n: Vec<f64>,
@@ -61,7 +61,7 @@ impl States {
         self.cs.push(s.cs);
         self.overlap0.push(s.overlap0);
         self.fs.push(s.fs);
-        self.fn_.push(s.fn_);
+        self.normal_force.push(s.normal_force);
         self.kr.push(s.kr);
         self.moment.push(s.moment);
         self.dash_n.push(s.dashpots[0]);
@@ -80,7 +80,7 @@ impl States {
             cs: self.cs[k],
             overlap0: self.overlap0[k],
             fs: self.fs[k],
-            fn_: self.fn_[k],
+            normal_force: self.normal_force[k],
             kr: self.kr[k],
             moment: self.moment[k],
             dashpots: [self.dash_n[k], self.dash_t[k]],
@@ -98,7 +98,7 @@ impl States {
         self.cs[k] = s.cs;
         self.overlap0[k] = s.overlap0;
         self.fs[k] = s.fs;
-        self.fn_[k] = s.fn_;
+        self.normal_force[k] = s.normal_force;
         self.kr[k] = s.kr;
         self.moment[k] = s.moment;
         self.dash_n[k] = s.dashpots[0];

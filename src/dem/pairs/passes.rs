@@ -290,7 +290,7 @@ pub(super) fn contact_kernel(
     rolling_strengths: Option<[f64; 2]>,
     dt: f64,
     fs: &mut [f64],
-    fn_: &mut [f64],
+    normal_force: &mut [f64],
     moment: &mut [f64],
     friction_energy: &mut [f64],
     damping_energy: &mut [f64],
@@ -331,7 +331,7 @@ pub(super) fn contact_kernel(
     let (active, bonded, kn, ks) = (&active[..m], &bonded[..m], &kn[..m], &ks[..m]);
     let (cn, cs, overlap0, kr) = (&cn[..m], &cs[..m], &overlap0[..m], &kr[..m]);
     let (dash_n, dash_t) = (&dash_n[..m], &dash_t[..m]);
-    let (fn_, moment) = (&mut fn_[..m], &mut moment[..m]);
+    let (normal_force, moment) = (&mut normal_force[..m], &mut moment[..m]);
     let (friction_energy, damping_energy) = (&mut friction_energy[..m], &mut damping_energy[..m]);
     let (fx, fy, torque_a, torque_b) = (
         &mut fx[..m],
@@ -398,7 +398,7 @@ pub(super) fn contact_kernel(
             (ta, tb)
         };
         fs[k] = if fast { fs2 } else { fs[k] };
-        fn_[k] = if fast { fn_el } else { fn_[k] };
+        normal_force[k] = if fast { fn_el } else { normal_force[k] };
         moment[k] = if fast { mom } else { moment[k] };
         friction_energy[k] = if fast {
             friction_energy[k] + fw + fw_roll

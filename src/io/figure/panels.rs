@@ -249,10 +249,10 @@ where
     let legend_h = LEGEND_LINE * legend.len() as u32;
     let (chart_area, legend_area) = area.split_vertically(area.dim_in_pixel().1 - legend_h);
     let mut chart = ChartBuilder::on(&chart_area)
-        .caption(&panel.title, ("sans-serif", 15))
+        .caption(&panel.title, ("sans-serif", 18))
         .margin(10)
-        .x_label_area_size(36)
-        .y_label_area_size(70)
+        .x_label_area_size(44)
+        .y_label_area_size(84)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let (xd, yd) = if panel.log {
         (
@@ -270,7 +270,7 @@ where
         .y_desc(yd)
         .x_label_formatter(&|v| tick_label(*v, x0, x1))
         .y_label_formatter(&|v| tick_label(*v, y0, y1))
-        .label_style(("sans-serif", 11))
+        .label_style(("sans-serif", 14))
         .draw()?;
     for (k, band) in bands.iter().enumerate().filter(|(_, b)| !b.is_empty()) {
         let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
@@ -300,7 +300,7 @@ where
         let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
     }
-    let font = ("sans-serif", 11).into_font();
+    let font = ("sans-serif", 14).into_font();
     let mut entry = 0;
     for (row, line) in legend.iter().enumerate() {
         let y = (row as u32 * LEGEND_LINE) as i32 + 4;

@@ -168,7 +168,7 @@ pub struct CampaignArgs {
     #[arg(long, short)]
     pub quiet: bool,
     /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
-    /// threads: README, "Limits").
+    /// threads: docs/usage.md, "Limits").
     #[arg(long)]
     pub force: bool,
 }
@@ -280,7 +280,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub overwrite: bool,
     /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
-    /// threads: README, "Limits").
+    /// threads: docs/usage.md, "Limits").
     #[arg(long)]
     pub force: bool,
     /// No progress output.
@@ -305,7 +305,7 @@ pub struct ResumeArgs {
     #[arg(long, hide = true)]
     pub stop_at_step: Option<u64>,
     /// Run even when the feasibility check refuses it (memory, grains, DEM substeps, steps,
-    /// threads: README, "Limits").
+    /// threads: docs/usage.md, "Limits").
     #[arg(long)]
     pub force: bool,
 }
@@ -541,7 +541,7 @@ fn campaign_file_hint(path: &Path) -> Option<anyhow::Error> {
 #[error("{0}")]
 pub struct UsageError(pub String);
 
-/// The exit statuses of erosim (README, "Exit codes").
+/// The exit statuses of erosim (docs/usage.md, "Exit codes").
 pub mod exit {
     /// Any other failure (a run that failed, a folder in use, a campaign with failed runs).
     pub const FAILED: u8 = 1;

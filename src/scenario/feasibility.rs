@@ -1,7 +1,7 @@
 //! Whether a valid scenario can run on this machine in reasonable time: the work (grains,
 //! DEM substeps per step, steps, threads) against stated limits. `check`, `run`, `resume`
 //! and `campaign` refuse an infeasible run before anything is allocated, unless `--force`
-//! (README, "Limits"). The memory a lattice needs is checked by `resolve` against the
+//! (docs/usage.md, "Limits"). The memory a lattice needs is checked by `resolve` against the
 //! memory available ([`available_memory_bytes`]), before its maps are built.
 
 use super::Resolved;
@@ -31,7 +31,7 @@ impl std::fmt::Display for Infeasible {
 
 /// The refusal of an infeasible run: every reason, and how to override.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("this run cannot work on this machine: {}. Change those keys, or pass --force to run it anyway (README, \"Limits\")", .0.iter().map(|r| r.to_string()).collect::<Vec<_>>().join("; "))]
+#[error("this run cannot work on this machine: {}. Change those keys, or pass --force to run it anyway (docs/usage.md, \"Limits\")", .0.iter().map(|r| r.to_string()).collect::<Vec<_>>().join("; "))]
 pub struct NotFeasible(pub Vec<Infeasible>);
 
 /// Bytes of memory available to a new process (`MemAvailable` of /proc/meminfo), if known.

@@ -292,22 +292,7 @@ fn run_typed<T: Real>(
     let scenario_toml = toml::to_string(&resolved.scenario)?;
     let schedule = Schedule::new(&resolved.derived, &resolved.scenario.output);
     let dt = resolved.units.dt;
-    let mut sim = match Simulation::<T>::new(resolved) {
-        Ok(sim) => sim,
-        Err(e) => {
-            if e.downcast_ref::<crate::signals::StoppedBySignal>()
-                .is_some()
-            {
-                let message = if resuming {
-                    "stopped while the simulation was built; the checkpoint is unchanged"
-                } else {
-                    "stopped before the first step: nothing to resume; run again"
-                };
-                write_status_at(&dir, 0, 0.0, RunStatus::STOPPED, Some(message.into()), None).ok();
-            }
-            return Err(e);
-        }
-    };
+    let mut sim = open_simulation::<T>(resolved, &dir, resuming)?;
     if let (Some(dem), ProgressMode::Auto) = (&sim.grains, &opts.progress) {
         let c = dem.contact_counts();
         errln!(
@@ -342,28 +327,7 @@ fn run_typed<T: Real>(
     );
     let end = match looped {
         Ok(end) => end,
-        Err(e) => {
-            let (outcome, message) = match e.downcast_ref::<crate::signals::StoppedBySignal>() {
-                Some(_) => (
-                    RunStatus::STOPPED,
-                    format!(
-                        "{e:#}; {}",
-                        match RunCheckpoint::read(&dir.file(files::CHECKPOINT)) {
-                            Ok(c) => format!("the last checkpoint is at step {}", c.step),
-                            Err(_) => "no checkpoint was written: nothing to resume".into(),
-                        }
-                    ),
-                ),
-                None => (
-                    e.downcast_ref::<EarlyStop>()
-                        .map_or(RunStatus::FAILED, EarlyStop::kind),
-                    format!("{e:#}"),
-                ),
-            };
-            // Best effort: the error itself is what the caller must see.
-            write_status(&dir, &sim, outcome, Some(message)).ok();
-            return Err(e);
-        }
+        Err(e) => return Err(loop_failed(&dir, &sim, e)),
     };
     let (wall_s, mlups) = progress.finish(sim.steps());
     if let RunEnd::Stopped(at) = end {
@@ -380,6 +344,64 @@ fn run_typed<T: Real>(
             end,
         });
     }
+    finish_run(&dir, &sim, out, (wall_s, mlups), end)
+}
+
+/// Builds the simulation; stopped by a signal meanwhile, says so in `status.json`.
+fn open_simulation<T: Real>(
+    resolved: Resolved,
+    dir: &RunDir,
+    resuming: bool,
+) -> anyhow::Result<Simulation<T>> {
+    Simulation::<T>::new(resolved).inspect_err(|e| {
+        if e.downcast_ref::<crate::signals::StoppedBySignal>()
+            .is_some()
+        {
+            let message = if resuming {
+                "stopped while the simulation was built; the checkpoint is unchanged"
+            } else {
+                "stopped before the first step: nothing to resume; run again"
+            };
+            write_status_at(dir, 0, 0.0, RunStatus::STOPPED, Some(message.into()), None).ok();
+        }
+    })
+}
+
+/// The time loop ended in error `e`: `status.json` says how (stopped, with the last
+/// checkpoint, or the physics' or another failure), and `e` is returned.
+fn loop_failed<T: Real>(dir: &RunDir, sim: &Simulation<T>, e: anyhow::Error) -> anyhow::Error {
+    let (outcome, message) = match e.downcast_ref::<crate::signals::StoppedBySignal>() {
+        Some(_) => (
+            RunStatus::STOPPED,
+            format!(
+                "{e:#}; {}",
+                match RunCheckpoint::read(&dir.file(files::CHECKPOINT)) {
+                    Ok(c) => format!("the last checkpoint is at step {}", c.step),
+                    Err(_) => "no checkpoint was written: nothing to resume".into(),
+                }
+            ),
+        ),
+        None => (
+            e.downcast_ref::<EarlyStop>()
+                .map_or(RunStatus::FAILED, EarlyStop::kind),
+            format!("{e:#}"),
+        ),
+    };
+    // Best effort: the error itself is what the caller must see.
+    write_status(dir, sim, outcome, Some(message)).ok();
+    e
+}
+
+/// A finished run's end: the summary, the end-of-run files, `status.json`, the checkpoint
+/// kept or deleted.
+fn finish_run<T: Real>(
+    dir: &RunDir,
+    sim: &Simulation<T>,
+    mut out: Outputs,
+    (wall_s, mlups): (f64, f64),
+    end: RunEnd,
+) -> anyhow::Result<RunSummary> {
+    let steps = sim.resolved.derived.steps;
     let mut summary = diagnostics::summary::summarize(
         &out.header,
         &out.rows,
@@ -391,9 +413,9 @@ fn run_typed<T: Real>(
     if let (Some(e), Some(t)) = (&mut summary.erosion, &sim.erosion) {
         e.first_bulk_failure_s = t.breakage.first_bulk_failure_s;
     }
-    out.finish(&sim, &mut summary)?;
+    out.finish(sim, &mut summary)?;
     write_status_at(
-        &dir,
+        dir,
         sim.steps(),
         sim.time_s(),
         RunStatus::FINISHED,

@@ -306,15 +306,10 @@ pub fn update(s: &mut ContactState, law: &ContactLaw, k: &Kinematics, dt: f64) -
         s.moment -= s.kr * k.w_rel * dt;
         if let Some(eta) = law.rolling_strengths() {
             let cap = rolling_strength(eta, s.cn, ra, rb, fn_el);
-            let excess = s.moment.abs() - cap;
-            if excess > 0.0 {
-                // Plastic rolling at the cap: the excess rotation excess/k_r is worked
-                // against the cap, as sliding is against the Coulomb bound.
-                let work = cap * excess / s.kr;
-                out.friction_work += work;
-                s.friction_energy += work;
-                s.moment = cap.copysign(s.moment);
-            }
+            let (moment, work) = plastic_rolling(s.moment, cap, s.kr);
+            out.friction_work += work;
+            s.friction_energy += work;
+            s.moment = moment;
         }
         out.torque_b += s.moment;
         out.torque_a -= s.moment;
@@ -333,6 +328,19 @@ pub fn rolling_strength(eta: [f64; 2], cn: f64, ra: f64, rb: f64, fn_el: f64) ->
         (ra, ra)
     };
     eta[0] * cn * half_dij + eta[1] * r_min * fn_el.abs()
+}
+
+/// A bond's trial moment against its rolling strength `cap`: (the moment kept, the work of
+/// plastic rolling). Beyond the cap the excess rotation excess/k_r is worked against the
+/// cap, as sliding is against the Coulomb bound; within it, (the trial moment, 0).
+#[inline(always)]
+pub fn plastic_rolling(moment: f64, cap: f64, kr: f64) -> (f64, f64) {
+    let excess = moment.abs() - cap;
+    if excess > 0.0 {
+        (cap.copysign(moment), cap * excess / kr)
+    } else {
+        (moment, 0.0)
+    }
 }
 
 fn lose(s: &mut ContactState) {

@@ -3,7 +3,9 @@
 //! and the sums per grain (driven over chunks of pairs by `chunks`).
 
 use super::PairTable;
-use crate::dem::contact::{rolling_strength, update, ContactLaw, Kinematics, Outcome};
+use crate::dem::contact::{
+    plastic_rolling, rolling_strength, update, ContactLaw, Kinematics, Outcome,
+};
 use crate::dem::grains::Grains;
 
 impl PairTable {
@@ -381,15 +383,11 @@ pub(super) fn contact_kernel(
         };
         // A rolling strength (off in the paper's law: the branch is loop-invariant).
         let (mom, fw_roll) = match rolling_strengths {
-            Some(eta) if rolls => {
-                let cap = rolling_strength(eta, cn[k], ra[k], rb[k], fn_el);
-                let excess = mom.abs() - cap;
-                if excess > 0.0 {
-                    (cap.copysign(mom), cap * excess / kr[k])
-                } else {
-                    (mom, 0.0)
-                }
-            }
+            Some(eta) if rolls => plastic_rolling(
+                mom,
+                rolling_strength(eta, cn[k], ra[k], rb[k], fn_el),
+                kr[k],
+            ),
             _ => (mom, 0.0),
         };
         let (ta, tb) = if rolls {

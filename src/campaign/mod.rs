@@ -339,166 +339,218 @@ pub fn run_local(
         n => n,
     }
     .min(c.runs.len().max(1));
-    // A bar on a terminal, with a line per running run; plain lines otherwise (a hidden
-    // bar would swallow them).
-    let multi = indicatif::MultiProgress::new();
-    let bar = (progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-        let pb = multi.add(indicatif::ProgressBar::new(c.runs.len() as u64));
-        pb.set_style(
-            indicatif::ProgressStyle::with_template(
-                "campaign {bar:30.cyan/blue} {pos}/{len} runs  {msg}  ETA {eta}",
-            )
-            .expect("valid template"),
-        );
-        pb.set_message(format!("{at_once} at once × {threads} thread(s)"));
-        pb
-    });
-    let plain = progress && bar.is_none();
+    let display = CampaignDisplay::new(progress, c.runs.len(), at_once, threads);
     let next = AtomicUsize::new(0);
     let outcome = Mutex::new(CampaignOutcome::default());
-    // The running runs: index, progress line, and its line under the bar.
-    let running: Mutex<Vec<RunningRun>> = Mutex::new(Vec::new());
     let workers_left = AtomicUsize::new(at_once);
-    let counts = |o: &CampaignOutcome, running: usize| {
-        let done = o.finished + o.skipped + o.stopped + o.failed.len();
-        format!(
-            "{done} done, {running} running, {} left",
-            c.runs.len().saturating_sub(done + running)
-        )
-    };
     std::thread::scope(|s| {
         for _ in 0..at_once {
             s.spawn(|| {
-                loop {
-                    if crate::run::stop_requested() {
-                        break;
-                    }
+                while !crate::run::stop_requested() {
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(r) = c.runs.get(k) else { break };
                     let state = RunDir::new(&r.dir).state();
                     let slot = crate::run::ProgressSlot::default();
                     if state != RunState::Finished {
-                        let line = bar.as_ref().map(|_| {
-                            let pb = multi.add(indicatif::ProgressBar::new_spinner());
-                            pb.set_style(
-                                indicatif::ProgressStyle::with_template("  {prefix} {msg}")
-                                    .expect("valid template"),
-                            );
-                            pb.set_prefix(format!("run_{:03}", r.index));
-                            pb.set_message("starting");
-                            pb
-                        });
-                        lock(&running).push(RunningRun {
-                            index: r.index,
-                            slot: slot.clone(),
-                            line,
-                        });
+                        display.started(r.index, slot.clone());
                     }
-                    let result = match state {
-                        RunState::Finished => Ok(None),
-                        _ => {
-                            let opts = RunOptions {
-                                out_dir: r.dir.clone(),
-                                overwrite: true,
-                                progress: crate::run::ProgressMode::Shared(slot),
-                                stop_at_step,
-                            };
-                            if state == RunState::Interrupted {
-                                crate::run::resume(r.resolved.clone(), &opts)
-                            } else {
-                                crate::run::run(r.resolved.clone(), &opts)
-                            }
-                            .map(Some)
-                        }
-                    };
+                    let result = run_or_resume(r, state, slot, stop_at_step);
                     let mut o = lock(&outcome);
-                    let line = match result {
-                        Ok(None) => {
-                            o.skipped += 1;
-                            format!("run_{:03} already finished", r.index)
-                        }
-                        Ok(Some(s)) if matches!(s.end, RunEnd::Stopped(_)) => {
-                            o.stopped += 1;
-                            format!(
-                                "run_{:03} stopped at step {} (checkpoint written)",
-                                r.index, s.steps
-                            )
-                        }
-                        Ok(Some(s)) => {
-                            o.finished += 1;
-                            format!(
-                                "run_{:03} done in {:.1} s: {}",
-                                r.index,
-                                s.wall_s,
-                                s.summary
-                                    .erosion
-                                    .as_ref()
-                                    .map_or(String::new(), |e| format!(
-                                        "M_e/M_0 = {:.3}",
-                                        e.eroded_fraction
-                                    ))
-                            )
-                        }
-                        Err(e) => {
-                            o.failed.push((r.index, format!("{e:#}")));
-                            format!("run_{:03} FAILED: {e:#}", r.index)
-                        }
-                    };
-                    let mut run_list = lock(&running);
-                    if let Some(pos) = run_list.iter().position(|x| x.index == r.index) {
-                        if let Some(pb) = run_list.remove(pos).line {
-                            pb.finish_and_clear();
-                            multi.remove(&pb);
-                        }
-                    }
-                    let status = counts(&o, run_list.len());
-                    drop(run_list);
-                    match &bar {
-                        Some(pb) => {
-                            let _ = multi.println(line);
-                            pb.inc(1);
-                        }
-                        None if plain => errln!("{line} ({status})"),
-                        None => errln!("{line}"),
-                    }
+                    let line = record_outcome(&mut o, r.index, result);
+                    display.ended(r.index, line, |running| counts(c, &o, running));
                 }
                 workers_left.fetch_sub(1, Ordering::SeqCst);
             });
         }
-        // The running runs' states: under the bar, refreshed 4 times a second; in plain
-        // lines, every minute.
         if progress {
-            s.spawn(|| {
-                let mut last_plain = std::time::Instant::now();
-                while workers_left.load(Ordering::SeqCst) > 0 {
-                    std::thread::sleep(std::time::Duration::from_millis(250));
-                    // Locked in the workers' order (outcome, then the running runs).
-                    let o = lock(&outcome);
-                    let run_list = lock(&running);
-                    for r in run_list.iter() {
-                        if let Some(pb) = &r.line {
-                            pb.set_message(lock(&r.slot).clone());
-                        }
-                    }
-                    if plain && last_plain.elapsed().as_secs() >= 60 && !run_list.is_empty() {
-                        last_plain = std::time::Instant::now();
-                        let states: Vec<String> = run_list
-                            .iter()
-                            .map(|r| format!("run_{:03}: {}", r.index, lock(&r.slot)))
-                            .collect();
-                        let status = counts(&o, run_list.len());
-                        errln!("campaign: {status}; {}", states.join("; "));
-                    } else if let Some(pb) = &bar {
-                        pb.set_message(counts(&o, run_list.len()));
-                    }
-                }
-            });
+            s.spawn(|| display.refresh_while(&workers_left, &outcome, c));
         }
     });
-    if let Some(pb) = bar {
-        pb.finish_and_clear();
-    }
+    display.finish();
     Ok(outcome.into_inner().expect("threads joined"))
+}
+
+/// "d done, r running, l left" for a campaign of `c`'s runs.
+fn counts(c: &Campaign, o: &CampaignOutcome, running: usize) -> String {
+    let done = o.finished + o.skipped + o.stopped + o.failed.len();
+    format!(
+        "{done} done, {running} running, {} left",
+        c.runs.len().saturating_sub(done + running)
+    )
+}
+
+/// Runs `r`, or resumes it from its checkpoint; `None` when it had already finished.
+fn run_or_resume(
+    r: &CampaignRun,
+    state: RunState,
+    slot: crate::run::ProgressSlot,
+    stop_at_step: Option<u64>,
+) -> anyhow::Result<Option<crate::run::RunSummary>> {
+    if state == RunState::Finished {
+        return Ok(None);
+    }
+    let opts = RunOptions {
+        out_dir: r.dir.clone(),
+        overwrite: true,
+        progress: crate::run::ProgressMode::Shared(slot),
+        stop_at_step,
+    };
+    if state == RunState::Interrupted {
+        crate::run::resume(r.resolved.clone(), &opts)
+    } else {
+        crate::run::run(r.resolved.clone(), &opts)
+    }
+    .map(Some)
+}
+
+/// Counts run `index`'s result into `o`; returns the line that reports it.
+fn record_outcome(
+    o: &mut CampaignOutcome,
+    index: usize,
+    result: anyhow::Result<Option<crate::run::RunSummary>>,
+) -> String {
+    match result {
+        Ok(None) => {
+            o.skipped += 1;
+            format!("run_{index:03} already finished")
+        }
+        Ok(Some(s)) if matches!(s.end, RunEnd::Stopped(_)) => {
+            o.stopped += 1;
+            format!(
+                "run_{index:03} stopped at step {} (checkpoint written)",
+                s.steps
+            )
+        }
+        Ok(Some(s)) => {
+            o.finished += 1;
+            format!(
+                "run_{index:03} done in {:.1} s: {}",
+                s.wall_s,
+                s.summary
+                    .erosion
+                    .as_ref()
+                    .map_or(String::new(), |e| format!(
+                        "M_e/M_0 = {:.3}",
+                        e.eroded_fraction
+                    ))
+            )
+        }
+        Err(e) => {
+            o.failed.push((index, format!("{e:#}")));
+            format!("run_{index:03} FAILED: {e:#}")
+        }
+    }
+}
+
+/// A campaign's progress: on a terminal a bar with a line per running run under it;
+/// plain lines otherwise (a hidden bar would swallow them).
+struct CampaignDisplay {
+    multi: indicatif::MultiProgress,
+    bar: Option<indicatif::ProgressBar>,
+    /// Plain lines (progress asked for, no terminal).
+    plain: bool,
+    /// The running runs: index, progress slot, and its line under the bar.
+    running: Mutex<Vec<RunningRun>>,
+}
+
+impl CampaignDisplay {
+    fn new(progress: bool, runs: usize, at_once: usize, threads: usize) -> Self {
+        let multi = indicatif::MultiProgress::new();
+        let bar = (progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+            let pb = multi.add(indicatif::ProgressBar::new(runs as u64));
+            pb.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "campaign {bar:30.cyan/blue} {pos}/{len} runs  {msg}  ETA {eta}",
+                )
+                .expect("valid template"),
+            );
+            pb.set_message(format!("{at_once} at once × {threads} thread(s)"));
+            pb
+        });
+        let plain = progress && bar.is_none();
+        CampaignDisplay {
+            multi,
+            bar,
+            plain,
+            running: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// Run `index` starts (or resumes), reporting through `slot`.
+    fn started(&self, index: usize, slot: crate::run::ProgressSlot) {
+        let line = self.bar.as_ref().map(|_| {
+            let pb = self.multi.add(indicatif::ProgressBar::new_spinner());
+            pb.set_style(
+                indicatif::ProgressStyle::with_template("  {prefix} {msg}")
+                    .expect("valid template"),
+            );
+            pb.set_prefix(format!("run_{index:03}"));
+            pb.set_message("starting");
+            pb
+        });
+        lock(&self.running).push(RunningRun { index, slot, line });
+    }
+
+    /// Run `index` ended with `line`; `status` gives the campaign's counts from the number
+    /// of runs still running.
+    fn ended(&self, index: usize, line: String, status: impl FnOnce(usize) -> String) {
+        let mut run_list = lock(&self.running);
+        if let Some(pos) = run_list.iter().position(|x| x.index == index) {
+            if let Some(pb) = run_list.remove(pos).line {
+                pb.finish_and_clear();
+                self.multi.remove(&pb);
+            }
+        }
+        let status = status(run_list.len());
+        drop(run_list);
+        match &self.bar {
+            Some(pb) => {
+                let _ = self.multi.println(line);
+                pb.inc(1);
+            }
+            None if self.plain => errln!("{line} ({status})"),
+            None => errln!("{line}"),
+        }
+    }
+
+    /// The running runs' states, until no worker is left: under the bar, refreshed 4
+    /// times a second; in plain lines, every minute.
+    fn refresh_while(
+        &self,
+        workers_left: &AtomicUsize,
+        outcome: &Mutex<CampaignOutcome>,
+        c: &Campaign,
+    ) {
+        let mut last_plain = std::time::Instant::now();
+        while workers_left.load(Ordering::SeqCst) > 0 {
+            std::thread::sleep(std::time::Duration::from_millis(250));
+            // Locked in the workers' order (outcome, then the running runs).
+            let o = lock(outcome);
+            let run_list = lock(&self.running);
+            for r in run_list.iter() {
+                if let Some(pb) = &r.line {
+                    pb.set_message(lock(&r.slot).clone());
+                }
+            }
+            if self.plain && last_plain.elapsed().as_secs() >= 60 && !run_list.is_empty() {
+                last_plain = std::time::Instant::now();
+                let states: Vec<String> = run_list
+                    .iter()
+                    .map(|r| format!("run_{:03}: {}", r.index, lock(&r.slot)))
+                    .collect();
+                let status = counts(c, &o, run_list.len());
+                errln!("campaign: {status}; {}", states.join("; "));
+            } else if let Some(pb) = &self.bar {
+                pb.set_message(counts(c, &o, run_list.len()));
+            }
+        }
+    }
+
+    fn finish(self) {
+        if let Some(pb) = self.bar {
+            pb.finish_and_clear();
+        }
+    }
 }
 
 /// Gathers the finished runs: the table and the laws (crate::analysis::runs) in the

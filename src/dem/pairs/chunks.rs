@@ -3,7 +3,8 @@
 //! arrays cut into disjoint ranges that chunks of pairs take in parallel.
 
 use super::passes::{
-    contact_kernel, flagged, grain_pair_kinematics, Bodies, ContactInput, HeldState,
+    contact_kernel, flagged, grain_pair_kinematics, Bodies, ContactInput, ContactOutput, HeldState,
+    LawConstants,
 };
 use super::{Motion, PairEnds, PairTable};
 use crate::dem::contact::ContactLaw;
@@ -255,24 +256,26 @@ impl ChunkPass<'_> {
             rb: &mo.rb,
             held: self.held.range(r.clone()),
         };
-        contact_kernel(
-            &input,
-            self.tan_phi,
-            self.damped,
-            self.rolling_strengths,
-            self.dt,
-            self.fs.range(r.clone()),
-            self.normal_force.range(r.clone()),
-            self.moment.range(r.clone()),
-            self.friction_energy.range(r.clone()),
-            self.damping_energy.range(r.clone()),
-            self.fx.range(r.clone()),
-            self.fy.range(r.clone()),
-            self.torque_a.range(r.clone()),
-            self.torque_b.range(r.clone()),
-            self.friction_work.range(r.clone()),
-            self.damping_work.range(r.clone()),
-            self.slow.range(r),
-        );
+        let law = LawConstants {
+            tan_phi: self.tan_phi,
+            damped: self.damped,
+            rolling_strengths: self.rolling_strengths,
+            dt: self.dt,
+        };
+        let output = ContactOutput {
+            fs: self.fs.range(r.clone()),
+            normal_force: self.normal_force.range(r.clone()),
+            moment: self.moment.range(r.clone()),
+            friction_energy: self.friction_energy.range(r.clone()),
+            damping_energy: self.damping_energy.range(r.clone()),
+            fx: self.fx.range(r.clone()),
+            fy: self.fy.range(r.clone()),
+            torque_a: self.torque_a.range(r.clone()),
+            torque_b: self.torque_b.range(r.clone()),
+            friction_work: self.friction_work.range(r.clone()),
+            damping_work: self.damping_work.range(r.clone()),
+            slow: self.slow.range(r),
+        };
+        contact_kernel(&input, &law, output);
     }
 }

@@ -244,6 +244,35 @@ pub(super) struct ContactInput<'a> {
     pub(super) held: HeldState<'a>,
 }
 
+/// The contact law's constants for [`contact_kernel`]: tan φ, whether the dashpots are on,
+/// the rolling strengths (η_c, η) if any, and the DEM step Δt (s).
+#[derive(Clone, Copy)]
+pub(super) struct LawConstants {
+    pub(super) tan_phi: f64,
+    pub(super) damped: bool,
+    pub(super) rolling_strengths: Option<[f64; 2]>,
+    pub(super) dt: f64,
+}
+
+/// What [`contact_kernel`] writes for each pair, mirroring [`ContactInput`]: the state it
+/// carries over (shear force, normal force, moment, the cumulative friction and damping
+/// energies) and the substep's outputs (force on b, torques on a and b, the friction and
+/// damping work, and whether the pair leaves the fast path).
+pub(super) struct ContactOutput<'a> {
+    pub(super) fs: &'a mut [f64],
+    pub(super) normal_force: &'a mut [f64],
+    pub(super) moment: &'a mut [f64],
+    pub(super) friction_energy: &'a mut [f64],
+    pub(super) damping_energy: &'a mut [f64],
+    pub(super) fx: &'a mut [f64],
+    pub(super) fy: &'a mut [f64],
+    pub(super) torque_a: &'a mut [f64],
+    pub(super) torque_b: &'a mut [f64],
+    pub(super) friction_work: &'a mut [f64],
+    pub(super) damping_work: &'a mut [f64],
+    pub(super) slow: &'a mut [bool],
+}
+
 /// The parts of the pairs' states that the fast path of the contact law reads and leaves
 /// unchanged.
 #[derive(Clone, Copy)]
@@ -283,27 +312,32 @@ impl HeldState<'_> {
 /// separated), breaks (in tension or in shear) or has its dashpots still to set; its state
 /// is then left as it was and its outputs are 0. An inactive pair that does not touch gives
 /// nothing and keeps its state, as in `update`.
-#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 pub(super) fn contact_kernel(
     input: &ContactInput<'_>,
-    tan_phi: f64,
-    damped: bool,
-    rolling_strengths: Option<[f64; 2]>,
-    dt: f64,
-    fs: &mut [f64],
-    normal_force: &mut [f64],
-    moment: &mut [f64],
-    friction_energy: &mut [f64],
-    damping_energy: &mut [f64],
-    fx: &mut [f64],
-    fy: &mut [f64],
-    torque_a: &mut [f64],
-    torque_b: &mut [f64],
-    friction_work: &mut [f64],
-    damping_work: &mut [f64],
-    slow: &mut [bool],
+    law: &LawConstants,
+    output: ContactOutput<'_>,
 ) {
+    let LawConstants {
+        tan_phi,
+        damped,
+        rolling_strengths,
+        dt,
+    } = *law;
+    let ContactOutput {
+        fs,
+        normal_force,
+        moment,
+        friction_energy,
+        damping_energy,
+        fx,
+        fy,
+        torque_a,
+        torque_b,
+        friction_work,
+        damping_work,
+        slow,
+    } = output;
     let m = fs.len();
     let ContactInput {
         overlap,

@@ -242,9 +242,12 @@ pub fn run_coupled_bench<T: Real>(
             kernel: Kernel::AaPattern,
         };
         let bare_cfg = cfg.clone();
-        let mut fluid = Solver::<T>::new(cfg)?;
-        fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
-        fluid.set_boundary_scheme(boundary);
+        let links = crate::lbm::BoundaryConfig {
+            scheme: boundary,
+            span_gap_max: crate::lbm::DENSE_SPAN_GAP_MAX,
+            ..Default::default()
+        };
+        let mut fluid = Solver::<T>::with_boundaries(cfg, links)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
         let mut coupling = Coupling::new(units, [0.5 * h, 0.5 * h], radius_ratio, nx, ny);
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);

@@ -99,8 +99,30 @@ pub struct Coupling {
     pub full_radius_grains: usize,
 }
 
-impl Coupling {
-    /// A coupling over an `nx` × `ny` lattice; the grains are stamped at the first remap.
+/// What a [`Coupling`] is built from, passed by value (`CouplingParams::new` gives the
+/// defaults of the fields past `ny`).
+#[derive(Clone, Copy, Debug)]
+pub struct CouplingParams {
+    pub units: Units,
+    /// Position of node (0, 0), m.
+    pub first_node_m: [f64; 2],
+    /// r_h/r: the radius the fluid sees, as a fraction of the grain's.
+    pub radius_ratio: f64,
+    pub nx: usize,
+    pub ny: usize,
+    /// See [`Coupling::full_radius_grains`]; default 0.
+    pub full_radius_grains: usize,
+    /// See [`Coupling::velocity_filter`]; default 1 (no filter).
+    pub velocity_filter: f64,
+    /// See [`Coupling::fluid_velocity`].
+    pub fluid_velocity: FluidVelocity,
+    /// See [`Coupling::hydro_force`].
+    pub hydro_force: HydroForce,
+}
+
+impl CouplingParams {
+    /// An `nx` × `ny` lattice with node (0, 0) at `first_node_m` and grains seen at
+    /// `radius_ratio` of their radius; the rest at its defaults.
     pub fn new(
         units: Units,
         first_node_m: [f64; 2],
@@ -108,6 +130,52 @@ impl Coupling {
         nx: usize,
         ny: usize,
     ) -> Self {
+        CouplingParams {
+            units,
+            first_node_m,
+            radius_ratio,
+            nx,
+            ny,
+            full_radius_grains: 0,
+            velocity_filter: 1.0,
+            fluid_velocity: FluidVelocity::default(),
+            hydro_force: HydroForce::default(),
+        }
+    }
+}
+
+impl Coupling {
+    /// A coupling over an `nx` × `ny` lattice with the defaults of [`CouplingParams::new`];
+    /// the grains are stamped at the first remap.
+    pub fn new(
+        units: Units,
+        first_node_m: [f64; 2],
+        radius_ratio: f64,
+        nx: usize,
+        ny: usize,
+    ) -> Self {
+        Self::with_params(CouplingParams::new(
+            units,
+            first_node_m,
+            radius_ratio,
+            nx,
+            ny,
+        ))
+    }
+
+    /// A coupling built from `p`; the grains are stamped at the first remap.
+    pub fn with_params(p: CouplingParams) -> Self {
+        let CouplingParams {
+            units,
+            first_node_m,
+            radius_ratio,
+            nx,
+            ny,
+            full_radius_grains,
+            velocity_filter,
+            fluid_velocity,
+            hydro_force,
+        } = p;
         Coupling {
             units,
             first_node_m,
@@ -122,11 +190,11 @@ impl Coupling {
             motion: (Vec::new(), Vec::new()),
             step_means: Default::default(),
             prev_motion: (Vec::new(), Vec::new()),
-            full_radius_grains: 0,
+            full_radius_grains,
             removal_energy_j_m: 0.0,
-            velocity_filter: 1.0,
-            fluid_velocity: FluidVelocity::default(),
-            hydro_force: HydroForce::default(),
+            velocity_filter,
+            fluid_velocity,
+            hydro_force,
             last_force: Default::default(),
             held: HeldForces::default(),
         }

@@ -13,4 +13,6 @@ pub mod solver;
 pub use boundary::{RigidMotion, Side, SideCondition, Sides};
 pub use collide::Collision;
 pub use real::Real;
-pub use solver::{Kernel, Solver, SolverConfig, SolverError, DENSE_SPAN_GAP_MAX, FLUID};
+pub use solver::{
+    BoundaryConfig, Kernel, Solver, SolverConfig, SolverError, DENSE_SPAN_GAP_MAX, FLUID,
+};

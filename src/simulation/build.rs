@@ -1,7 +1,7 @@
 //! Building a simulation's parts from a resolved scenario: the DEM system (assembly
 //! generated or loaded, placed, bonded), the coupling and the eroded-mass tracker.
 
-use crate::coupling::Coupling;
+use crate::coupling::{Coupling, CouplingParams};
 use crate::dem::packing::{generate, Packing};
 use crate::dem::{Dem, Grains};
 use crate::diagnostics::erosion::ErosionTracker;
@@ -159,18 +159,19 @@ pub fn overlap_reductions(
 pub fn coupling(resolved: &Resolved) -> Option<Coupling> {
     let g = resolved.grains.as_ref().filter(|g| g.spec.coupled)?;
     let (nx, ny) = (resolved.derived.nx, resolved.derived.ny);
-    let mut c = Coupling::new(
-        resolved.units,
-        resolved.derived.first_node_m,
-        g.spec.hydrodynamic_radius_ratio,
-        nx,
-        ny,
-    );
-    c.full_radius_grains = resolved.disks.len();
-    c.velocity_filter = g.spec.fluid_velocity_filter;
-    c.fluid_velocity = g.spec.fluid_velocity;
-    c.hydro_force = g.spec.hydrodynamic_force.unwrap_or_default();
-    Some(c)
+    Some(Coupling::with_params(CouplingParams {
+        full_radius_grains: resolved.disks.len(),
+        velocity_filter: g.spec.fluid_velocity_filter,
+        fluid_velocity: g.spec.fluid_velocity,
+        hydro_force: g.spec.hydrodynamic_force.unwrap_or_default(),
+        ..CouplingParams::new(
+            resolved.units,
+            resolved.derived.first_node_m,
+            g.spec.hydrodynamic_radius_ratio,
+            nx,
+            ny,
+        )
+    }))
 }
 
 /// The eroded-mass tracker, when `[erosion]` is set (and there are grains). M_0 is the

@@ -153,33 +153,14 @@ impl<T: Real> Simulation<T> {
     /// Builds the lattice (fluid at its initial state) and the grains (assembly generated
     /// or loaded, bonded if asked) from a resolved scenario.
     pub fn new(resolved: Resolved) -> anyhow::Result<Self> {
-        let mut fluid = Solver::<T>::new(resolved.solver_config())?;
-        fluid.set_boundary_scheme(resolved.scenario.numerics.boundary);
-        if let Some(g) = &resolved.grains {
-            fluid.set_momentum_exchange(g.spec.momentum_exchange);
-        }
-        if !resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
-            // Fixed disks only: their circles, in lattice units (a coupled run's fixed disks
-            // are grains, whose circles the coupling gives at every remap).
-            let (h, o) = (resolved.units.h, resolved.derived.first_node_m);
-            fluid.set_disks(
-                resolved
-                    .disks
-                    .iter()
-                    .map(|d| [(d.x_m - o[0]) / h, (d.y_m - o[1]) / h, d.radius_m / h])
-                    .collect(),
-            );
-        }
+        let mut fluid =
+            Solver::<T>::with_boundaries(resolved.solver_config(), resolved.boundary_config())?;
         let (rho, u) = (resolved.initial_density, resolved.initial_velocity_lattice);
         fluid.initialize(|_, _| (rho, u));
         let grains = match &resolved.grains {
             Some(g) => Some(build::dem(g, &resolved.disks)?.0),
             None => None,
         };
-        if resolved.grains.as_ref().is_some_and(|g| g.spec.coupled) {
-            // Dense assemblies cut the rows into short spans (see `DENSE_SPAN_GAP_MAX`).
-            fluid.set_span_gap_max(crate::lbm::DENSE_SPAN_GAP_MAX)?;
-        }
         let initial_bonds = grains.as_ref().map_or(0, |g| g.contact_counts().bonded);
         let engine_model = resolved.grains.as_ref().is_some_and(|g| {
             g.spec.coupled

@@ -84,6 +84,21 @@ impl SolverConfig {
     }
 }
 
+/// How a solver's links treat its obstacles, passed by value to
+/// [`Solver::with_boundaries`]; the default is [`Solver::new`]'s: halfway links, Ladd's
+/// exchange, spans of fluid nodes only, no disks.
+#[derive(Clone, Debug, Default)]
+pub struct BoundaryConfig {
+    /// Where the links place the disks' surfaces (see [`Solver::set_boundary_scheme`]).
+    pub scheme: BoundaryScheme,
+    /// How the links' momentum exchange with moving owners is counted.
+    pub exchange: MomentumExchange,
+    /// Solid gaps the kernel's spans may run through (see [`Solver::set_span_gap_max`]).
+    pub span_gap_max: u32,
+    /// The obstacles' disks (see [`Solver::set_disks`]).
+    pub disks: Vec<[f64; 3]>,
+}
+
 /// Errors in building a solver (inconsistent lattice-level set-up).
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SolverError {
@@ -245,6 +260,26 @@ impl<T: Real> Solver<T> {
         advise_huge_pages(&mut s.f);
         advise_huge_pages(&mut s.f_next);
         s.build_links()?;
+        Ok(s)
+    }
+
+    /// [`Self::new`] with the links of `b`.
+    pub fn with_boundaries(cfg: SolverConfig, b: BoundaryConfig) -> Result<Self, SolverError> {
+        let BoundaryConfig {
+            scheme,
+            exchange,
+            span_gap_max,
+            disks,
+        } = b;
+        let mut s = Self::new(cfg)?;
+        s.set_boundary_scheme(scheme);
+        s.set_momentum_exchange(exchange);
+        if !disks.is_empty() {
+            s.set_disks(disks);
+        }
+        if span_gap_max != 0 {
+            s.set_span_gap_max(span_gap_max)?;
+        }
         Ok(s)
     }
 

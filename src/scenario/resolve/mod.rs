@@ -13,7 +13,7 @@ use super::obstacles::resolve_obstacles;
 use super::sides::{self, spec_of};
 use crate::lbm::boundary::{Side, Sides};
 use crate::lbm::lattice::mach;
-use crate::lbm::{Collision, Kernel, SolverConfig};
+use crate::lbm::{BoundaryConfig, Collision, Kernel, SolverConfig};
 use crate::units::Units;
 
 mod engine;
@@ -153,6 +153,35 @@ impl Resolved {
             sides: self.sides.clone(),
             solid: self.solid.clone(),
             kernel: Kernel::AaPattern,
+        }
+    }
+    /// The solver's links: the scheme, the grains' momentum exchange, the span gaps of a
+    /// coupled assembly, and the fixed disks' circles (lattice units) when no grains are
+    /// coupled (a coupled run's fixed disks are grains, whose circles the coupling gives
+    /// at every remap).
+    pub fn boundary_config(&self) -> BoundaryConfig {
+        let coupled = self.grains.as_ref().is_some_and(|g| g.spec.coupled);
+        let (h, o) = (self.units.h, self.derived.first_node_m);
+        BoundaryConfig {
+            scheme: self.scenario.numerics.boundary,
+            exchange: self
+                .grains
+                .as_ref()
+                .map_or_else(Default::default, |g| g.spec.momentum_exchange),
+            // Dense assemblies cut the rows into short spans (see `DENSE_SPAN_GAP_MAX`).
+            span_gap_max: if coupled {
+                crate::lbm::DENSE_SPAN_GAP_MAX
+            } else {
+                0
+            },
+            disks: if coupled {
+                Vec::new()
+            } else {
+                self.disks
+                    .iter()
+                    .map(|d| [(d.x_m - o[0]) / h, (d.y_m - o[1]) / h, d.radius_m / h])
+                    .collect()
+            },
         }
     }
     pub fn precision(&self) -> Precision {

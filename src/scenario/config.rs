@@ -459,7 +459,7 @@ impl Output {
         50
     }
     /// A measured pair costs about ten steps of a fluid-only run: ~2 % of such a run at
-    /// 500 (docs/validation.md, "What carries the residual").
+    /// 500 (docs/history.md, "What carries the residual").
     fn default_lattice_energy_every_steps() -> u64 {
         500
     }

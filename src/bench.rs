@@ -182,7 +182,7 @@ pub fn run_coupled_bench<T: Real>(
     steps: u64,
     boundary: crate::lbm::boundary::BoundaryScheme,
 ) -> anyhow::Result<CoupledBenchResult> {
-    use crate::coupling::Coupling;
+    use crate::coupling::{Coupling, CouplingParams};
     use crate::dem::{ContactLaw, Dem, Grains, Wall};
     use crate::lbm::{Side, SideCondition, Sides, FLUID};
     use crate::units::Units;
@@ -249,7 +249,13 @@ pub fn run_coupled_bench<T: Real>(
         };
         let mut fluid = Solver::<T>::with_boundaries(cfg, links)?;
         fluid.initialize(|_, _| (1.0, [0.0, 0.0]));
-        let mut coupling = Coupling::new(units, [0.5 * h, 0.5 * h], radius_ratio, nx, ny);
+        let mut coupling = Coupling::new(CouplingParams::new(
+            units,
+            [0.5 * h, 0.5 * h],
+            radius_ratio,
+            nx,
+            ny,
+        ));
         let (mut fluid_s, mut remap_s, mut forces_s, mut dem_s) = (0.0, 0.0, 0.0, 0.0);
         let mut fluid_steps = Vec::with_capacity(steps as usize);
         coupling.map_grains(&mut fluid, &dem.grains, dem.pairs().ends())?;

@@ -3,7 +3,7 @@
 //! moving grains, no water path between touching grains, lubrication between approaching
 //! grains.
 
-use erosim::coupling::Coupling;
+use erosim::coupling::{Coupling, CouplingParams};
 use erosim::dem::{ContactLaw, Dem, Grains, Wall};
 use erosim::lbm::boundary::BoundaryScheme;
 use erosim::lbm::{Collision, Side, SideCondition, Sides, Solver, SolverConfig, FLUID};
@@ -108,7 +108,7 @@ fn settling_disk(scheme: BoundaryScheme) {
     let mut dem = Dem::new(g, walls, ContactLaw::paper(0.0));
     dem.gravity = [0.0, -weight / mass];
     dem.dt = u.dt;
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny);
+    let mut coupling = Coupling::new(CouplingParams::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny));
     let u_expected = weight * k / (4.0 * std::f64::consts::PI * mu);
     let mut history = Vec::new();
     let steps = 40_000;
@@ -238,7 +238,7 @@ fn many_moving_grains(scheme: BoundaryScheme) -> (f64, f64, f64) {
     let mut dem = Dem::new(g, walls, law);
     let substeps = (u.dt / (0.1 * dem.critical_time_step())).ceil() as u64;
     dem.dt = u.dt / substeps as f64;
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 0.8, n, n);
+    let mut coupling = Coupling::new(CouplingParams::new(u, [0.5 * h, 0.5 * h], 0.8, n, n));
     let mean_density = |f: &Solver<f64>| f.total_mass() / f.fluid_nodes() as f64;
     let excess = |f: &Solver<f64>| f.total_mass() - f.fluid_nodes() as f64 + f.refill_debt();
     coupling
@@ -329,7 +329,7 @@ fn ring_leaks(ratio: f64, bridges: bool, dx: f64, dy: f64, turn: f64) -> bool {
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.step(); // finds the pairs (the grains are fixed)
     let mut fluid = closed_box(n, n);
-    let mut coupling = Coupling::new(u, [0.0, 0.0], ratio, n, n);
+    let mut coupling = Coupling::new(CouplingParams::new(u, [0.0, 0.0], ratio, n, n));
     let pairs = if bridges { dem.pairs().ends() } else { &[] };
     coupling.map_grains(&mut fluid, &dem.grains, pairs).unwrap();
     let start = ((c[0] / h).round() as usize, (c[1] / h).round() as usize);
@@ -392,7 +392,7 @@ fn resistance_rises_as_two_grains_approach() {
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = u.dt;
     let mut fluid = closed_box(nx, ny);
-    let mut coupling = Coupling::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny);
+    let mut coupling = Coupling::new(CouplingParams::new(u, [0.5 * h, 0.5 * h], 1.0, nx, ny));
     let mut samples: Vec<(f64, f64)> = Vec::new();
     loop {
         let gap = (dem.grains.pos[1][0] - dem.grains.pos[0][0] - 2.0 * r) / h;

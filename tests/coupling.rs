@@ -1,7 +1,7 @@
 //! The grain–fluid coupling (momentum exchange with moving grains, cover/refill impulses,
 //! SI conversion of forces), checked by conservation laws.
 
-use erosim::coupling::{Coupling, HydroForce};
+use erosim::coupling::{Coupling, CouplingParams, HydroForce};
 use erosim::dem::{ContactLaw, Dem, Grains};
 use erosim::lbm::{Collision, Solver, SolverConfig, FLUID};
 use erosim::units::Units;
@@ -44,7 +44,7 @@ fn coupled_fluid_and_free_disk_conserve_momentum() {
     );
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = units.dt;
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+    let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, n, n));
     let lattice_momentum_si = units.rho0 * units.h.powi(3) / units.dt;
     let fluid_momentum = |f: &Solver<f64>| {
         let m = f.fields();
@@ -131,7 +131,7 @@ fn two_step_mean_hands_the_mean_of_the_last_two_forces() {
         }
         let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
         dem.dt = units.dt;
-        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+        let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, n, n));
         coupling.hydro_force = scheme;
         let mut last: Option<([f64; 2], f64)> = None;
         for step in 0..40 {
@@ -203,7 +203,7 @@ fn frozen_flow_holds_the_window_mean() {
     );
     let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
     dem.dt = units.dt;
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+    let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, n, n));
     let (window, after) = (12, 15);
     let mut sums = [([0.0f64; 2], 0.0f64, [0.0f64; 4]); 2];
     let mut forces = Vec::new();
@@ -271,7 +271,7 @@ fn local_remap_equals_whole_rebuild() {
         g.push(rows.pos[k], rows.radius[k], 2600.0, false);
     }
     let mut fluid = periodic_fluid_at_rest(nx, ny);
-    let mut coupling = Coupling::new(units, [0.0, 0.0], ratio, nx, ny);
+    let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], ratio, nx, ny));
     let whole = |g: &Grains| {
         let mut m = vec![FLUID; nx * ny];
         for k in 0..g.len() {
@@ -331,7 +331,7 @@ fn local_remap_with_overlapping_disks_equals_fresh_remap() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let mut dem = overlapping_cluster(&mut rng, h);
     let mut fluid = periodic_fluid_at_rest(nx, ny);
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
+    let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, nx, ny));
     let mut restamps = 0;
     for step in 0..150 {
         coupling
@@ -368,7 +368,7 @@ fn removed_grains_leave_the_map_a_fresh_remap_gives() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let mut dem = overlapping_cluster(&mut rng, h);
     let mut fluid = periodic_fluid_at_rest(nx, ny);
-    let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, nx, ny);
+    let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, nx, ny));
     let mut removed = 0;
     for step in 0..60 {
         coupling
@@ -420,7 +420,7 @@ fn fluid_sees_the_grains_motion_without_its_odd_even_part() {
         let mut g = Grains::new();
         g.push([x_of(0.0), 20.0 * h], 5.5 * h, 2600.0, false);
         let mut dem = Dem::new(g, vec![], ContactLaw::paper(0.0));
-        let mut coupling = Coupling::new(units, [0.0, 0.0], 1.0, n, n);
+        let mut coupling = Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, n, n));
         coupling.fluid_velocity = scheme;
         let mut out = Vec::new();
         for step in 0..12 {
@@ -489,7 +489,7 @@ fn overlapping_cluster(rng: &mut impl rand::Rng, h: f64) -> Dem {
 /// The solid map a fresh coupling (a whole remap, r_h = r) gives the grains of `dem`.
 fn fresh_map(units: Units, nx: usize, ny: usize, dem: &Dem) -> Vec<u32> {
     let mut fresh = periodic_fluid_at_rest(nx, ny);
-    Coupling::new(units, [0.0, 0.0], 1.0, nx, ny)
+    Coupling::new(CouplingParams::new(units, [0.0, 0.0], 1.0, nx, ny))
         .map_grains(&mut fresh, &dem.grains, dem.pairs().ends())
         .unwrap();
     fresh.solid_map().to_vec()

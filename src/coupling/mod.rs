@@ -145,26 +145,8 @@ impl CouplingParams {
 }
 
 impl Coupling {
-    /// A coupling over an `nx` × `ny` lattice with the defaults of [`CouplingParams::new`];
-    /// the grains are stamped at the first remap.
-    pub fn new(
-        units: Units,
-        first_node_m: [f64; 2],
-        radius_ratio: f64,
-        nx: usize,
-        ny: usize,
-    ) -> Self {
-        Self::with_params(CouplingParams::new(
-            units,
-            first_node_m,
-            radius_ratio,
-            nx,
-            ny,
-        ))
-    }
-
     /// A coupling built from `p`; the grains are stamped at the first remap.
-    pub fn with_params(p: CouplingParams) -> Self {
+    pub fn new(p: CouplingParams) -> Self {
         let CouplingParams {
             units,
             first_node_m,

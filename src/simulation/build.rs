@@ -159,7 +159,7 @@ pub fn overlap_reductions(
 pub fn coupling(resolved: &Resolved) -> Option<Coupling> {
     let g = resolved.grains.as_ref().filter(|g| g.spec.coupled)?;
     let (nx, ny) = (resolved.derived.nx, resolved.derived.ny);
-    Some(Coupling::with_params(CouplingParams {
+    Some(Coupling::new(CouplingParams {
         full_radius_grains: resolved.disks.len(),
         velocity_filter: g.spec.fluid_velocity_filter,
         fluid_velocity: g.spec.fluid_velocity,

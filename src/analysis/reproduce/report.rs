@@ -93,7 +93,7 @@ pub fn write_report(root: &Path, dp_scales: &[f64]) -> anyhow::Result<Vec<PathBu
         // (`ensemble_curves.csv` of these curves is written by the campaign's collect.)
         let curves = ensemble_curves(&runs);
         section(&mut md, name, &runs, &curves, dp_scale);
-        for (file, panels) in curve_plots(name, &curves, dp_scale) {
+        for (file, panels) in curve_plots(name, &curves, &runs, dp_scale) {
             let path = write_panels(&dir.join(&file), FigureFormat::Png, name, &panels)?;
             let _ = writeln!(md, "\n![{file}]({name}/{file})");
             files.push(path);
@@ -325,7 +325,12 @@ fn physical_range(column: &str) -> (f64, f64) {
 }
 
 /// The ensemble plots of campaign `name`: (file, panels).
-fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(String, Vec<Panel>)> {
+fn curve_plots(
+    name: &str,
+    curves: &[EnsembleCurve],
+    runs: &[RunData],
+    dp_scale: f64,
+) -> Vec<(String, Vec<Panel>)> {
     // The mean as a line over the shaded 95 % interval (`ensemble_curves.csv` has them all).
     let stat_points =
         |e: &EnsembleCurve, column: &str, f: &dyn Fn(Stat) -> f64| -> Vec<(f64, f64)> {
@@ -363,6 +368,28 @@ fn curve_plots(name: &str, curves: &[EnsembleCurve], dp_scale: f64) -> Vec<(Stri
                     } else {
                         Vec::new()
                     }
+                })
+                .collect(),
+            // Each replicate as a thin line under its mean (none for a single run).
+            replicates: curves
+                .iter()
+                .map(|e| {
+                    let members: Vec<&RunData> = runs.iter().filter(|r| same_point(r, e)).collect();
+                    if members.len() < 2 {
+                        return Vec::new();
+                    }
+                    members
+                        .iter()
+                        .filter_map(|r| {
+                            let (t, v) = (r.column("time_s")?, r.column(column)?);
+                            Some(
+                                t.into_iter()
+                                    .zip(v)
+                                    .filter(|p| p.1.is_finite())
+                                    .collect::<Vec<_>>(),
+                            )
+                        })
+                        .collect()
                 })
                 .collect(),
             ..Panel::default()
@@ -439,7 +466,7 @@ mod tests {
             ("fig4_6_laws", "eroded_fraction"),
             ("fig10_energy", "energy_balance_error"),
         ] {
-            let plots = curve_plots(name, std::slice::from_ref(&curve), 1.0);
+            let plots = curve_plots(name, std::slice::from_ref(&curve), &[], 1.0);
             let band = &plots[0].1[0].bands[0];
             let (lo, hi) = (band[0].1, band[0].2);
             if column == "eroded_fraction" {
@@ -448,5 +475,34 @@ mod tests {
                 assert_eq!((lo, hi), (s.mean - s.ci95, s.mean + s.ci95));
             }
         }
+    }
+
+    /// Each replicate of an ensemble is drawn as its own thin line under the mean, with
+    /// its own values (two runs ending at M_e/M_0 = 0 and 1 show as two lines, not only as
+    /// a mean of ½); a single run has none.
+    #[test]
+    fn replicates_are_drawn_under_their_mean() {
+        let run = |end: f64| RunData {
+            row: crate::analysis::runs::RunRow {
+                outcome: crate::run::files::RunStatus::FINISHED.to_string(),
+                cohesion_n_over_d_n_m: 0.506,
+                pressure_drop_pa: 0.15,
+                ..Default::default()
+            },
+            header: vec!["time_s".into(), "eroded_fraction".into()],
+            rows: vec![vec![0.0, 0.0], vec![1.0, end]],
+            summary: None,
+        };
+        let runs = [run(0.0), run(1.0)];
+        let curves = ensemble_curves(&runs);
+        let plots = curve_plots("fig4_6_laws", &curves, &runs, 1.0);
+        let panel = &plots[0].1[0];
+        assert_eq!(panel.series[0].1, vec![(0.0, 0.0), (1.0, 0.5)]);
+        assert_eq!(
+            panel.replicates[0],
+            vec![vec![(0.0, 0.0), (1.0, 0.0)], vec![(0.0, 0.0), (1.0, 1.0)]]
+        );
+        let one = curve_plots("fig4_6_laws", &ensemble_curves(&runs[..1]), &runs[..1], 1.0);
+        assert!(one[0].1[0].replicates[0].is_empty());
     }
 }

@@ -22,6 +22,9 @@ pub struct Panel {
     /// (a confidence interval about a mean). Where a panel has bands, its lines are told
     /// apart by their dashes too, so that coinciding lines stay visible.
     pub bands: Vec<Vec<(f64, f64, f64)>>,
+    /// Thin lines under line k in its colour, `replicates[k]`: the single runs whose mean
+    /// line k is (each replicate of an ensemble), so that a bimodal ensemble shows as such.
+    pub replicates: Vec<Vec<Vec<(f64, f64)>>>,
     /// Logarithmic axes: both coordinates are drawn as log₁₀ (points ≤ 0 are left out) and
     /// the axis labels say so.
     pub log: bool,
@@ -89,6 +92,14 @@ impl Panel {
                 }
                 hi.into_iter().chain(lo.into_iter().rev()).collect()
             })
+            .collect()
+    }
+
+    /// The replicates' lines as drawn, `[k][run]`, in the coordinates of [`Self::drawable`].
+    fn drawable_replicates(&self) -> Vec<Vec<Vec<(f64, f64)>>> {
+        self.replicates
+            .iter()
+            .map(|runs| runs.iter().map(|v| self.mapped(v)).collect())
             .collect()
     }
 
@@ -198,12 +209,14 @@ where
 {
     let (lines, marks) = panel.drawable();
     let bands = panel.drawable_bands();
+    let replicates = panel.drawable_replicates();
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in lines
         .iter()
         .chain(&marks)
         .flat_map(|s| s.1.iter())
         .chain(bands.iter().flatten())
+        .chain(replicates.iter().flatten().flatten())
     {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -278,6 +291,15 @@ where
             band.clone(),
             c.mix(0.18).filled(),
         )))?;
+    }
+    for (k, runs) in replicates.iter().enumerate() {
+        let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
+        for pts in runs.iter().filter(|p| !p.is_empty()) {
+            chart.draw_series(LineSeries::new(
+                pts.iter().copied(),
+                c.mix(0.45).stroke_width(1),
+            ))?;
+        }
     }
     let dashed = !bands.is_empty();
     for (k, (_, pts)) in lines.iter().enumerate() {

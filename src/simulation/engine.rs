@@ -16,7 +16,6 @@ use crate::dem::Dem;
 use crate::lbm::lattice::W;
 use crate::lbm::shell::{EngineRule, ShellLattice};
 use crate::lbm::{Real, RigidMotion, Solver, FLUID};
-use crate::scenario::config::SideSpec;
 use crate::scenario::Resolved;
 
 /// The engine's fluid and coupling of a simulation.
@@ -52,10 +51,7 @@ impl EngineFluid {
                 .hydrodynamic_force
                 .unwrap_or(crate::coupling::HydroForce::TwoStepMean)
                 == crate::coupling::HydroForce::TwoStepMean;
-        let inlet_pressure_pa = match &r.scenario.boundaries.left {
-            SideSpec::Pressure { pressure_pa } => *pressure_pa,
-            _ => 0.0,
-        };
+        let inlet_pressure_pa = r.inlet_pressure_pa();
         Ok(EngineFluid {
             coupling,
             inlet_pressure_pa,

@@ -184,6 +184,14 @@ impl Resolved {
             },
         }
     }
+    /// The left side's gauge pressure, Pa (0 unless it is a pressure side): the inlet the
+    /// paper's engine drives.
+    pub fn inlet_pressure_pa(&self) -> f64 {
+        match &self.scenario.boundaries.left {
+            super::config::SideSpec::Pressure { pressure_pa } => *pressure_pa,
+            _ => 0.0,
+        }
+    }
     pub fn precision(&self) -> Precision {
         self.scenario.numerics.precision
     }

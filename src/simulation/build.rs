@@ -1,7 +1,7 @@
 //! Building a simulation's parts from a resolved scenario: the DEM system (assembly
 //! generated or loaded, placed, bonded), the coupling and the eroded-mass tracker.
 
-use crate::coupling::{Coupling, CouplingParams};
+use crate::coupling::Coupling;
 use crate::dem::packing::{generate, Packing};
 use crate::dem::{Dem, Grains};
 use crate::diagnostics::erosion::ErosionTracker;
@@ -154,24 +154,9 @@ pub fn overlap_reductions(
     cut
 }
 
-/// The grain–fluid coupling, when the grains are coupled. The fixed disks are the first
-/// (fixed) grains: no separate obstacle map.
+/// The grain–fluid coupling, when the grains are coupled ([`Resolved::coupling_params`]).
 pub fn coupling(resolved: &Resolved) -> Option<Coupling> {
-    let g = resolved.grains.as_ref().filter(|g| g.spec.coupled)?;
-    let (nx, ny) = (resolved.derived.nx, resolved.derived.ny);
-    Some(Coupling::new(CouplingParams {
-        full_radius_grains: resolved.disks.len(),
-        velocity_filter: g.spec.fluid_velocity_filter,
-        fluid_velocity: g.spec.fluid_velocity,
-        hydro_force: g.spec.hydrodynamic_force.unwrap_or_default(),
-        ..CouplingParams::new(
-            resolved.units,
-            resolved.derived.first_node_m,
-            g.spec.hydrodynamic_radius_ratio,
-            nx,
-            ny,
-        )
-    }))
+    resolved.coupling_params().map(Coupling::new)
 }
 
 /// The eroded-mass tracker, when `[erosion]` is set (and there are grains). M_0 is the

@@ -197,27 +197,11 @@ fn legend_lines<'a>(
     lines
 }
 
-/// One panel: the chart, and below it, outside the data, the legend when there are
-/// several series. Both axes get 4 % of their span as padding so that no point sits on
-/// the frame.
-fn draw_panel<DB: DrawingBackend>(
-    panel: &Panel,
-    area: &DrawingArea<DB, Shift>,
-) -> anyhow::Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let (lines, marks) = panel.drawable();
-    let bands = panel.drawable_bands();
-    let replicates = panel.drawable_replicates();
+/// The axes' ranges (x0, x1, y0, y1) over `points`, with 4 % of each span as padding so
+/// that no point sits on the frame.
+fn axis_ranges<'a>(points: impl Iterator<Item = &'a (f64, f64)>) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in lines
-        .iter()
-        .chain(&marks)
-        .flat_map(|s| s.1.iter())
-        .chain(bands.iter().flatten())
-        .chain(replicates.iter().flatten().flatten())
-    {
+    for &(x, y) in points {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
@@ -240,7 +224,30 @@ where
     let (x0, x1) = widen(x0, x1);
     let (y0, y1) = widen(y0, y1);
     let (xp, yp) = (0.04 * (x1 - x0), 0.04 * (y1 - y0));
-    let (x0, x1, y0, y1) = (x0 - xp, x1 + xp, y0 - yp, y1 + yp);
+    (x0 - xp, x1 + xp, y0 - yp, y1 + yp)
+}
+
+/// One panel: the chart, and below it, outside the data, the legend when there are
+/// several series. Both axes get 4 % of their span as padding so that no point sits on
+/// the frame.
+fn draw_panel<DB: DrawingBackend>(
+    panel: &Panel,
+    area: &DrawingArea<DB, Shift>,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (lines, marks) = panel.drawable();
+    let bands = panel.drawable_bands();
+    let replicates = panel.drawable_replicates();
+    let (x0, x1, y0, y1) = axis_ranges(
+        lines
+            .iter()
+            .chain(&marks)
+            .flat_map(|s| s.1.iter())
+            .chain(bands.iter().flatten())
+            .chain(replicates.iter().flatten().flatten()),
+    );
     let mut entries: Vec<(&str, RGBColor, bool)> = Vec::new();
     for (k, (name, _)) in lines.iter().enumerate() {
         entries.push((name.as_str(), PANEL_COLOURS[k % PANEL_COLOURS.len()], false));
@@ -322,6 +329,19 @@ where
         let c = PANEL_COLOURS[k % PANEL_COLOURS.len()];
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
     }
+    draw_legend(&legend_area, &legend, legend_dashes)
+}
+
+/// The legend's lines under a panel: a marker or an 18-pixel sample of each line (with
+/// `dashes(entry)` where it has them), then its name.
+fn draw_legend<DB: DrawingBackend>(
+    legend_area: &DrawingArea<DB, Shift>,
+    legend: &[Vec<(&str, RGBColor, bool)>],
+    legend_dashes: impl Fn(usize) -> Option<(u32, u32)>,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let font = ("sans-serif", 14).into_font();
     let mut entry = 0;
     for (row, line) in legend.iter().enumerate() {

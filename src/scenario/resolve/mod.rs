@@ -184,6 +184,25 @@ impl Resolved {
             },
         }
     }
+    /// What erosim's coupling is built from, when the grains are coupled. The fixed disks
+    /// are the first (fixed) grains, seen at their full radius.
+    pub fn coupling_params(&self) -> Option<crate::coupling::CouplingParams> {
+        let g = self.grains.as_ref().filter(|g| g.spec.coupled)?;
+        Some(crate::coupling::CouplingParams {
+            full_radius_grains: self.disks.len(),
+            velocity_filter: g.spec.fluid_velocity_filter,
+            fluid_velocity: g.spec.fluid_velocity,
+            hydro_force: g.spec.hydrodynamic_force.unwrap_or_default(),
+            ..crate::coupling::CouplingParams::new(
+                self.units,
+                self.derived.first_node_m,
+                g.spec.hydrodynamic_radius_ratio,
+                self.derived.nx,
+                self.derived.ny,
+            )
+        })
+    }
+
     /// The left side's gauge pressure, Pa (0 unless it is a pressure side): the inlet the
     /// paper's engine drives.
     pub fn inlet_pressure_pa(&self) -> f64 {

@@ -121,144 +121,158 @@ pub fn write_report(root: &Path, dp_scales: &[f64]) -> anyhow::Result<Vec<PathBu
 /// The report's section of campaign `name`.
 fn section(md: &mut String, name: &str, runs: &[RunData], curves: &[EnsembleCurve], dp_scale: f64) {
     match name {
-        "fig8_mechanism" => {
-            let _ = writeln!(
-                md,
-                "The paper's Fig 8: N_cφ/N_c at 1 s (paper: ≈ {} at C/d = 0.152 N/m, below {} at \
-                 1.27 N/m; bulk water-hammer breakage at C/d ≤ 0.253, progressive near the hole \
-                 above).\n\n| C/d (N/m) | ΔP paper (applied), Pa | N_cφ/N_c at 1 s | near the hole | bulk | bonds broken near the hole | in the bulk | first bulk failure (s) |\n|---|---|---|---|---|---|---|---|",
-                paper::FRICTIONAL_RATIO_BRITTLE,
-                paper::FRICTIONAL_RATIO_STRONG_MAX
-            );
-            for e in curves {
-                let first = stat(
-                    runs.iter()
-                        .filter(|r| same_point(r, e))
-                        .map(|r| r.summary_number("erosion.first_bulk_failure_s")),
-                );
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                    e.cohesion_n_over_d_n_m,
-                    paper_dp(e.pressure_drop_pa, dp_scale),
-                    pm_ratio(e.at("frictional_ratio", 1.0)),
-                    pm_ratio(e.at("frictional_ratio_near_hole", 1.0)),
-                    pm_ratio(e.at("frictional_ratio_bulk", 1.0)),
-                    pm_count(e.at("broken_bonds_near_hole", 1.0)),
-                    pm_count(e.at("broken_bonds_bulk", 1.0)),
-                    if first.n == 0 {
-                        "none".into()
-                    } else {
-                        format!("{} ({} of {} runs)", pm(first), first.n, e.runs)
-                    },
-                );
-            }
-        }
-        "fig4_6_laws" => {
-            let _ = writeln!(
-                md,
-                "The paper's Figs 4, 6 and 7 at C/d = 0.506 N/m: M_e/M_0 at the end (paper: a \
-                 plateau near {} at the highest ΔP), the eroded-mass rate and τ_s over the active \
-                 window, and the law ε̇ = k_d (τ_s − τ_c) (paper: τ_c = {:e} Pa, k_d = {} s/m).\n\n| ΔP paper (applied), Pa | runs | in the fits: runs / eroding (≥ 5 removals) | M_e/M_0 at the end | spread (min–max) | ε̇ (kg/(m²·s)) | τ_s (Pa) | N_cφ/N_c at the end |\n|---|---|---|---|---|---|---|---|",
-                paper::PLATEAU,
-                paper::CRITICAL_STRESS_PA,
-                paper::EROSION_COEFFICIENT_S_M
-            );
-            let rows: Vec<RunRow> = runs.iter().map(|r| r.row.clone()).collect();
-            let ens = crate::analysis::ensemble::ensembles(&rows);
-            for e in curves {
-                let fr: Vec<f64> = runs
-                    .iter()
-                    .filter(|r| same_point(r, e))
-                    .map(|r| r.row.eroded_fraction)
-                    .collect();
-                let lo = fr.iter().copied().fold(f64::INFINITY, f64::min);
-                let hi = fr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let en = ens
-                    .iter()
-                    .find(|x| same_value(x.pressure_drop_pa, e.pressure_drop_pa));
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
-                    paper_dp(e.pressure_drop_pa, dp_scale),
-                    e.runs,
-                    en.map_or("0 / 0".to_string(), |x| format!(
-                        "{} / {}",
-                        x.runs, x.eroding_runs
-                    )),
-                    pm_ratio(e.last("eroded_fraction")),
-                    lo,
-                    hi,
-                    en.map_or("–".into(), |x| pm(x.erosion_rate_per_area_kg_m2_s)),
-                    en.map_or("–".into(), |x| pm(x.shear_stress_pa)),
-                    pm_ratio(e.last("frictional_ratio")),
-                );
-            }
-            let laws = crate::analysis::runs::fit_laws(&rows);
-            let (means, bound) = law_on_means(&ens);
-            let _ = writeln!(
-                md,
-                "\nThe law, fitted on the replicate means (τ_s and ε̇ of each ΔP):"
-            );
-            let _ = writeln!(md, "{}", law_line(means.as_ref(), bound));
-            if let Some(c) = laws.per_cohesion.first() {
-                let _ = writeln!(
-                    md,
-                    "\nFitted run by run ({} runs, {} eroding):",
-                    c.runs, c.eroding_runs
-                );
-                let _ = writeln!(
-                    md,
-                    "{}",
-                    law_line(c.shear_law.as_ref(), c.critical_stress_lower_bound_pa)
-                );
-            }
-        }
-        "fig10_energy" | "no_erosion" => {
-            let _ = writeln!(
-                md,
-                "{}\n\n| C/d (N/m) | ΔP paper (applied), Pa | runs | M_e/M_0 at the end | I_G/P_F | balance error, paper's form | complete | bonds broken |\n|---|---|---|---|---|---|---|---|",
-                if name == "fig10_energy" {
-                    format!(
-                        "The paper's Fig 10: the energy budget (paper: I_G/P_F ≈ 1/2000 at C/d = \
-                         2.53 N/m, up to {} at 0.253; balance error < {} ‰ at high cohesion, ≤ {} ‰ \
-                         at the lowest).",
-                        paper::IG_OVER_PF_WEAK_MAX,
-                        paper::BALANCE_STRONG * 1e3,
-                        paper::BALANCE_WEAK * 1e3
-                    )
-                } else {
-                    "No erosion at C/d = 12.7 N/m and the highest pressure drop (the paper: none, \
-                     not even at 0.5 Pa)."
-                        .to_string()
-                }
-            );
-            for e in curves {
-                let pick = |f: &dyn Fn(&RunData) -> f64| {
-                    stat(runs.iter().filter(|r| same_point(r, e)).map(f))
-                };
-                let broken = pick(&|r| {
-                    r.column("broken_bonds")
-                        .and_then(|c| c.last().copied())
-                        .unwrap_or(f64::NAN)
-                });
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {} | {} | {} | {} | {} |",
-                    e.cohesion_n_over_d_n_m,
-                    paper_dp(e.pressure_drop_pa, dp_scale),
-                    e.runs,
-                    pm_ratio(e.last("eroded_fraction")),
-                    pm(pick(
-                        &|r| r.summary_number("energy.fluid_to_solid_over_flow_power")
-                    )),
-                    pm(pick(&|r| r.summary_number("energy.balance_error"))),
-                    pm(pick(&|r| r.summary_number("energy.complete_balance_error"))),
-                    pm_count(Some(broken)),
-                );
-            }
-        }
+        "fig8_mechanism" => section_fig8(md, runs, curves, dp_scale),
+        "fig4_6_laws" => section_laws(md, runs, curves, dp_scale),
+        "fig10_energy" | "no_erosion" => section_energy(md, name, runs, curves, dp_scale),
         _ => {}
+    }
+}
+
+/// Fig 8: N_cφ/N_c at 1 s per cohesion, near the hole and in the bulk.
+fn section_fig8(md: &mut String, runs: &[RunData], curves: &[EnsembleCurve], dp_scale: f64) {
+    let _ = writeln!(
+        md,
+        "The paper's Fig 8: N_cφ/N_c at 1 s (paper: ≈ {} at C/d = 0.152 N/m, below {} at \
+         1.27 N/m; bulk water-hammer breakage at C/d ≤ 0.253, progressive near the hole \
+         above).\n\n| C/d (N/m) | ΔP paper (applied), Pa | N_cφ/N_c at 1 s | near the hole | bulk | bonds broken near the hole | in the bulk | first bulk failure (s) |\n|---|---|---|---|---|---|---|---|",
+        paper::FRICTIONAL_RATIO_BRITTLE,
+        paper::FRICTIONAL_RATIO_STRONG_MAX
+    );
+    for e in curves {
+        let first = stat(
+            runs.iter()
+                .filter(|r| same_point(r, e))
+                .map(|r| r.summary_number("erosion.first_bulk_failure_s")),
+        );
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.cohesion_n_over_d_n_m,
+            paper_dp(e.pressure_drop_pa, dp_scale),
+            pm_ratio(e.at("frictional_ratio", 1.0)),
+            pm_ratio(e.at("frictional_ratio_near_hole", 1.0)),
+            pm_ratio(e.at("frictional_ratio_bulk", 1.0)),
+            pm_count(e.at("broken_bonds_near_hole", 1.0)),
+            pm_count(e.at("broken_bonds_bulk", 1.0)),
+            if first.n == 0 {
+                "none".into()
+            } else {
+                format!("{} ({} of {} runs)", pm(first), first.n, e.runs)
+            },
+        );
+    }
+}
+
+/// Figs 4, 6 and 7: the eroded fraction, rate and τ_s per ΔP, and the law.
+fn section_laws(md: &mut String, runs: &[RunData], curves: &[EnsembleCurve], dp_scale: f64) {
+    let _ = writeln!(
+        md,
+        "The paper's Figs 4, 6 and 7 at C/d = 0.506 N/m: M_e/M_0 at the end (paper: a \
+         plateau near {} at the highest ΔP), the eroded-mass rate and τ_s over the active \
+         window, and the law ε̇ = k_d (τ_s − τ_c) (paper: τ_c = {:e} Pa, k_d = {} s/m).\n\n| ΔP paper (applied), Pa | runs | in the fits: runs / eroding (≥ 5 removals) | M_e/M_0 at the end | spread (min–max) | ε̇ (kg/(m²·s)) | τ_s (Pa) | N_cφ/N_c at the end |\n|---|---|---|---|---|---|---|---|",
+        paper::PLATEAU,
+        paper::CRITICAL_STRESS_PA,
+        paper::EROSION_COEFFICIENT_S_M
+    );
+    let rows: Vec<RunRow> = runs.iter().map(|r| r.row.clone()).collect();
+    let ens = crate::analysis::ensemble::ensembles(&rows);
+    for e in curves {
+        let fr: Vec<f64> = runs
+            .iter()
+            .filter(|r| same_point(r, e))
+            .map(|r| r.row.eroded_fraction)
+            .collect();
+        let lo = fr.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = fr.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let en = ens
+            .iter()
+            .find(|x| same_value(x.pressure_drop_pa, e.pressure_drop_pa));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {:.3}–{:.3} | {} | {} | {} |",
+            paper_dp(e.pressure_drop_pa, dp_scale),
+            e.runs,
+            en.map_or("0 / 0".to_string(), |x| format!(
+                "{} / {}",
+                x.runs, x.eroding_runs
+            )),
+            pm_ratio(e.last("eroded_fraction")),
+            lo,
+            hi,
+            en.map_or("–".into(), |x| pm(x.erosion_rate_per_area_kg_m2_s)),
+            en.map_or("–".into(), |x| pm(x.shear_stress_pa)),
+            pm_ratio(e.last("frictional_ratio")),
+        );
+    }
+    let laws = crate::analysis::runs::fit_laws(&rows);
+    let (means, bound) = law_on_means(&ens);
+    let _ = writeln!(
+        md,
+        "\nThe law, fitted on the replicate means (τ_s and ε̇ of each ΔP):"
+    );
+    let _ = writeln!(md, "{}", law_line(means.as_ref(), bound));
+    if let Some(c) = laws.per_cohesion.first() {
+        let _ = writeln!(
+            md,
+            "\nFitted run by run ({} runs, {} eroding):",
+            c.runs, c.eroding_runs
+        );
+        let _ = writeln!(
+            md,
+            "{}",
+            law_line(c.shear_law.as_ref(), c.critical_stress_lower_bound_pa)
+        );
+    }
+}
+
+/// Fig 10 and the no-erosion check: the energy budget per point.
+fn section_energy(
+    md: &mut String,
+    name: &str,
+    runs: &[RunData],
+    curves: &[EnsembleCurve],
+    dp_scale: f64,
+) {
+    let _ = writeln!(
+        md,
+        "{}\n\n| C/d (N/m) | ΔP paper (applied), Pa | runs | M_e/M_0 at the end | I_G/P_F | balance error, paper's form | complete | bonds broken |\n|---|---|---|---|---|---|---|---|",
+        if name == "fig10_energy" {
+            format!(
+                "The paper's Fig 10: the energy budget (paper: I_G/P_F ≈ 1/2000 at C/d = \
+                 2.53 N/m, up to {} at 0.253; balance error < {} ‰ at high cohesion, ≤ {} ‰ \
+                 at the lowest).",
+                paper::IG_OVER_PF_WEAK_MAX,
+                paper::BALANCE_STRONG * 1e3,
+                paper::BALANCE_WEAK * 1e3
+            )
+        } else {
+            "No erosion at C/d = 12.7 N/m and the highest pressure drop (the paper: none, \
+             not even at 0.5 Pa)."
+                .to_string()
+        }
+    );
+    for e in curves {
+        let pick =
+            |f: &dyn Fn(&RunData) -> f64| stat(runs.iter().filter(|r| same_point(r, e)).map(f));
+        let broken = pick(&|r| {
+            r.column("broken_bonds")
+                .and_then(|c| c.last().copied())
+                .unwrap_or(f64::NAN)
+        });
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            e.cohesion_n_over_d_n_m,
+            paper_dp(e.pressure_drop_pa, dp_scale),
+            e.runs,
+            pm_ratio(e.last("eroded_fraction")),
+            pm(pick(
+                &|r| r.summary_number("energy.fluid_to_solid_over_flow_power")
+            )),
+            pm(pick(&|r| r.summary_number("energy.balance_error"))),
+            pm(pick(&|r| r.summary_number("energy.complete_balance_error"))),
+            pm_count(Some(broken)),
+        );
     }
 }
 

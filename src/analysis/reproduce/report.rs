@@ -345,69 +345,9 @@ fn curve_plots(
     runs: &[RunData],
     dp_scale: f64,
 ) -> Vec<(String, Vec<Panel>)> {
-    // The mean as a line over the shaded 95 % interval (`ensemble_curves.csv` has them all).
-    let stat_points =
-        |e: &EnsembleCurve, column: &str, f: &dyn Fn(Stat) -> f64| -> Vec<(f64, f64)> {
-            let c = CURVE_COLUMNS
-                .iter()
-                .position(|&n| n == column)
-                .expect("a curve column");
-            e.time_s
-                .iter()
-                .zip(&e.stats[c])
-                .map(|(&t, &s)| (t, f(s)))
-                .filter(|p| p.1.is_finite())
-                .collect()
-        };
-    let panel =
-        |title: &str, y: &str, column: &str, label: &dyn Fn(&EnsembleCurve) -> String| Panel {
-            title: title.into(),
-            x_label: "t (s)".into(),
-            y_label: y.into(),
-            series: curves
-                .iter()
-                .map(|e| (label(e), stat_points(e, column, &|s| s.mean)))
-                .collect(),
-            // Band k under line k, clipped to what the quantity can be (a Student interval
-            // of 3 replicates with outcomes 0, ½ and 1 reaches far outside [0, 1]); none
-            // for a single run.
-            bands: curves
-                .iter()
-                .map(|e| {
-                    let (min, max) = physical_range(column);
-                    let lo = stat_points(e, column, &|s| (s.mean - s.ci95).clamp(min, max));
-                    let hi = stat_points(e, column, &|s| (s.mean + s.ci95).clamp(min, max));
-                    if e.runs > 1 && lo.len() == hi.len() {
-                        lo.iter().zip(&hi).map(|(l, h)| (l.0, l.1, h.1)).collect()
-                    } else {
-                        Vec::new()
-                    }
-                })
-                .collect(),
-            // Each replicate as a thin line under its mean (none for a single run).
-            replicates: curves
-                .iter()
-                .map(|e| {
-                    let members: Vec<&RunData> = runs.iter().filter(|r| same_point(r, e)).collect();
-                    if members.len() < 2 {
-                        return Vec::new();
-                    }
-                    members
-                        .iter()
-                        .filter_map(|r| {
-                            let (t, v) = (r.column("time_s")?, r.column(column)?);
-                            Some(
-                                t.into_iter()
-                                    .zip(v)
-                                    .filter(|p| p.1.is_finite())
-                                    .collect::<Vec<_>>(),
-                            )
-                        })
-                        .collect()
-                })
-                .collect(),
-            ..Panel::default()
-        };
+    let panel = |title: &str, y: &str, column: &str, label: &dyn Fn(&EnsembleCurve) -> String| {
+        ensemble_panel(curves, runs, column, label, title, y)
+    };
     let by_cohesion = |e: &EnsembleCurve| format!("C/d {}", e.cohesion_n_over_d_n_m);
     let by_dp = |e: &EnsembleCurve| format!("ΔP {:.2} Pa", e.pressure_drop_pa * dp_scale);
     match name {
@@ -455,6 +395,79 @@ fn curve_plots(
         )],
         _ => Vec::new(),
     }
+}
+
+/// The points (t, f(stat)) of `column` of `e`, finite ones only.
+fn stat_points(e: &EnsembleCurve, column: &str, f: &dyn Fn(Stat) -> f64) -> Vec<(f64, f64)> {
+    let c = CURVE_COLUMNS
+        .iter()
+        .position(|&n| n == column)
+        .expect("a curve column");
+    e.time_s
+        .iter()
+        .zip(&e.stats[c])
+        .map(|(&t, &s)| (t, f(s)))
+        .filter(|p| p.1.is_finite())
+        .collect()
+}
+
+/// One panel of `column` against time: each curve's mean as a line (named by `label`) over
+/// its shaded 95 % interval (`ensemble_curves.csv` has them all), its replicates as thin
+/// lines under it.
+fn ensemble_panel(
+    curves: &[EnsembleCurve],
+    runs: &[RunData],
+    column: &str,
+    label: &dyn Fn(&EnsembleCurve) -> String,
+    title: &str,
+    y: &str,
+) -> Panel {
+    Panel {
+        title: title.into(),
+        x_label: "t (s)".into(),
+        y_label: y.into(),
+        series: curves
+            .iter()
+            .map(|e| (label(e), stat_points(e, column, &|s| s.mean)))
+            .collect(),
+        // Band k under line k, clipped to what the quantity can be (a Student interval
+        // of 3 replicates with outcomes 0, ½ and 1 reaches far outside [0, 1]); none
+        // for a single run.
+        bands: curves
+            .iter()
+            .map(|e| {
+                let (min, max) = physical_range(column);
+                let lo = stat_points(e, column, &|s| (s.mean - s.ci95).clamp(min, max));
+                let hi = stat_points(e, column, &|s| (s.mean + s.ci95).clamp(min, max));
+                if e.runs > 1 && lo.len() == hi.len() {
+                    lo.iter().zip(&hi).map(|(l, h)| (l.0, l.1, h.1)).collect()
+                } else {
+                    Vec::new()
+                }
+            })
+            .collect(),
+        // Each replicate as a thin line under its mean (none for a single run).
+        replicates: curves
+            .iter()
+            .map(|e| replicate_lines(runs, e, column))
+            .collect(),
+        ..Panel::default()
+    }
+}
+
+/// The (t, value) lines of `column` of each replicate of `e` (none for a single run).
+fn replicate_lines(runs: &[RunData], e: &EnsembleCurve, column: &str) -> Vec<Vec<(f64, f64)>> {
+    let members: Vec<&RunData> = runs.iter().filter(|r| same_point(r, e)).collect();
+    if members.len() < 2 {
+        return Vec::new();
+    }
+    members
+        .iter()
+        .filter_map(|r| {
+            let (t, v) = (r.column("time_s")?, r.column(column)?);
+            Some(t.into_iter().zip(v).filter(|p| p.1.is_finite()).collect())
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -200,12 +200,30 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
     let area = area.filter(|&x| x > 0.0).unwrap_or(f64::NAN);
     row.erosion_rate_per_area_kg_m2_s = row.erosion_rate_kg_m_s / area;
     row.erosion_rate_per_area_err_kg_m2_s = row.erosion_rate_err_kg_m_s / area;
+    shear_stress_figures(&mut row, &col, &t, rows.len(), (a, b), sc.erosion.as_ref());
+    if dt > 0.0 {
+        energy_rates(&mut row, &col, (a, b), dt);
+    }
+    Ok(row)
+}
+
+/// τ_s on the lower and upper hole walls over the active window (a, b) of `row`, its
+/// block error, the share of samples with a valid hole boundary, and the time-resolved
+/// (τ_s, ε̇) pairs when the run has `[erosion]`.
+fn shear_stress_figures(
+    row: &mut RunRow,
+    col: &dyn Fn(&str) -> Vec<f64>,
+    t: &[f64],
+    n_rows: usize,
+    (a, b): (usize, usize),
+    erosion: Option<&crate::scenario::config::ErosionSpec>,
+) {
     let (lower, upper) = (col("shear_stress_lower_pa"), col("shear_stress_upper_pa"));
     // Samples whose hole boundary lies inside the channel (all, in a time series written
     // before the flag existed).
     let valid: Vec<bool> = match col("hole_boundary_valid") {
-        v if v.len() == rows.len() => v.iter().map(|&x| x == 1.0).collect(),
-        _ => vec![true; rows.len()],
+        v if v.len() == n_rows => v.iter().map(|&x| x == 1.0).collect(),
+        _ => vec![true; n_rows],
     };
     row.valid_shear_fraction =
         valid[a..=b].iter().filter(|&&v| v).count() as f64 / (b - a + 1) as f64;
@@ -226,9 +244,9 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
         row.shear_stress_pa = both(a, b);
         row.shear_stress_err_pa = block_stat(a, b, both);
         let (rate, removed) = (col("erosion_rate_per_area_kg_m2_s"), col("eroded_grains"));
-        if let (Some(e), false, false) = (&sc.erosion, rate.is_empty(), removed.is_empty()) {
+        if let (Some(e), false, false) = (erosion, rate.is_empty(), removed.is_empty()) {
             row.pairs = time_resolved_pairs(
-                &t,
+                t,
                 (&lower, &upper),
                 &rate,
                 &removed,
@@ -238,23 +256,24 @@ pub fn analyze_run(dir: &Path) -> anyhow::Result<RunRow> {
             );
         }
     }
-    if dt > 0.0 {
-        let rate = |name: &str| {
-            let c = col(name);
-            if c.is_empty() {
-                0.0
-            } else {
-                (c[b] - c[a]) / dt
-            }
-        };
-        row.flow_power_w_m = rate("flow_energy_j_m");
-        row.boundary_dissipation_w_m = rate("boundary_viscous_energy_j_m");
-        row.fluid_to_solid_power_w_m = rate("fluid_to_solid_energy_j_m");
-        if row.flow_power_w_m != 0.0 {
-            row.fluid_to_solid_over_flow_power = row.fluid_to_solid_power_w_m / row.flow_power_w_m;
+}
+
+/// The flow power, the boundary dissipation and I_G over the window (a, b) of length dt.
+fn energy_rates(row: &mut RunRow, col: &dyn Fn(&str) -> Vec<f64>, (a, b): (usize, usize), dt: f64) {
+    let rate = |name: &str| {
+        let c = col(name);
+        if c.is_empty() {
+            0.0
+        } else {
+            (c[b] - c[a]) / dt
         }
+    };
+    row.flow_power_w_m = rate("flow_energy_j_m");
+    row.boundary_dissipation_w_m = rate("boundary_viscous_energy_j_m");
+    row.fluid_to_solid_power_w_m = rate("fluid_to_solid_energy_j_m");
+    if row.flow_power_w_m != 0.0 {
+        row.fluid_to_solid_over_flow_power = row.fluid_to_solid_power_w_m / row.flow_power_w_m;
     }
-    Ok(row)
 }
 
 /// The laws fitted on a table of runs.

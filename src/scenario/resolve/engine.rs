@@ -10,7 +10,7 @@ use super::super::error::{invalid, ScenarioError};
 /// disks, double precision; and none of erosim's own coupling options. Anything else is
 /// refused, naming the key.
 pub(super) fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
-    use crate::scenario::config::{CollisionKind, CouplingModel, Precision, SideSpec};
+    use crate::scenario::config::CouplingModel;
     let Some(g) = sc
         .grains
         .as_ref()
@@ -29,13 +29,26 @@ pub(super) fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
         }
         return Ok(());
     };
-    let engine = "with `grains.coupling_model = \"yade_lbm\"` (the paper's engine)";
-    let refuse = |key: &str, value: String, allowed: &str| {
-        Err(invalid(key, value, format!("{engine} {allowed}")))
-    };
     if !g.coupled {
         return refuse("grains.coupled", "false".into(), "must be true");
     }
+    check_engine_numerics(sc)?;
+    check_engine_sides(sc)?;
+    check_engine_grains(g)
+}
+
+/// The refusal of `key` = `value` under the paper's engine, which allows `allowed`.
+fn refuse(key: &str, value: String, allowed: &str) -> Result<(), ScenarioError> {
+    Err(invalid(
+        key,
+        value,
+        format!("with `grains.coupling_model = \"yade_lbm\"` (the paper's engine) {allowed}"),
+    ))
+}
+
+/// The engine's lattice: BGK, halfway bounce-back, double precision.
+fn check_engine_numerics(sc: &Scenario) -> Result<(), ScenarioError> {
+    use crate::scenario::config::{CollisionKind, Precision};
     if sc.numerics.collision != CollisionKind::Bgk {
         return refuse(
             "numerics.collision",
@@ -57,6 +70,13 @@ pub(super) fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
             "must be \"f64\" (the engine computes in double precision)",
         );
     }
+    Ok(())
+}
+
+/// The engine's channel: walls at rest, a pressure inlet, the outlet at 0 Pa, the fluid at
+/// rest without a body force, no fixed disks.
+fn check_engine_sides(sc: &Scenario) -> Result<(), ScenarioError> {
+    use crate::scenario::config::SideSpec;
     let b = &sc.boundaries;
     for (key, side) in [("boundaries.bottom", &b.bottom), ("boundaries.top", &b.top)] {
         if !matches!(side, SideSpec::Wall { velocity_m_s } if *velocity_m_s == [0.0; 2]) {
@@ -98,6 +118,11 @@ pub(super) fn check_engine_model(sc: &Scenario) -> Result<(), ScenarioError> {
             "must be empty (the engine's discs are grains)",
         );
     }
+    Ok(())
+}
+
+/// The coupling's options the engine does not have.
+fn check_engine_grains(g: &crate::scenario::config::GrainsSpec) -> Result<(), ScenarioError> {
     if g.fluid_velocity != crate::coupling::FluidVelocity::default() {
         return refuse(
             "grains.fluid_velocity",

@@ -117,6 +117,53 @@ fn combinations(vary: &[Vary]) -> Vec<Vec<toml::Value>> {
     out
 }
 
+/// Each key of a campaign is set once: in `set` or in one `[[vary]]` entry, and every
+/// `[[vary]]` entry has a key and a value.
+fn check_keys_set_once(spec: &CampaignSpec) -> anyhow::Result<()> {
+    let mut seen: Vec<(&str, String)> = spec
+        .set
+        .keys()
+        .map(|k| (k.as_str(), "`set`".to_string()))
+        .collect();
+    for (n, v) in spec.vary.iter().enumerate() {
+        if v.keys.is_empty() || v.values.is_empty() {
+            crate::invalid_input!(
+                "campaign `vary` entry {:?}: needs at least one key and one value",
+                v.keys
+            );
+        }
+        for key in &v.keys {
+            if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
+                crate::invalid_input!(
+                    "campaign key `{key}` is set in {first} and again in `[[vary]]` entry {}: each key may be set once (campaign.csv would report one value and the run use another)",
+                    n + 1
+                );
+            }
+            seen.push((key, format!("`[[vary]]` entry {}", n + 1)));
+        }
+    }
+    Ok(())
+}
+
+/// The base scenario's table and the folder its relative paths start from (`scenarios`
+/// for the built-in `default`).
+fn base_table(spec: &CampaignSpec, here: &Path) -> anyhow::Result<(toml::Table, PathBuf)> {
+    let (base_text, base_dir) = if spec.base == "default" {
+        (DEFAULT_SCENARIO.to_string(), PathBuf::from("scenarios"))
+    } else {
+        let p = here.join(&spec.base);
+        (
+            std::fs::read_to_string(&p)
+                .with_context(|| format!("campaign `base` = {}: cannot read it", p.display()))?,
+            p.parent().unwrap_or(Path::new(".")).to_path_buf(),
+        )
+    };
+    let base: toml::Table = toml::from_str(&base_text).map_err(|e| {
+        crate::scenario::error::InvalidInput(format!("base scenario {}: {e}", spec.base))
+    })?;
+    Ok((base, base_dir))
+}
+
 impl Campaign {
     /// Reads the campaign file and resolves every combination (an invalid one is an error
     /// naming the run and the key).
@@ -144,42 +191,8 @@ impl Campaign {
                 spec.name
             );
         }
-        let mut seen: Vec<(&str, String)> = spec
-            .set
-            .keys()
-            .map(|k| (k.as_str(), "`set`".to_string()))
-            .collect();
-        for (n, v) in spec.vary.iter().enumerate() {
-            if v.keys.is_empty() || v.values.is_empty() {
-                crate::invalid_input!(
-                    "campaign `vary` entry {:?}: needs at least one key and one value",
-                    v.keys
-                );
-            }
-            for key in &v.keys {
-                if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
-                    crate::invalid_input!(
-                        "campaign key `{key}` is set in {first} and again in `[[vary]]` entry {}: each key may be set once (campaign.csv would report one value and the run use another)",
-                        n + 1
-                    );
-                }
-                seen.push((key, format!("`[[vary]]` entry {}", n + 1)));
-            }
-        }
-        let (base_text, base_dir) = if spec.base == "default" {
-            (DEFAULT_SCENARIO.to_string(), PathBuf::from("scenarios"))
-        } else {
-            let p = here.join(&spec.base);
-            (
-                std::fs::read_to_string(&p).with_context(|| {
-                    format!("campaign `base` = {}: cannot read it", p.display())
-                })?,
-                p.parent().unwrap_or(Path::new(".")).to_path_buf(),
-            )
-        };
-        let base: toml::Table = toml::from_str(&base_text).map_err(|e| {
-            crate::scenario::error::InvalidInput(format!("base scenario {}: {e}", spec.base))
-        })?;
+        check_keys_set_once(&spec)?;
+        let (base, base_dir) = base_table(&spec, here)?;
         let out = spec
             .out
             .clone()

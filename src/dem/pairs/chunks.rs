@@ -84,15 +84,20 @@ impl PairTable {
         let m = self.len();
         let (st, o) = (&mut self.states, &mut self.outcomes);
         let (torque_a, torque_b) = o.torque.split_at_mut(m);
-        let (tan_phi, damped, rolling_strengths, dt) =
-            law.map_or((0.0, false, None, 0.0), |(l, dt)| {
-                (
-                    l.tan_friction,
-                    l.damping_ratio > 0.0,
-                    l.rolling_strengths(),
-                    dt,
-                )
-            });
+        let law = law.map_or(
+            LawConstants {
+                tan_phi: 0.0,
+                damped: false,
+                rolling_strengths: None,
+                dt: 0.0,
+            },
+            |(l, dt)| LawConstants {
+                tan_phi: l.tan_friction,
+                damped: l.damping_ratio > 0.0,
+                rolling_strengths: l.rolling_strengths(),
+                dt,
+            },
+        );
         ChunkPass {
             g,
             walls,
@@ -101,10 +106,7 @@ impl PairTable {
             b: &self.b,
             ends: &self.ends,
             wall_pairs: &self.walls,
-            tan_phi,
-            damped,
-            rolling_strengths,
-            dt,
+            law,
             held: HeldState {
                 active: &st.active,
                 bonded: &st.bonded,
@@ -170,10 +172,8 @@ pub(super) struct ChunkPass<'a> {
     b: &'a [u32],
     ends: &'a [PairEnds],
     wall_pairs: &'a [u32],
-    tan_phi: f64,
-    damped: bool,
-    rolling_strengths: Option<[f64; 2]>,
-    dt: f64,
+    /// The contact law's constants (zero without a law: the kinematics-only passes).
+    law: LawConstants,
     held: HeldState<'a>,
     fs: Disjoint<f64>,
     normal_force: Disjoint<f64>,
@@ -256,12 +256,6 @@ impl ChunkPass<'_> {
             rb: &mo.rb,
             held: self.held.range(r.clone()),
         };
-        let law = LawConstants {
-            tan_phi: self.tan_phi,
-            damped: self.damped,
-            rolling_strengths: self.rolling_strengths,
-            dt: self.dt,
-        };
         let output = ContactOutput {
             fs: self.fs.range(r.clone()),
             normal_force: self.normal_force.range(r.clone()),
@@ -276,6 +270,6 @@ impl ChunkPass<'_> {
             damping_work: self.damping_work.range(r.clone()),
             slow: self.slow.range(r),
         };
-        contact_kernel(&input, &law, output);
+        contact_kernel(&input, &self.law, output);
     }
 }

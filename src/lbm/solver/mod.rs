@@ -274,9 +274,7 @@ impl<T: Real> Solver<T> {
         let mut s = Self::new(cfg)?;
         s.set_boundary_scheme(scheme);
         s.set_momentum_exchange(exchange);
-        if !disks.is_empty() {
-            s.set_disks(disks);
-        }
+        s.set_disks(disks);
         if span_gap_max != 0 {
             s.set_span_gap_max(span_gap_max)?;
         }

@@ -168,6 +168,44 @@ fn median_s(mut times: Vec<f64>) -> f64 {
     times[times.len() / 2]
 }
 
+/// About `n` grains of diameter `d` in a hexagonal packing (radii 0.95–1 of d/2, seeded),
+/// kept `h` inside the right end; all fixed unless `moving`. Returns the grains and the
+/// packing's width and height (m).
+fn hexagonal_assembly(n: usize, d: f64, h: f64, moving: bool) -> (crate::dem::Grains, f64, f64) {
+    use rand::{Rng, SeedableRng};
+    let side = (n as f64).sqrt().ceil() as usize;
+    let row = d * 3f64.sqrt() / 2.0;
+    let (w, ht) = ((side as f64 + 0.5) * d, d + (side - 1) as f64 * row);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let mut g = crate::dem::Grains::new();
+    for j in 0..side {
+        for i in 0..side {
+            let r = 0.5 * d * rng.random_range(0.95..1.0);
+            let x = (0.5 + i as f64 + 0.5 * (j % 2) as f64) * d;
+            g.push(
+                [x.min(w - r - h), 0.5 * d + j as f64 * row],
+                r,
+                2600.0,
+                !moving,
+            );
+        }
+    }
+    (g, w, ht)
+}
+
+/// The duration (s) of each of `steps` single steps of the bare solver built from `cfg`.
+fn time_bare_steps<T: Real>(cfg: crate::lbm::SolverConfig, steps: u64) -> anyhow::Result<Vec<f64>> {
+    let mut bare = Solver::<T>::new(cfg)?;
+    bare.initialize(|_, _| (1.0, [0.0, 0.0]));
+    Ok((0..steps)
+        .map(|_| {
+            let t = Instant::now();
+            bare.step();
+            t.elapsed().as_secs_f64()
+        })
+        .collect())
+}
+
 /// A periodic-in-x channel (walls top and bottom) filled with a hexagonal, bonded assembly
 /// of about `n` grains of diameter `cells` lattice spacings (radii 0.95–1 of d/2) seen by the
 /// fluid with `radius_ratio`, driven by a body force; `moving`: grains free, else all fixed. Times `steps` coupled steps (DEM
@@ -183,39 +221,22 @@ pub fn run_coupled_bench<T: Real>(
     boundary: crate::lbm::boundary::BoundaryScheme,
 ) -> anyhow::Result<CoupledBenchResult> {
     use crate::coupling::{Coupling, CouplingParams};
-    use crate::dem::{ContactLaw, Dem, Grains, Wall};
+    use crate::dem::{ContactLaw, Dem, Wall};
     use crate::lbm::{Side, SideCondition, Sides, FLUID};
     use crate::units::Units;
-    use rand::{Rng, SeedableRng};
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
     pool.install(|| {
         let d = 4.72e-4;
         let h = d / cells;
-        let side = (n as f64).sqrt().ceil() as usize;
-        let row = d * 3f64.sqrt() / 2.0;
-        let (w, ht) = ((side as f64 + 0.5) * d, d + (side - 1) as f64 * row);
+        let (g, w, ht) = hexagonal_assembly(n, d, h, moving);
         let (nx, ny) = ((w / h).round() as usize, (ht / h).round() as usize);
         let units = Units {
             h,
             dt: Units::dt_from_tau(h, 1e-6, 0.8),
             rho0: 1000.0,
         };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let mut g = Grains::new();
-        for j in 0..side {
-            for i in 0..side {
-                let r = 0.5 * d * rng.random_range(0.95..1.0);
-                let x = (0.5 + i as f64 + 0.5 * (j % 2) as f64) * d;
-                g.push(
-                    [x.min(w - r - h), 0.5 * d + j as f64 * row],
-                    r,
-                    2600.0,
-                    !moving,
-                );
-            }
-        }
         let walls = vec![
             Wall::new([0.0, 0.0], [0.0, 1.0]),
             Wall::new([0.0, ht], [0.0, -1.0]),
@@ -279,15 +300,7 @@ pub fn run_coupled_bench<T: Real>(
         }
         let seconds = total.elapsed().as_secs_f64();
         // Built only now, so that it shares no cache or memory with the timed coupled steps.
-        let mut bare = Solver::<T>::new(bare_cfg)?;
-        bare.initialize(|_, _| (1.0, [0.0, 0.0]));
-        let bare_steps: Vec<f64> = (0..steps)
-            .map(|_| {
-                let t = Instant::now();
-                bare.step();
-                t.elapsed().as_secs_f64()
-            })
-            .collect();
+        let bare_steps = time_bare_steps::<T>(bare_cfg, steps)?;
         let bare_s: f64 = bare_steps.iter().sum();
         Ok(CoupledBenchResult {
             nodes: nx * ny,

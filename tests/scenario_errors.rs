@@ -728,6 +728,30 @@ fn a_removal_band_must_leave_grains() {
     );
 }
 
+/// `grains.min_bonds` prunes the bonds made at the start: without them it has nothing to
+/// prune, and a disc has at most about six neighbours.
+#[test]
+fn min_bonds_needs_bonds_made_at_the_start() {
+    let msg = expect_key(
+        with_grains(|t| set(t, &["grains"], "min_bonds", 2)),
+        "grains.min_bonds",
+    );
+    assert!(msg.contains("bond_at_start"), "{msg}");
+    let msg = expect_key(
+        with_grains(|t| {
+            set(t, &["grains"], "bond_at_start", true);
+            set(t, &["grains"], "min_bonds", 7);
+        }),
+        "grains.min_bonds",
+    );
+    assert!(msg.contains("[0, 6]"), "{msg}");
+    assert!(with_grains(|t| {
+        set(t, &["grains"], "bond_at_start", true);
+        set(t, &["grains"], "min_bonds", 3);
+    })
+    .is_ok());
+}
+
 /// `size_ratio = 1000` made grains of 0.01 h that the fluid cannot see.
 #[test]
 fn coupled_grains_must_be_resolved_by_the_lattice() {

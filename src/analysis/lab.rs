@@ -228,15 +228,14 @@ pub fn write_table(
     Ok(vec![c, m])
 }
 
-/// `lab fit`: reads `flow_power_w,erosion_rate_kg_s` rows, fits the linear law with a
-/// threshold (rows at rate 0 censored) and the power law with a threshold, writes
-/// `lab_fit.json` and `lab_fit.png` (linear and log axes) into `out` and prints the fits.
-pub fn fit_series(
+/// `lab fit`'s rows as (flow power W, erosion rate kg/s), and the number of distinct flow
+/// powers among the eroding rows (rate > 0): each law needs one more such row than its
+/// parameters, so that R² and the errors mean something (`need_linear` is required).
+fn read_series(
     path: &std::path::Path,
-    out: &std::path::Path,
-    format: crate::io::figure::FigureFormat,
-) -> anyhow::Result<()> {
-    use super::fit;
+    need_linear: usize,
+    need_power: usize,
+) -> anyhow::Result<(Vec<(f64, f64)>, usize)> {
     let t = crate::io::table::Table::read(path, &["flow_power_w", "erosion_rate_kg_s"])?;
     let mut pts = Vec::new();
     for k in 0..t.rows.len() {
@@ -245,13 +244,10 @@ pub fn fit_series(
             t.required(k, "erosion_rate_kg_s", |v| v >= 0.0, "must be ≥ 0 (kg/s)")?,
         ));
     }
-    // What each law needs: eroding rows (rate > 0) at distinct flow powers, one more than
-    // the law's parameters, so that R² and the errors mean something.
     let eroding: Vec<f64> = pts.iter().filter(|p| p.1 > 0.0).map(|p| p.0).collect();
     let mut distinct = eroding.clone();
     distinct.sort_by(f64::total_cmp);
     distinct.dedup();
-    let (need_linear, need_power) = (3, 4);
     if distinct.len() < need_linear {
         crate::invalid_input!(
             "{}: {} rows, {} with an erosion rate > 0 at {} distinct flow powers: the linear law \
@@ -263,23 +259,15 @@ pub fn fit_series(
             distinct.len()
         );
     }
-    let linear = fit::linear_threshold(&pts);
-    let power = if distinct.len() >= need_power {
-        fit::power_law_threshold(&pts)
-    } else {
-        errln!(
-            "power law not fitted: it needs {need_power} eroding rows at distinct flow powers, {} has {}",
-            path.display(),
-            distinct.len()
-        );
-        None
-    };
-    std::fs::create_dir_all(out)?;
-    let json = serde_json::json!({ "linear_threshold": linear, "power_law_threshold": power });
-    crate::io::atomic::write_string_atomic(
-        &out.join(LAB_FIT_JSON),
-        &serde_json::to_string_pretty(&json)?,
-    )?;
+    Ok((pts, distinct.len()))
+}
+
+/// The panel of `lab fit`: the tests and each fitted law that is a law (printed as it is drawn).
+fn fit_panel(
+    pts: &[(f64, f64)],
+    linear: Option<&super::fit::LinearThresholdFit>,
+    power: Option<&super::fit::PowerLawFit>,
+) -> anyhow::Result<crate::io::figure::Panel> {
     let x1 = pts.iter().map(|p| p.0).fold(0.0, f64::max);
     let curve = |f: &dyn Fn(f64) -> f64, x0: f64| -> Vec<(f64, f64)> {
         (0..=50)
@@ -293,18 +281,18 @@ pub fn fit_series(
         title: "erosion rate vs flow power (Figs 16, 18, 19)".into(),
         x_label: "P_F (W)".into(),
         y_label: "q_s (kg/s)".into(),
-        points: vec![("tests".into(), pts.clone())],
+        points: vec![("tests".into(), pts.to_vec())],
         ..Default::default()
     };
     for (name, flags) in [
-        ("linear with threshold", linear.as_ref().map(|f| &f.flags)),
-        ("power law", power.as_ref().map(|f| &f.flags)),
+        ("linear with threshold", linear.map(|f| &f.flags)),
+        ("power law", power.map(|f| &f.flags)),
     ] {
         if let Some(flags) = flags.filter(|f| !f.is_empty()) {
             outln!("{name}: not a law ({})", flags.join(", "));
         }
     }
-    if let Some(f) = linear.as_ref().filter(|f| f.is_law()) {
+    if let Some(f) = linear.filter(|f| f.is_law()) {
         outln!(
             "linear with threshold: q_s = {:.4e} (P_F − {:.4e} W), R² = {:.4}",
             f.slope,
@@ -319,7 +307,7 @@ pub fn fit_series(
             ),
         ));
     }
-    if let Some(f) = power.as_ref().filter(|f| f.is_law()) {
+    if let Some(f) = power.filter(|f| f.is_law()) {
         outln!(
             "power law: q_s = {:.4e} (P_F − {:.4e} W)^{:.3} (± {:.2}), R² = {:.4}",
             f.coefficient,
@@ -333,6 +321,38 @@ pub fn fit_series(
             curve(&|x| f.eval(x), f.threshold.max(0.0)),
         ));
     }
+    Ok(panel)
+}
+
+/// `lab fit`: reads `flow_power_w,erosion_rate_kg_s` rows, fits the linear law with a
+/// threshold (rows at rate 0 censored) and the power law with a threshold, writes
+/// `lab_fit.json` and `lab_fit.png` (linear and log axes) into `out` and prints the fits.
+pub fn fit_series(
+    path: &std::path::Path,
+    out: &std::path::Path,
+    format: crate::io::figure::FigureFormat,
+) -> anyhow::Result<()> {
+    use super::fit;
+    let (need_linear, need_power) = (3, 4);
+    let (pts, distinct) = read_series(path, need_linear, need_power)?;
+    let linear = fit::linear_threshold(&pts);
+    let power = if distinct >= need_power {
+        fit::power_law_threshold(&pts)
+    } else {
+        errln!(
+            "power law not fitted: it needs {need_power} eroding rows at distinct flow powers, {} has {}",
+            path.display(),
+            distinct
+        );
+        None
+    };
+    std::fs::create_dir_all(out)?;
+    let json = serde_json::json!({ "linear_threshold": linear, "power_law_threshold": power });
+    crate::io::atomic::write_string_atomic(
+        &out.join(LAB_FIT_JSON),
+        &serde_json::to_string_pretty(&json)?,
+    )?;
+    let panel = fit_panel(&pts, linear.as_ref(), power.as_ref())?;
     let mut log = panel.clone();
     log.log = true;
     log.title.push_str(", log");

@@ -219,6 +219,46 @@ impl Dem {
         loose.len()
     }
 
+    /// Removes, repeatedly until none is left, the free grains held by fewer than
+    /// `min_bonds` bonds (grain–wall bonds counted): what is left is the bond graph's
+    /// `min_bonds`-core. Without a bond moment a bond is a pin: a grain held by one rolls
+    /// about it, and a chain of grains held by two each is a mechanism. Fixed grains are
+    /// never removed. Returns how many went.
+    pub fn remove_underbonded_grains(&mut self, min_bonds: usize) -> usize {
+        let n = self.grains.len();
+        let mut bonds = vec![0usize; n];
+        let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for p in self.pairs().iter().filter(|p| p.state.bonded) {
+            let (a, b) = (p.a as usize, p.b as usize);
+            bonds[a] += 1;
+            if !p.wall {
+                bonds[b] += 1;
+                adjacent[a].push(b);
+                adjacent[b].push(a);
+            }
+        }
+        let free = |k: usize| !self.grains.fixed[k];
+        let mut gone: Vec<bool> = (0..n).map(|k| free(k) && bonds[k] < min_bonds).collect();
+        let mut stack: Vec<usize> = (0..n).filter(|&k| gone[k]).collect();
+        while let Some(k) = stack.pop() {
+            for &j in &adjacent[k] {
+                if !gone[j] {
+                    bonds[j] -= 1;
+                    if free(j) && bonds[j] < min_bonds {
+                        gone[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        let ids: Vec<u32> = (0..n)
+            .filter(|&k| gone[k])
+            .map(|k| self.grains.id[k])
+            .collect();
+        self.remove_grains(&ids);
+        ids.len()
+    }
+
     /// Removes grain `id` (its contacts go with it); false if there is no such grain.
     pub fn remove_grain(&mut self, id: u32) -> bool {
         self.remove_grains(&[id]).iter().any(Option::is_none)

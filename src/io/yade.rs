@@ -176,43 +176,24 @@ impl YadeExport {
             .and_then(|p| p.as_object())
             .cloned()
             .with_context(|| format!("{}: no `params` object", setup_path.display()))?;
-        let dx_pred = num("lattice_predicted.dx_m")?;
-        let nx_predicted = num("lattice_predicted.Nx")? as usize;
-        let (mut nx, mut ny) = (
-            num("lattice_predicted.Nx")? as usize,
-            num("lattice_predicted.Ny")? as usize,
-        );
-        let mut dt_lb = num("lattice_predicted.dt_s")?;
-        let mut ratio = num("dem_substeps_per_lb_step")? as u64;
-        let mut dx = dx_pred;
-        let log_path = dir.join("LBM.log");
-        if let Ok(log) = std::fs::read_to_string(&log_path) {
-            let grab = |key: &str| -> Option<f64> {
-                log.lines().find_map(|l| {
-                    let l = l.trim();
-                    let rest = l.strip_prefix(key)?.trim_start().strip_prefix('=')?;
-                    rest.split_whitespace().next()?.parse().ok()
-                })
-            };
-            let (lnx, lny) = (grab("Nx"), grab("Ny"));
-            if let (Some(a), Some(b)) = (lnx, lny) {
-                (nx, ny) = (a as usize, b as usize);
-            }
-            if let Some(d) = grab("dx") {
-                // LBM.log prints six digits: the prediction (same arithmetic) keeps all.
-                if ((d - dx_pred) / dx_pred).abs() > 1e-5 {
-                    dx = d;
-                }
-            }
-            if let Some(t) = grab("LBM dt") {
-                if ((t - dt_lb) / dt_lb).abs() > 1e-5 {
-                    dt_lb = t;
-                }
-            }
-            if let Some(r) = grab("DemIterLbmIterRatio") {
-                ratio = r as u64;
-            }
-        }
+        let predicted = EngineLattice {
+            nx: num("lattice_predicted.Nx")? as usize,
+            ny: num("lattice_predicted.Ny")? as usize,
+            dx: num("lattice_predicted.dx_m")?,
+            dt_lb: num("lattice_predicted.dt_s")?,
+            ratio: num("dem_substeps_per_lb_step")? as u64,
+        };
+        let nx_predicted = predicted.nx;
+        let EngineLattice {
+            nx,
+            ny,
+            dx,
+            dt_lb,
+            ratio,
+        } = match std::fs::read_to_string(dir.join("LBM.log")) {
+            Ok(log) => predicted.as_logged(&log),
+            Err(_) => predicted,
+        };
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if nx < 3 || ny < 3 || !positive(dx) || !positive(dt_lb) || ratio == 0 {
             bail!("{}: the lattice ({nx} × {ny}, dx = {dx} m, Δt = {dt_lb} s, ratio {ratio}) is not usable", dir.display());
@@ -241,6 +222,49 @@ impl YadeExport {
             discs,
             bonds,
         })
+    }
+}
+
+/// The engine's lattice and DEM substeps, as the harness predicts them (`setup.json`) or as
+/// the engine logged them (`LBM.log`).
+#[derive(Clone, Copy)]
+struct EngineLattice {
+    nx: usize,
+    ny: usize,
+    dx: f64,
+    dt_lb: f64,
+    ratio: u64,
+}
+
+impl EngineLattice {
+    /// The predicted lattice with what `log` (the text of `LBM.log`) states instead.
+    fn as_logged(self, log: &str) -> Self {
+        let grab = |key: &str| -> Option<f64> {
+            log.lines().find_map(|l| {
+                let l = l.trim();
+                let rest = l.strip_prefix(key)?.trim_start().strip_prefix('=')?;
+                rest.split_whitespace().next()?.parse().ok()
+            })
+        };
+        let mut out = self;
+        if let (Some(a), Some(b)) = (grab("Nx"), grab("Ny")) {
+            (out.nx, out.ny) = (a as usize, b as usize);
+        }
+        if let Some(d) = grab("dx") {
+            // LBM.log prints six digits: the prediction (same arithmetic) keeps all.
+            if ((d - self.dx) / self.dx).abs() > 1e-5 {
+                out.dx = d;
+            }
+        }
+        if let Some(t) = grab("LBM dt") {
+            if ((t - self.dt_lb) / self.dt_lb).abs() > 1e-5 {
+                out.dt_lb = t;
+            }
+        }
+        if let Some(r) = grab("DemIterLbmIterRatio") {
+            out.ratio = r as u64;
+        }
+        out
     }
 }
 
@@ -387,32 +411,13 @@ impl YadeExport {
         let ramp = self.ramp_lb_steps()?;
         let lb = p("LBSTEPS")? as u64;
         let samples = (p("SAMPLES")? as u64).max(1);
-        let r_max = self.discs.iter().map(|d| d.radius).fold(0.0, f64::max);
-        let r_min = self
-            .discs
-            .iter()
-            .map(|d| d.radius)
-            .fold(f64::INFINITY, f64::min);
-        let d_mean =
-            2.0 * self.discs.iter().map(|d| d.radius).sum::<f64>() / self.discs.len() as f64;
-        // erosim's DEM step: the fluid step over ceil(Δt/(dt_fraction·√(m_min/k_n))) substeps;
-        // this fraction gives the engine's `ratio` substeps, i.e. its DEM Δt.
+        let radii = || self.discs.iter().map(|d| d.radius);
+        let r_max = radii().fold(0.0, f64::max);
+        let d_mean = 2.0 * radii().sum::<f64>() / self.discs.len() as f64;
         let (rho_s, knd) = (p("RHOS")?, p("KND")?);
-        let critical = (rho_s * std::f64::consts::PI * 2.0 * r_min / (4.0 * knd)).sqrt();
-        let dt_fraction = self.dt_lb / (self.ratio as f64 * critical) * (1.0 + 1e-9);
+        let dt_fraction = self.dt_fraction(rho_s, knd, radii().fold(f64::INFINITY, f64::min));
         let hold = p("HOLD")? != 0.0 && ramp > 0;
-        let rules = self.dem_rules()?;
-        let mut dem_keys = String::new();
-        if rules.local_damping > 0.0 {
-            dem_keys += &format!("local_damping = {}\n", rules.local_damping);
-        }
-        let mut rolling = String::new();
-        if rules.bond_rolling_ratio > 0.0 {
-            rolling += &format!(", bond_rolling_ratio = {}", rules.bond_rolling_ratio);
-        }
-        if let Some(eta) = rules.bond_rolling_eta {
-            rolling += &format!(", bond_rolling_eta = {eta}");
-        }
+        let (dem_keys, rolling) = self.dem_rule_keys()?;
         Ok(format!(
             r#"# Imported by `erosim import yade {dir}` from the YADE-LBM harness's export
 # (../shared/yade/hole_erosion.py): the same case with erosim's own coupling model.
@@ -519,6 +524,31 @@ png = {{ enabled = false }}
             duration = (ramp + lb) as f64 * self.dt_lb,
             every = (lb / samples).max(1),
         ))
+    }
+
+    /// erosim's DEM step is the fluid step over ceil(Δt/(dt_fraction·√(m_min/k_n)))
+    /// substeps; this fraction gives the engine's `ratio` substeps, i.e. its DEM Δt.
+    fn dt_fraction(&self, rho_s: f64, knd: f64, r_min: f64) -> f64 {
+        let critical = (rho_s * std::f64::consts::PI * 2.0 * r_min / (4.0 * knd)).sqrt();
+        self.dt_lb / (self.ratio as f64 * critical) * (1.0 + 1e-9)
+    }
+
+    /// The scenario's keys for the engine's DEM rules that erosim's defaults do not give:
+    /// the `[grains]` lines (local damping) and the extra `contact` entries (the bond moment).
+    fn dem_rule_keys(&self) -> anyhow::Result<(String, String)> {
+        let rules = self.dem_rules()?;
+        let mut dem_keys = String::new();
+        if rules.local_damping > 0.0 {
+            dem_keys += &format!("local_damping = {}\n", rules.local_damping);
+        }
+        let mut rolling = String::new();
+        if rules.bond_rolling_ratio > 0.0 {
+            rolling += &format!(", bond_rolling_ratio = {}", rules.bond_rolling_ratio);
+        }
+        if let Some(eta) = rules.bond_rolling_eta {
+            rolling += &format!(", bond_rolling_eta = {eta}");
+        }
+        Ok((dem_keys, rolling))
     }
 
     /// Writes [`Self::erosim_scenario`] to `path`, with copies of `assembly.csv` and

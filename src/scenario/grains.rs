@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::config::{ContactSpec, Disk, GrainsSpec};
+use super::config::{AssemblySpec, Band, ContactSpec, Disk, GrainsSpec};
 use super::error::{invalid, ScenarioError};
 use crate::dem::packing::{Packing, PackingSpec};
 use crate::dem::{ContactLaw, Wall};
@@ -85,69 +85,9 @@ pub fn resolve_grains(
     let (w, h) = assembly_size(spec, domain)?;
     let (source, d_mean, d_min, mut count, estimate) = assembly_source(spec, w, h, base_dir)?;
     if let Some(b) = &a.remove_band {
-        check_range(
-            "grains.assembly.remove_band.width_m",
-            b.width_m,
-            b.width_m > 0.0,
-            "must be > 0",
-        )?;
-        check_range(
-            "grains.assembly.remove_band.y_m",
-            b.y_m,
-            b.y_m >= a.y_m && b.y_m <= a.y_m + h,
-            &format!(
-                "the band centre must lie within the assembly, [{}, {}] m",
-                a.y_m,
-                a.y_m + h
-            ),
-        )?;
-        let (lo, hi) = (b.y_m - 0.5 * b.width_m, b.y_m + 0.5 * b.width_m);
-        if lo <= a.y_m && hi >= a.y_m + h {
-            return Err(invalid(
-                "grains.assembly.remove_band.width_m",
-                b.width_m,
-                format!(
-                    "the band [{lo:.4e}, {hi:.4e}] m covers the whole assembly [{}, {}] m: no \
-                     grain would remain; the band must be narrower than the assembly",
-                    a.y_m,
-                    a.y_m + h
-                ),
-            ));
-        }
-        // What the band leaves: the grains outside it (counted for a loaded assembly, by
-        // the uncovered share of the height for a generated one).
-        count = match &source {
-            AssemblySource::Loaded(p) => {
-                let mut left = p.clone();
-                left.remove_band(b.y_m - a.y_m, b.width_m);
-                left.len()
-            }
-            AssemblySource::Generate(_) => {
-                let covered = hi.min(a.y_m + h) - lo.max(a.y_m);
-                (count as f64 * (1.0 - covered / h)).round() as usize
-            }
-        };
+        count = grains_outside_band(b, a, h, &source, count)?;
     }
-    // The fluid must see every coupled grain: its hydrodynamic disk at least one lattice
-    // spacing across (a smaller one may cover no node, or one node that flickers).
-    let r_h_min = 0.5 * spec.hydrodynamic_radius_ratio * d_min;
-    if spec.coupled && r_h_min < 0.5 * h_lattice {
-        let (key, value) = match a.d_mean_m {
-            Some(_) => ("grains.assembly.size_ratio", a.size_ratio),
-            None => ("grains.assembly.csv", f64::NAN),
-        };
-        return Err(invalid(
-            key,
-            if value.is_nan() { a.csv.clone().unwrap_or_default() } else { value.to_string() },
-            format!(
-                "the smallest grain (d = {d_min:.3e} m) has a hydrodynamic radius r_h = {r_h_min:.3e} m \
-                 (`grains.hydrodynamic_radius_ratio` = {}) below half a lattice spacing \
-                 (h = {h_lattice:.3e} m): the fluid would not see it; use larger grains, a smaller \
-                 size ratio, or a finer lattice",
-                spec.hydrodynamic_radius_ratio
-            ),
-        ));
-    }
+    check_hydrodynamic_radius(spec, d_min, h_lattice)?;
     // √(m/k_n) with m = ρ π d²/4 and k_n = (k_n/d) d is smallest for the smallest grain.
     let critical = (rho * std::f64::consts::PI * d_min / (4.0 * kn)).sqrt();
     let substeps = (dt_fluid / (frac * critical)).ceil().max(1.0) as u64;
@@ -175,6 +115,87 @@ pub fn resolve_grains(
         check_fixed_overlaps(&resolved, p, disks)?;
     }
     Ok(resolved)
+}
+
+/// Checks `grains.assembly.remove_band` (`b`) against the assembly `a` of height `h` (m) and
+/// gives the number of grains it leaves: those outside it, counted for a loaded assembly, by
+/// the uncovered share of the height for a generated one (`count` grains in all).
+fn grains_outside_band(
+    b: &Band,
+    a: &AssemblySpec,
+    h: f64,
+    source: &AssemblySource,
+    count: usize,
+) -> Result<usize, ScenarioError> {
+    check_range(
+        "grains.assembly.remove_band.width_m",
+        b.width_m,
+        b.width_m > 0.0,
+        "must be > 0",
+    )?;
+    check_range(
+        "grains.assembly.remove_band.y_m",
+        b.y_m,
+        b.y_m >= a.y_m && b.y_m <= a.y_m + h,
+        &format!(
+            "the band centre must lie within the assembly, [{}, {}] m",
+            a.y_m,
+            a.y_m + h
+        ),
+    )?;
+    let (lo, hi) = (b.y_m - 0.5 * b.width_m, b.y_m + 0.5 * b.width_m);
+    if lo <= a.y_m && hi >= a.y_m + h {
+        return Err(invalid(
+            "grains.assembly.remove_band.width_m",
+            b.width_m,
+            format!(
+                "the band [{lo:.4e}, {hi:.4e}] m covers the whole assembly [{}, {}] m: no \
+                 grain would remain; the band must be narrower than the assembly",
+                a.y_m,
+                a.y_m + h
+            ),
+        ));
+    }
+    Ok(match source {
+        AssemblySource::Loaded(p) => {
+            let mut left = p.clone();
+            left.remove_band(b.y_m - a.y_m, b.width_m);
+            left.len()
+        }
+        AssemblySource::Generate(_) => {
+            let covered = hi.min(a.y_m + h) - lo.max(a.y_m);
+            (count as f64 * (1.0 - covered / h)).round() as usize
+        }
+    })
+}
+
+/// The fluid must see every coupled grain: its hydrodynamic disk at least one lattice
+/// spacing across (a smaller one may cover no node, or one node that flickers).
+fn check_hydrodynamic_radius(
+    spec: &GrainsSpec,
+    d_min: f64,
+    h_lattice: f64,
+) -> Result<(), ScenarioError> {
+    let a = &spec.assembly;
+    let r_h_min = 0.5 * spec.hydrodynamic_radius_ratio * d_min;
+    if !(spec.coupled && r_h_min < 0.5 * h_lattice) {
+        return Ok(());
+    }
+    let (key, value) = match a.d_mean_m {
+        Some(_) => ("grains.assembly.size_ratio", a.size_ratio.to_string()),
+        None => ("grains.assembly.csv", a.csv.clone().unwrap_or_default()),
+    };
+    Err(invalid(
+        key,
+        value,
+        format!(
+            "the smallest grain (d = {d_min:.3e} m) has a hydrodynamic radius r_h = {r_h_min:.3e} m \
+             (`grains.hydrodynamic_radius_ratio` = {}) below half a lattice spacing \
+             (h = {h_lattice:.3e} m): the fluid would not see it; use larger grains, a smaller \
+             size ratio, or a finer lattice",
+            spec.hydrodynamic_radius_ratio
+        ),
+    ))
 }
 
 /// `grains.bonds_csv` read against the assembly file: each pair by the rows of its grains,
@@ -316,6 +337,20 @@ fn check_ranges(spec: &GrainsSpec) -> Result<(), ScenarioError> {
     ];
     for (key, v, ok, allowed) in rules {
         check_range(key, v, ok(v), allowed)?;
+    }
+    if spec.min_bonds > 0 && (!spec.bond_at_start || spec.bonds_csv.is_some()) {
+        return Err(invalid(
+            "grains.min_bonds",
+            spec.min_bonds,
+            "needs `grains.bond_at_start = true` and no `grains.bonds_csv`: it prunes the bonds made at the start",
+        ));
+    }
+    if spec.min_bonds > 6 {
+        return Err(invalid(
+            "grains.min_bonds",
+            spec.min_bonds,
+            "must lie in [0, 6]: a disc among others of similar size has at most about six neighbours",
+        ));
     }
     for (key, v) in [
         (

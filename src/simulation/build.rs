@@ -29,7 +29,10 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
         AssemblySource::Loaded(p) => p.clone(),
     };
     let a = &r.spec.assembly;
-    if let Some(b) = &a.remove_band {
+    // With `min_bonds` the band goes after the pruning, so that the hole's walls keep the
+    // grains the cut left with fewer bonds.
+    let prune = r.spec.bond_at_start && r.spec.min_bonds > 0;
+    if let Some(b) = a.remove_band.as_ref().filter(|_| !prune) {
         packing.remove_band(b.y_m - a.y_m, b.width_m);
     }
     check_fixed_overlaps(r, &packing, disks)?;
@@ -89,6 +92,19 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
         }
     } else if r.spec.bond_at_start {
         dem.bond_all(r.spec.bond_gap_over_d * r.derived.mean_diameter_m);
+        if prune {
+            dem.remove_underbonded_grains(r.spec.min_bonds as usize);
+            if let Some(b) = &a.remove_band {
+                let band: Vec<u32> = (0..dem.grains.len())
+                    .filter(|&k| {
+                        !dem.grains.fixed[k]
+                            && (dem.grains.pos[k][1] - b.y_m).abs() < 0.5 * b.width_m
+                    })
+                    .map(|k| dem.grains.id[k])
+                    .collect();
+                dem.remove_grains(&band);
+            }
+        }
         if r.spec.remove_rattlers {
             dem.remove_loose_grains();
         }

@@ -206,7 +206,6 @@ impl Figure for FieldPicture<'_> {
     where
         DB::ErrorType: 'static,
     {
-        let font = ("sans-serif", 13).into_font();
         root.draw(&Text::new(
             self.frame.title.to_string(),
             (12, 8),
@@ -256,12 +255,27 @@ impl Figure for FieldPicture<'_> {
                 ("sans-serif", 12).into_font(),
             ))?;
         }
-        // Scale bar, above the field's right end: 1, 2 or 5 × 10^k mm, about a sixth of
-        // the width.
-        let width_mm = x1 - x0;
+        self.draw_scale_bar(root, xr.end, pw, x1 - x0)?;
+        self.draw_colour_bar(root, (xr.end, yr.start, yr.end), ph)
+    }
+}
+
+impl FieldPicture<'_> {
+    /// The scale bar, above the field's right end (`right`, px; `pw` px for `width_mm`):
+    /// 1, 2 or 5 × 10^k mm, about a sixth of the width.
+    fn draw_scale_bar<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        right: i32,
+        pw: u32,
+        width_mm: f64,
+    ) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
         let bar_mm = nice_length(width_mm / 6.0);
         let bar_px = (bar_mm / width_mm * pw as f64).round() as i32;
-        let (bx1, by) = (xr.end, FIELD_TOP as i32 - 12);
+        let (bx1, by) = (right, FIELD_TOP as i32 - 12);
         root.draw(&Rectangle::new(
             [(bx1 - bar_px, by - 3), (bx1, by + 1)],
             BLACK.filled(),
@@ -269,11 +283,25 @@ impl Figure for FieldPicture<'_> {
         root.draw(&Text::new(
             format!("{bar_mm} mm"),
             (bx1 - bar_px, by - 20),
-            font.clone(),
+            ("sans-serif", 13).into_font(),
         ))?;
-        // Colour bar, beside the field.
+        Ok(())
+    }
+
+    /// The colour bar beside the field (`right`, `top`, `bottom`: the field's pixel edges,
+    /// `ph` its height in px) with its label and five ticks.
+    fn draw_colour_bar<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        (right, top, bottom): (i32, i32, i32),
+        ph: u32,
+    ) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let font = ("sans-serif", 13).into_font();
         let cmap = ViridisRGB;
-        let bx = xr.end + 18;
+        let bx = right + 18;
         let bar: Vec<u8> = (0..ph)
             .flat_map(|py| {
                 let c = cmap.get_color(1.0 - py as f32 / (ph.max(2) - 1) as f32);
@@ -281,25 +309,25 @@ impl Figure for FieldPicture<'_> {
             })
             .collect();
         root.draw(
-            &BitMapElement::with_owned_buffer((bx, yr.start), (18, ph), bar)
+            &BitMapElement::with_owned_buffer((bx, top), (18, ph), bar)
                 .ok_or_else(|| anyhow::anyhow!("bad colour bar raster"))?,
         )?;
         root.draw(&Text::new(
             self.label.to_string(),
-            (bx - 4, yr.start - 18),
+            (bx - 4, top - 18),
             font.clone(),
         ))?;
         if self.vmax <= 0.0 {
             root.draw(&Text::new(
                 "0 everywhere".to_string(),
-                (bx + 24, yr.end - 8),
+                (bx + 24, bottom - 8),
                 font,
             ))?;
             return Ok(());
         }
         for k in 0..=4 {
             let frac = k as f64 / 4.0;
-            let py = yr.start + ((1.0 - frac) * (ph as f64 - 1.0)) as i32;
+            let py = top + ((1.0 - frac) * (ph as f64 - 1.0)) as i32;
             let v = self.value_at(frac);
             let text = match self.log_decades {
                 None => tick_label(v, 0.0, self.vmax),

@@ -55,6 +55,12 @@ pub struct GrainsSpec {
     /// with no bond at all are removed.
     #[serde(default = "GrainsSpec::default_remove_rattlers")]
     pub remove_rattlers: bool,
+    /// With `bond_at_start`: bond the assembly before its band is removed, remove
+    /// (repeatedly) the grains held by fewer than `min_bonds` bonds, then the band's grains.
+    /// 0 (the default): no such pruning, the band removed before bonding. Not the paper's
+    /// (it does not say how its skeleton was prepared).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub min_bonds: u32,
     /// Bonding gap tolerance, in mean diameters.
     #[serde(default = "GrainsSpec::default_bond_gap")]
     pub bond_gap_over_d: f64,
@@ -266,4 +272,8 @@ impl AssemblySpec {
 pub struct Band {
     pub y_m: f64,
     pub width_m: f64,
+}
+
+fn is_zero(v: &u32) -> bool {
+    *v == 0
 }

@@ -288,31 +288,19 @@ pub fn resolve(
     };
 
     let schedule = output_schedule(&sc, dt)?;
-    let grains = match &sc.grains {
-        None => None,
-        Some(spec) => Some(super::grains::resolve_grains(
-            spec,
-            eff,
-            h,
-            dt,
-            sides::dem_walls(&b, eff),
-            &obstacles.disks,
-            base_dir,
-        )?),
-    };
+    let dem_walls = sides::dem_walls(&b, eff);
+    let grains = (sc.grains.as_ref())
+        .map(|g| {
+            super::grains::resolve_grains(g, eff, h, dt, dem_walls, &obstacles.disks, base_dir)
+        })
+        .transpose()?;
     check_engine_model(&sc)?;
     absolute_grain_files(&mut sc, base_dir);
     let limits = run_limits(&n, grains.as_ref())?;
-    let erosion = match &sc.erosion {
-        None => None,
-        Some(e) => Some(resolve_erosion(
-            e,
-            grains.as_ref(),
-            eff,
-            h,
-            spec_of(&b, Side::Right),
-        )?),
-    };
+    let outlet = spec_of(&b, Side::Right);
+    let erosion = (sc.erosion.as_ref())
+        .map(|e| resolve_erosion(e, grains.as_ref(), eff, h, outlet))
+        .transpose()?;
     let (ramp_steps, energy_every_steps, lattice_energy_every_steps) =
         ramp_and_energy_steps(&sc, dt)?;
     check_probes(&sc, eff)?;

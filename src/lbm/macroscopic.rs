@@ -21,6 +21,42 @@ use super::solver::Solver;
 #[cfg(test)]
 mod tests {
     /// The series of the compression energy matches the closed form within its bound.
+    /// [`super::RowSums`], fed block by block, gives exactly [`super::lane_sum`]'s sum of the
+    /// whole row (the energy pass's figures do not depend on the block size), for rows
+    /// shorter than a block, of whole blocks, and with every remainder mod 4.
+    #[test]
+    fn row_sums_by_block_equal_the_lane_sum_of_the_row() {
+        use super::{lane_sum, RowSums, ENERGY_BLOCK};
+        for nx in [1, 3, 4, 5, 63, 64, 65, 66, 127, 128, 131, 1128] {
+            let rows: [Vec<f64>; 7] = std::array::from_fn(|m| {
+                (0..nx)
+                    .map(|x| {
+                        ((x * 7 + m * 13) as f64 * 0.618).sin() * 10f64.powi((x % 5) as i32 - 2)
+                    })
+                    .collect()
+            });
+            let mut sums = RowSums::default();
+            let mut x0 = 0;
+            while x0 < nx {
+                let len = ENERGY_BLOCK.min(nx - x0);
+                let mut t = [[0.0; ENERGY_BLOCK]; 7];
+                for m in 0..7 {
+                    t[m][..len].copy_from_slice(&rows[m][x0..x0 + len]);
+                }
+                sums.add_block(&t, x0, len, nx);
+                x0 += len;
+            }
+            let got = sums.totals();
+            for m in 0..7 {
+                assert_eq!(
+                    got[m].to_bits(),
+                    lane_sum(&rows[m]).to_bits(),
+                    "nx = {nx}, sum {m}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn compression_energy_series_matches_the_logarithm() {
         for rho in [0.9, 0.951, 0.99, 0.999, 1.0001, 1.01, 1.049, 1.1] {
@@ -304,88 +340,66 @@ impl<T: Real> Solver<T> {
             .map(|y| {
                 let f = self.row_populations(y);
                 let solid = &self.solid_map()[y * nx..(y + 1) * nx];
+                let fb = &boundary[y * nx..(y + 1) * nx];
                 let row_weight =
                     if (y == 0 && open(Side::Bottom)) || (y == ny - 1 && open(Side::Top)) {
                         0.5
                     } else {
                         1.0
                     };
-                // Area weights, 0 on solid nodes, and the same on fluid boundary nodes only.
-                let fb = &boundary[y * nx..(y + 1) * nx];
-                let mut wt = vec![0.0; nx];
-                let mut wfb = vec![0.0; nx];
-                for x in 0..nx {
-                    if solid[x] == super::FLUID {
-                        let edge = (x == 0 && left) || (x == nx - 1 && right);
-                        wt[x] = if edge { 0.5 } else { row_weight };
-                        wfb[x] = if fb[x] { wt[x] } else { 0.0 };
+                let mut sums = RowSums::default();
+                // Blocks of nodes into local arrays: no output can alias an input, so the
+                // per-node loop vectorises.
+                let mut x0 = 0;
+                while x0 < nx {
+                    let len = ENERGY_BLOCK.min(nx - x0);
+                    let mut t = [[0.0; ENERGY_BLOCK]; 7];
+                    // The block's populations and weights first (plain copies), then the
+                    // terms from local arrays only.
+                    let mut gb = [[0.0; ENERGY_BLOCK]; 9];
+                    for (i, (gi, fi)) in gb.iter_mut().zip(f.iter()).enumerate() {
+                        for (a, b) in gi[..len].iter_mut().zip(&fi[x0..x0 + len]) {
+                            *a = b.to_f64() + W[i];
+                        }
                     }
+                    let (mut wb, mut wfbb) = ([0.0; ENERGY_BLOCK], [0.0; ENERGY_BLOCK]);
+                    for k in 0..len {
+                        let x = x0 + k;
+                        // Area weights, 0 on solid nodes, and the same on fluid boundary
+                        // nodes only.
+                        let edge = (x == 0 && left) || (x == nx - 1 && right);
+                        let w = if solid[x] == super::FLUID {
+                            if edge {
+                                0.5
+                            } else {
+                                row_weight
+                            }
+                        } else {
+                            0.0
+                        };
+                        wb[k] = w;
+                        wfbb[k] = if fb[x] { w } else { 0.0 };
+                    }
+                    for k in 0..ENERGY_BLOCK {
+                        let g: [f64; 9] = std::array::from_fn(|i| gb[i][k]);
+                        let terms = node_energy_terms(&g, wb[k], wfbb[k], force, nu, tau, wp, wm);
+                        for m in 0..7 {
+                            t[m][k] = terms[m];
+                        }
+                    }
+                    sums.add_block(&t, x0, len, nx);
+                    x0 += len;
                 }
-                // Branch-free over the row (solid nodes get weight 0 and ρ read as 1), so
-                // the loop vectorises like the collision kernel.
-                let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
-                // Per-node terms first (no reduction in this loop, so it vectorises), then
-                // summed in a fixed order.
-                let mut terms = [const { Vec::new() }; 7];
-                terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
-                let [t_diss, t_fb, t_strain, t_kin, t_body, t_comp, t_eq] =
-                    terms.each_mut().map(|v| &mut v[..nx]);
-                let (wt, wfb) = (&wt[..nx], &wfb[..nx]);
-                for x in 0..nx {
-                    let g = [
-                        f0[x].to_f64() + W[0],
-                        f1[x].to_f64() + W[1],
-                        f2[x].to_f64() + W[2],
-                        f3[x].to_f64() + W[3],
-                        f4[x].to_f64() + W[4],
-                        f5[x].to_f64() + W[5],
-                        f6[x].to_f64() + W[6],
-                        f7[x].to_f64() + W[7],
-                        f8[x].to_f64() + W[8],
-                    ];
-                    let fluid = wt[x] > 0.0;
-                    let r = if fluid { g.iter().sum() } else { 1.0 };
-                    // Moments with C = [0,0],[1,0],[0,1],[-1,0],[0,-1],[1,1],[-1,1],[-1,-1],[1,-1].
-                    let d = [g[5] - g[7], g[6] - g[8]];
-                    let jx = g[1] - g[3] + d[0] - d[1];
-                    let jy = g[2] - g[4] + d[0] + d[1];
-                    let diag = g[5] + g[6] + g[7] + g[8];
-                    let (pxx, pyy) = (g[1] + g[3] + diag, g[2] + g[4] + diag);
-                    let pxy = g[5] - g[6] + g[7] - g[8];
-                    let inv = 1.0 / r;
-                    let u = [(jx + 0.5 * force[0]) * inv, (jy + 0.5 * force[1]) * inv];
-                    // Π^neq + ½(uF + Fu), as in `node_moments`.
-                    let pi = [
-                        pxx - r * (1.0 / 3.0 + u[0] * u[0]) + u[0] * force[0],
-                        pxy - r * u[0] * u[1] + 0.5 * (u[0] * force[1] + u[1] * force[0]),
-                        pyy - r * (1.0 / 3.0 + u[1] * u[1]) + u[1] * force[1],
-                    ];
-                    // 2 ρ ν S:S with S = −Π/(2 ρ c_s² τ).
-                    let strain = (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2])
-                        * (4.5 * nu / (tau * tau))
-                        * inv;
-                    let density = collision_dissipation(&g, r, u, wp, wm);
-                    // Selects, not products: a solid node's populations are not meaningful.
-                    let w = if fluid { wt[x] } else { 0.0 };
-                    let pick = |v: f64| if fluid { w * v } else { 0.0 };
-                    t_diss[x] = pick(density);
-                    t_fb[x] = if fluid { wfb[x] * density } else { 0.0 };
-                    t_strain[x] = pick(strain);
-                    let usq = u[0] * u[0] + u[1] * u[1];
-                    t_kin[x] = pick(0.5 * r * usq);
-                    t_body[x] = pick(force[0] * u[0] + force[1] * u[1]);
-                    t_comp[x] = pick(compression_energy(r));
-                    let dr = r - 1.0;
-                    t_eq[x] = pick(0.5 * r * r * usq + dr * dr / 6.0);
-                }
+                let [dissipation, boundary_dissipation, strain_dissipation, kinetic, body_force_power, compression, equilibrium_energy] =
+                    sums.totals();
                 EnergySums {
-                    dissipation: lane_sum(t_diss),
-                    boundary_dissipation: lane_sum(t_fb),
-                    strain_dissipation: lane_sum(t_strain),
-                    kinetic: lane_sum(t_kin),
-                    body_force_power: lane_sum(t_body),
-                    compression: lane_sum(t_comp),
-                    equilibrium_energy: lane_sum(t_eq),
+                    dissipation,
+                    boundary_dissipation,
+                    strain_dissipation,
+                    kinetic,
+                    body_force_power,
+                    compression,
+                    equilibrium_energy,
                 }
             })
             .collect();
@@ -453,8 +467,103 @@ impl<T: Real> Solver<T> {
     }
 }
 
+/// Nodes per block of the energy pass: a multiple of [`lane_sum`]'s four lanes.
+const ENERGY_BLOCK: usize = 64;
+
+/// The seven per-node terms of [`Solver::energy_sums`] at a node of populations `g` with
+/// area weight `w` (0 on solid nodes) and `wfb` on fluid boundary nodes: the collisions'
+/// dissipation, the same on boundary nodes, the strain dissipation, E_k, the body force's
+/// power, the compression energy and the equilibrium's energy. Branch-free (a solid node
+/// gets 0 and ρ read as 1), so the pass vectorises like the collision kernel.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn node_energy_terms(
+    g: &[f64; 9],
+    w: f64,
+    wfb: f64,
+    force: [f64; 2],
+    nu: f64,
+    tau: f64,
+    wp: f64,
+    wm: f64,
+) -> [f64; 7] {
+    let fluid = w > 0.0;
+    let r = if fluid { g.iter().sum() } else { 1.0 };
+    // Moments with C = [0,0],[1,0],[0,1],[-1,0],[0,-1],[1,1],[-1,1],[-1,-1],[1,-1].
+    let d = [g[5] - g[7], g[6] - g[8]];
+    let jx = g[1] - g[3] + d[0] - d[1];
+    let jy = g[2] - g[4] + d[0] + d[1];
+    let diag = g[5] + g[6] + g[7] + g[8];
+    let (pxx, pyy) = (g[1] + g[3] + diag, g[2] + g[4] + diag);
+    let pxy = g[5] - g[6] + g[7] - g[8];
+    let inv = 1.0 / r;
+    let u = [(jx + 0.5 * force[0]) * inv, (jy + 0.5 * force[1]) * inv];
+    // Π^neq + ½(uF + Fu), as in `node_moments`.
+    let pi = [
+        pxx - r * (1.0 / 3.0 + u[0] * u[0]) + u[0] * force[0],
+        pxy - r * u[0] * u[1] + 0.5 * (u[0] * force[1] + u[1] * force[0]),
+        pyy - r * (1.0 / 3.0 + u[1] * u[1]) + u[1] * force[1],
+    ];
+    // 2 ρ ν S:S with S = −Π/(2 ρ c_s² τ).
+    let strain =
+        (pi[0] * pi[0] + 2.0 * pi[1] * pi[1] + pi[2] * pi[2]) * (4.5 * nu / (tau * tau)) * inv;
+    let density = collision_dissipation(g, r, u, wp, wm);
+    // Selects, not products: a solid node's populations are not meaningful.
+    let pick = |v: f64| if fluid { w * v } else { 0.0 };
+    let usq = u[0] * u[0] + u[1] * u[1];
+    let dr = r - 1.0;
+    [
+        pick(density),
+        if fluid { wfb * density } else { 0.0 },
+        pick(strain),
+        pick(0.5 * r * usq),
+        pick(force[0] * u[0] + force[1] * u[1]),
+        pick(compression_energy(r)),
+        pick(0.5 * r * r * usq + dr * dr / 6.0),
+    ]
+}
+
+/// Seven row sums kept as [`lane_sum`] keeps one, block by block: four lanes over the
+/// row's whole groups of four nodes, in order, and the last nx mod 4 nodes apart, so the
+/// sums are those of `lane_sum` over the whole row, whatever the block size.
+#[derive(Default)]
+struct RowSums {
+    lanes: [[f64; 4]; 7],
+    rest: [[f64; 3]; 7],
+    rest_len: usize,
+}
+
+impl RowSums {
+    /// Adds `t[m][..len]`, the terms of nodes `x0..x0 + len` of a row of `nx` nodes.
+    fn add_block(&mut self, t: &[[f64; ENERGY_BLOCK]; 7], x0: usize, len: usize, nx: usize) {
+        let grouped = nx - nx % 4;
+        for (m, tm) in t.iter().enumerate() {
+            for (k, v) in tm[..len].iter().enumerate() {
+                let x = x0 + k;
+                if x < grouped {
+                    self.lanes[m][x % 4] += v;
+                } else {
+                    self.rest[m][x - grouped] = *v;
+                }
+            }
+        }
+        self.rest_len = nx % 4;
+    }
+
+    /// The seven sums, each (l₀ + l₁) + (l₂ + l₃) + the rest, as [`lane_sum`].
+    fn totals(&self) -> [f64; 7] {
+        std::array::from_fn(|m| {
+            let l = &self.lanes[m];
+            let rest: f64 = self.rest[m][..self.rest_len].iter().sum();
+            (l[0] + l[1]) + (l[2] + l[3]) + rest
+        })
+    }
+}
+
 /// Σ v in a fixed order over four interleaved partial sums (a vectorisable reduction whose
-/// result depends only on `v`).
+/// result depends only on `v`): the order [`RowSums`] keeps block by block, checked
+/// against it.
+#[cfg(test)]
 fn lane_sum(v: &[f64]) -> f64 {
     let mut lanes = [0.0; 4];
     let chunks = v.chunks_exact(4);

@@ -306,6 +306,9 @@ impl HeldState<'_> {
     }
 }
 
+/// Pairs per block of [`contact_kernel`].
+const CONTACT_BLOCK: usize = 128;
+
 /// The branches of [`update`] as selects, for every pair (a kernel of its own so that the
 /// outputs are known not to alias, and the loop is vectorised). A pair is left to `update`
 /// (`slow`) when its contact starts (inactive and touching), is lost (frictional and
@@ -377,86 +380,117 @@ pub(super) fn contact_kernel(
     );
     let (friction_work, damping_work) = (&mut friction_work[..m], &mut damping_work[..m]);
     let slow = &mut slow[..m];
-    for k in 0..m {
-        let (act, bnd) = (active[k], bonded[k]);
-        let delta = overlap[k] - overlap0[k];
-        let fn_el = kn[k] * delta;
-        let fs1 = fs[k] - ks[k] * vt[k] * dt;
-        let lost = !bnd & (delta < 0.0);
-        let broke_n = bnd & (fn_el < -cn[k]);
-        let broke_s = bnd & (fs1.abs() > cs[k] + fn_el * tan_phi);
-        let unset = damped & (dash_n[k] == 0.0);
-        let starts = !act & (overlap[k] > 0.0);
-        let left = starts | (act & (lost | broke_n | broke_s | unset));
-        let fast = act & !left;
-        let (cn_d, ct_d) = (dash_n[k], dash_t[k]);
-        let fn_tot = fn_el - cn_d * vn[k];
-        let ft_tot = fs1 - ct_d * vt[k];
-        let dp = cn_d * vn[k] * vn[k];
-        // Coulomb (frictional contacts): the whole tangential force is bounded by μ times
-        // the whole compressive normal force.
-        let limit = fn_tot.max(0.0) * tan_phi;
-        let slides = !bnd & (ft_tot.abs() > limit);
-        let slid = (fs1.abs() - limit).max(0.0) / ks[k];
-        let fw = if slides { limit * slid } else { 0.0 };
-        let fs2 = if slides { limit.copysign(ft_tot) } else { fs1 };
-        let ft2 = if slides { fs2 } else { ft_tot };
-        let dp2 = if slides {
-            dp
-        } else {
-            dp + ct_d * vt[k] * vt[k]
-        };
-        let dw = dp2 * dt;
-        let ta = -ra[k] * ft2;
-        let tb = -rb[k] * ft2;
-        let rolls = bnd & (kr[k] > 0.0);
-        let mom = if rolls {
-            moment[k] - kr[k] * w_rel[k] * dt
-        } else {
-            moment[k]
-        };
-        // A rolling strength (off in the paper's law: the branch is loop-invariant).
-        let (mom, fw_roll) = match rolling_strengths {
-            Some(eta) if rolls => plastic_rolling(
-                mom,
-                rolling_strength(eta, cn[k], ra[k], rb[k], fn_el),
-                kr[k],
-            ),
-            _ => (mom, 0.0),
-        };
-        let (ta, tb) = if rolls {
-            (ta - mom, tb + mom)
-        } else {
-            (ta, tb)
-        };
-        fs[k] = if fast { fs2 } else { fs[k] };
-        normal_force[k] = if fast { fn_el } else { normal_force[k] };
-        moment[k] = if fast { mom } else { moment[k] };
-        friction_energy[k] = if fast {
-            friction_energy[k] + fw + fw_roll
-        } else {
-            friction_energy[k]
-        };
-        damping_energy[k] = if fast {
-            damping_energy[k] + dw
-        } else {
-            damping_energy[k]
-        };
-        fx[k] = if fast {
-            fn_tot * nx[k] - ft2 * ny[k]
-        } else {
-            0.0
-        };
-        fy[k] = if fast {
-            fn_tot * ny[k] + ft2 * nx[k]
-        } else {
-            0.0
-        };
-        torque_a[k] = if fast { ta } else { 0.0 };
-        torque_b[k] = if fast { tb } else { 0.0 };
-        friction_work[k] = if fast { fw + fw_roll } else { 0.0 };
-        damping_work[k] = if fast { dw } else { 0.0 };
-        slow[k] = left;
+    // Blocks of pairs whose outputs go to local arrays first: no output can alias an
+    // input (or another output), so the loop vectorises; then each output is copied out.
+    let mut o = [[0.0; CONTACT_BLOCK]; 11];
+    let mut o_slow = [false; CONTACT_BLOCK];
+    let mut k0 = 0;
+    while k0 < m {
+        let len = CONTACT_BLOCK.min(m - k0);
+        {
+            let [o_fs, o_normal_force, o_moment, o_friction_energy, o_damping_energy, o_fx, o_fy, o_torque_a, o_torque_b, o_friction_work, o_damping_work] =
+                &mut o;
+            for j in 0..len {
+                let k = k0 + j;
+                let (act, bnd) = (active[k], bonded[k]);
+                let delta = overlap[k] - overlap0[k];
+                let fn_el = kn[k] * delta;
+                let fs1 = fs[k] - ks[k] * vt[k] * dt;
+                let lost = !bnd & (delta < 0.0);
+                let broke_n = bnd & (fn_el < -cn[k]);
+                let broke_s = bnd & (fs1.abs() > cs[k] + fn_el * tan_phi);
+                let unset = damped & (dash_n[k] == 0.0);
+                let starts = !act & (overlap[k] > 0.0);
+                let left = starts | (act & (lost | broke_n | broke_s | unset));
+                let fast = act & !left;
+                let (cn_d, ct_d) = (dash_n[k], dash_t[k]);
+                let fn_tot = fn_el - cn_d * vn[k];
+                let ft_tot = fs1 - ct_d * vt[k];
+                let dp = cn_d * vn[k] * vn[k];
+                // Coulomb (frictional contacts): the whole tangential force is bounded by μ times
+                // the whole compressive normal force.
+                let limit = fn_tot.max(0.0) * tan_phi;
+                let slides = !bnd & (ft_tot.abs() > limit);
+                let slid = (fs1.abs() - limit).max(0.0) / ks[k];
+                let fw = if slides { limit * slid } else { 0.0 };
+                let fs2 = if slides { limit.copysign(ft_tot) } else { fs1 };
+                let ft2 = if slides { fs2 } else { ft_tot };
+                let dp2 = if slides {
+                    dp
+                } else {
+                    dp + ct_d * vt[k] * vt[k]
+                };
+                let dw = dp2 * dt;
+                let ta = -ra[k] * ft2;
+                let tb = -rb[k] * ft2;
+                let rolls = bnd & (kr[k] > 0.0);
+                let mom = if rolls {
+                    moment[k] - kr[k] * w_rel[k] * dt
+                } else {
+                    moment[k]
+                };
+                // A rolling strength (off in the paper's law: the branch is loop-invariant).
+                let (mom, fw_roll) = match rolling_strengths {
+                    Some(eta) if rolls => plastic_rolling(
+                        mom,
+                        rolling_strength(eta, cn[k], ra[k], rb[k], fn_el),
+                        kr[k],
+                    ),
+                    _ => (mom, 0.0),
+                };
+                let (ta, tb) = if rolls {
+                    (ta - mom, tb + mom)
+                } else {
+                    (ta, tb)
+                };
+                o_fs[j] = if fast { fs2 } else { fs[k] };
+                o_normal_force[j] = if fast { fn_el } else { normal_force[k] };
+                o_moment[j] = if fast { mom } else { moment[k] };
+                o_friction_energy[j] = if fast {
+                    friction_energy[k] + fw + fw_roll
+                } else {
+                    friction_energy[k]
+                };
+                o_damping_energy[j] = if fast {
+                    damping_energy[k] + dw
+                } else {
+                    damping_energy[k]
+                };
+                o_fx[j] = if fast {
+                    fn_tot * nx[k] - ft2 * ny[k]
+                } else {
+                    0.0
+                };
+                o_fy[j] = if fast {
+                    fn_tot * ny[k] + ft2 * nx[k]
+                } else {
+                    0.0
+                };
+                o_torque_a[j] = if fast { ta } else { 0.0 };
+                o_torque_b[j] = if fast { tb } else { 0.0 };
+                o_friction_work[j] = if fast { fw + fw_roll } else { 0.0 };
+                o_damping_work[j] = if fast { dw } else { 0.0 };
+                o_slow[j] = left;
+            }
+        }
+        let targets: [&mut [f64]; 11] = [
+            &mut fs[k0..k0 + len],
+            &mut normal_force[k0..k0 + len],
+            &mut moment[k0..k0 + len],
+            &mut friction_energy[k0..k0 + len],
+            &mut damping_energy[k0..k0 + len],
+            &mut fx[k0..k0 + len],
+            &mut fy[k0..k0 + len],
+            &mut torque_a[k0..k0 + len],
+            &mut torque_b[k0..k0 + len],
+            &mut friction_work[k0..k0 + len],
+            &mut damping_work[k0..k0 + len],
+        ];
+        for (t, v) in targets.into_iter().zip(&o) {
+            t.copy_from_slice(&v[..len]);
+        }
+        slow[k0..k0 + len].copy_from_slice(&o_slow[..len]);
+        k0 += len;
     }
 }
 

@@ -14,7 +14,9 @@ pub mod walls;
 pub use contact::{ContactLaw, ContactState};
 pub use grains::Grains;
 pub use pairs::{Pair, PairEnds, PairTable};
-pub use system::{ContactCounts, Dem, Dissipation, ListedBond, DEFAULT_DT_FRACTION};
+pub use system::{
+    disc_critical_time_step, ContactCounts, Dem, Dissipation, ListedBond, DEFAULT_DT_FRACTION,
+};
 pub use walls::Wall;
 
 /// Grains per task of the passes over the grains run in parallel: about two tasks per

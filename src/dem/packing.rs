@@ -235,7 +235,7 @@ impl Packing {
         let keep: Vec<bool> = self
             .pos
             .iter()
-            .map(|p| (p[1] - y_centre).abs() >= 0.5 * width)
+            .map(|p| !in_band(p[1], y_centre, width))
             .collect();
         let mut k = keep.iter();
         self.pos.retain(|_| *k.next().unwrap());
@@ -323,4 +323,10 @@ impl Packing {
             seconds: 0.0,
         }
     }
+}
+
+/// Whether a centre at height `y` lies in the horizontal band |y − y_centre| < width/2 (the
+/// initial hole of the hole erosion test).
+pub fn in_band(y: f64, y_centre: f64, width: f64) -> bool {
+    (y - y_centre).abs() < 0.5 * width
 }

@@ -19,6 +19,12 @@ use super::walls::Wall;
 /// Default time step as a fraction of the critical step √(m_min/k_n).
 pub const DEFAULT_DT_FRACTION: f64 = 0.1;
 
+/// √(m/k_n) of a disc of diameter `d` (m) and density `density` (kg/m³) per metre of depth,
+/// m = ρ π d²/4 and k_n = (k_n/d)·d with `kn_per_d` (N/m²): the DEM's critical step, s.
+pub fn disc_critical_time_step(density: f64, kn_per_d: f64, d: f64) -> f64 {
+    (density * std::f64::consts::PI * d / (4.0 * kn_per_d)).sqrt()
+}
+
 /// Energy dissipated since the start, J per metre of depth.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Dissipation {
@@ -173,24 +179,33 @@ impl Dem {
         g.ext_damping[k] = damping;
     }
 
+    /// The bonds as a graph: each grain's bonded neighbours (grain indices, in pair order)
+    /// and its number of grain–wall bonds.
+    fn bond_graph(&self) -> (Vec<Vec<usize>>, Vec<usize>) {
+        let n = self.grains.len();
+        let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut wall_bonds = vec![0usize; n];
+        for p in self.pairs().iter().filter(|p| p.state.bonded) {
+            let (a, b) = (p.a as usize, p.b as usize);
+            if p.wall {
+                wall_bonds[a] += 1;
+            } else {
+                adjacent[a].push(b);
+                adjacent[b].push(a);
+            }
+        }
+        (adjacent, wall_bonds)
+    }
+
     /// Removes the grains no bond holds in place: those not reachable through grain–grain
     /// bonds from a grain–wall bond or a fixed grain (rattlers and loose clusters left in
     /// the pores of a generated packing). Without walls or fixed grains to bond to, every
     /// bonded grain is kept. Fixed grains are never removed. Returns how many went.
     pub fn remove_loose_grains(&mut self) -> usize {
         let n = self.grains.len();
-        let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
-        let mut held = vec![false; n];
-        let mut any_anchor = false;
-        for p in self.pairs().iter().filter(|p| p.state.bonded) {
-            if p.wall {
-                held[p.a as usize] = true;
-                any_anchor = true;
-            } else {
-                adjacent[p.a as usize].push(p.b as usize);
-                adjacent[p.b as usize].push(p.a as usize);
-            }
-        }
+        let (adjacent, wall_bonds) = self.bond_graph();
+        let mut held: Vec<bool> = wall_bonds.iter().map(|&w| w > 0).collect();
+        let mut any_anchor = held.iter().any(|&h| h);
         for k in 0..n {
             if self.grains.fixed[k] {
                 held[k] = true;
@@ -226,17 +241,8 @@ impl Dem {
     /// never removed. Returns how many went.
     pub fn remove_underbonded_grains(&mut self, min_bonds: usize) -> usize {
         let n = self.grains.len();
-        let mut bonds = vec![0usize; n];
-        let mut adjacent: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for p in self.pairs().iter().filter(|p| p.state.bonded) {
-            let (a, b) = (p.a as usize, p.b as usize);
-            bonds[a] += 1;
-            if !p.wall {
-                bonds[b] += 1;
-                adjacent[a].push(b);
-                adjacent[b].push(a);
-            }
-        }
+        let (adjacent, wall_bonds) = self.bond_graph();
+        let mut bonds: Vec<usize> = (0..n).map(|k| adjacent[k].len() + wall_bonds[k]).collect();
         let free = |k: usize| !self.grains.fixed[k];
         let mut gone: Vec<bool> = (0..n).map(|k| free(k) && bonds[k] < min_bonds).collect();
         let mut stack: Vec<usize> = (0..n).filter(|&k| gone[k]).collect();

@@ -529,7 +529,7 @@ png = {{ enabled = false }}
     /// erosim's DEM step is the fluid step over ceil(Δt/(dt_fraction·√(m_min/k_n)))
     /// substeps; this fraction gives the engine's `ratio` substeps, i.e. its DEM Δt.
     fn dt_fraction(&self, rho_s: f64, knd: f64, r_min: f64) -> f64 {
-        let critical = (rho_s * std::f64::consts::PI * 2.0 * r_min / (4.0 * knd)).sqrt();
+        let critical = crate::dem::disc_critical_time_step(rho_s, knd, 2.0 * r_min);
         self.dt_lb / (self.ratio as f64 * critical) * (1.0 + 1e-9)
     }
 

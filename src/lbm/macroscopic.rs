@@ -20,7 +20,6 @@ use super::solver::Solver;
 
 #[cfg(test)]
 mod tests {
-    /// The series of the compression energy matches the closed form within its bound.
     /// [`super::RowSums`], fed block by block, gives exactly [`super::lane_sum`]'s sum of the
     /// whole row (the energy pass's figures do not depend on the block size), for rows
     /// shorter than a block, of whole blocks, and with every remainder mod 4.
@@ -35,7 +34,7 @@ mod tests {
                     })
                     .collect()
             });
-            let mut sums = RowSums::default();
+            let mut sums = RowSums::new(nx);
             let mut x0 = 0;
             while x0 < nx {
                 let len = ENERGY_BLOCK.min(nx - x0);
@@ -43,7 +42,7 @@ mod tests {
                 for m in 0..7 {
                     t[m][..len].copy_from_slice(&rows[m][x0..x0 + len]);
                 }
-                sums.add_block(&t, x0, len, nx);
+                sums.add_block(&t, x0, len);
                 x0 += len;
             }
             let got = sums.totals();
@@ -57,6 +56,7 @@ mod tests {
         }
     }
 
+    /// The series of the compression energy matches the closed form within its bound.
     #[test]
     fn compression_energy_series_matches_the_logarithm() {
         for rho in [0.9, 0.951, 0.99, 0.999, 1.0001, 1.01, 1.049, 1.1] {
@@ -347,22 +347,23 @@ impl<T: Real> Solver<T> {
                     } else {
                         1.0
                     };
-                let mut sums = RowSums::default();
+                let mut sums = RowSums::new(nx);
                 // Blocks of nodes into local arrays: no output can alias an input, so the
                 // per-node loop vectorises.
+                // The block's populations and weights first (plain copies), then the terms
+                // from local arrays only; a short last block leaves stale entries beyond
+                // `len`, computed and not summed.
+                let mut t = [[0.0; ENERGY_BLOCK]; 7];
+                let mut gb = [[0.0; ENERGY_BLOCK]; 9];
+                let (mut wb, mut wfbb) = ([0.0; ENERGY_BLOCK], [0.0; ENERGY_BLOCK]);
                 let mut x0 = 0;
                 while x0 < nx {
                     let len = ENERGY_BLOCK.min(nx - x0);
-                    let mut t = [[0.0; ENERGY_BLOCK]; 7];
-                    // The block's populations and weights first (plain copies), then the
-                    // terms from local arrays only.
-                    let mut gb = [[0.0; ENERGY_BLOCK]; 9];
                     for (i, (gi, fi)) in gb.iter_mut().zip(f.iter()).enumerate() {
                         for (a, b) in gi[..len].iter_mut().zip(&fi[x0..x0 + len]) {
                             *a = b.to_f64() + W[i];
                         }
                     }
-                    let (mut wb, mut wfbb) = ([0.0; ENERGY_BLOCK], [0.0; ENERGY_BLOCK]);
                     for k in 0..len {
                         let x = x0 + k;
                         // Area weights, 0 on solid nodes, and the same on fluid boundary
@@ -387,7 +388,7 @@ impl<T: Real> Solver<T> {
                             t[m][k] = terms[m];
                         }
                     }
-                    sums.add_block(&t, x0, len, nx);
+                    sums.add_block(&t, x0, len);
                     x0 += len;
                 }
                 let [dissipation, boundary_dissipation, strain_dissipation, kinetic, body_force_power, compression, equilibrium_energy] =
@@ -526,35 +527,44 @@ fn node_energy_terms(
 /// Seven row sums kept as [`lane_sum`] keeps one, block by block: four lanes over the
 /// row's whole groups of four nodes, in order, and the last nx mod 4 nodes apart, so the
 /// sums are those of `lane_sum` over the whole row, whatever the block size.
-#[derive(Default)]
 struct RowSums {
     lanes: [[f64; 4]; 7],
     rest: [[f64; 3]; 7],
-    rest_len: usize,
+    /// The row's nodes in whole groups of four (nx − nx mod 4).
+    grouped: usize,
+    nx: usize,
 }
 
 impl RowSums {
-    /// Adds `t[m][..len]`, the terms of nodes `x0..x0 + len` of a row of `nx` nodes.
-    fn add_block(&mut self, t: &[[f64; ENERGY_BLOCK]; 7], x0: usize, len: usize, nx: usize) {
-        let grouped = nx - nx % 4;
+    /// Nothing summed yet, for a row of `nx` nodes.
+    fn new(nx: usize) -> Self {
+        RowSums {
+            lanes: [[0.0; 4]; 7],
+            rest: [[0.0; 3]; 7],
+            grouped: nx - nx % 4,
+            nx,
+        }
+    }
+
+    /// Adds `t[m][..len]`, the terms of nodes `x0..x0 + len` of the row.
+    fn add_block(&mut self, t: &[[f64; ENERGY_BLOCK]; 7], x0: usize, len: usize) {
         for (m, tm) in t.iter().enumerate() {
             for (k, v) in tm[..len].iter().enumerate() {
                 let x = x0 + k;
-                if x < grouped {
+                if x < self.grouped {
                     self.lanes[m][x % 4] += v;
                 } else {
-                    self.rest[m][x - grouped] = *v;
+                    self.rest[m][x - self.grouped] = *v;
                 }
             }
         }
-        self.rest_len = nx % 4;
     }
 
     /// The seven sums, each (l₀ + l₁) + (l₂ + l₃) + the rest, as [`lane_sum`].
     fn totals(&self) -> [f64; 7] {
         std::array::from_fn(|m| {
             let l = &self.lanes[m];
-            let rest: f64 = self.rest[m][..self.rest_len].iter().sum();
+            let rest: f64 = self.rest[m][..self.nx - self.grouped].iter().sum();
             (l[0] + l[1]) + (l[2] + l[3]) + rest
         })
     }

@@ -88,8 +88,8 @@ pub fn resolve_grains(
         count = grains_outside_band(b, a, h, &source, count)?;
     }
     check_hydrodynamic_radius(spec, d_min, h_lattice)?;
-    // √(m/k_n) with m = ρ π d²/4 and k_n = (k_n/d) d is smallest for the smallest grain.
-    let critical = (rho * std::f64::consts::PI * d_min / (4.0 * kn)).sqrt();
+    // √(m/k_n) is smallest for the smallest grain.
+    let critical = crate::dem::disc_critical_time_step(rho, kn, d_min);
     let substeps = (dt_fluid / (frac * critical)).ceil().max(1.0) as u64;
     let resolved = ResolvedGrains {
         spec: spec.clone(),

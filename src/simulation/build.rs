@@ -2,7 +2,7 @@
 //! generated or loaded, placed, bonded), the coupling and the eroded-mass tracker.
 
 use crate::coupling::Coupling;
-use crate::dem::packing::{generate, Packing};
+use crate::dem::packing::{generate, in_band, Packing};
 use crate::dem::{Dem, Grains};
 use crate::diagnostics::erosion::ErosionTracker;
 use crate::scenario::config::Disk;
@@ -97,8 +97,7 @@ pub fn dem(r: &ResolvedGrains, disks: &[Disk]) -> anyhow::Result<(Dem, Packing)>
             if let Some(b) = &a.remove_band {
                 let band: Vec<u32> = (0..dem.grains.len())
                     .filter(|&k| {
-                        !dem.grains.fixed[k]
-                            && (dem.grains.pos[k][1] - b.y_m).abs() < 0.5 * b.width_m
+                        !dem.grains.fixed[k] && in_band(dem.grains.pos[k][1], b.y_m, b.width_m)
                     })
                     .map(|k| dem.grains.id[k])
                     .collect();

@@ -166,39 +166,56 @@ impl<T: Real> HalfwayRow<'_, T> {
             // the same value.
             let x = (cell - self.row_start) as u32 as f64;
             let wall = [x - d.half_cx, d.wall_y];
-            let uw = if MOVES {
-                m.velocity_at(wall)
+            // The arm from the owner's centre to the link's surface point, and (arm × c)_z:
+            // the moving term, the torque and the rotational self-damping all go through
+            // it (c_i has components 0 and ±1: the products in it are exact).
+            let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
+            let cross = arm[0].mul_add(c[1], -(arm[1] * c[0]));
+            // Ladd's moving term 6 w c·u_w, with u_w = V + ω × arm, so c·u_w = c·V + ω (arm × c).
+            let moving_term = if MOVES {
+                d.k * m
+                    .omega
+                    .mul_add(cross, c[0].mul_add(m.velocity[0], c[1] * m.velocity[1]))
             } else {
-                owner.wall_velocity
+                let uw = owner.wall_velocity;
+                d.k * c[0].mul_add(uw[0], c[1] * uw[1])
             };
-            let moving_term = d.k * (c[0] * uw[0] + c[1] * uw[1]);
             let out = self.f.offset(cell as isize + d.out_at).read().to_f64();
             let incoming = out + moving_term;
             self.f
                 .offset(cell as isize + d.in_at)
                 .write(T::from_f64(incoming));
             if EXCHANGE {
+                // The force on the owner is −(f*_ī + f_i) c_i (+ the Galilean-invariant
+                // correction), its torque arm × force = −(f*_ī + f_i) (arm × c).
                 let mm = out + incoming;
-                let mut force = [-mm * c[0], -mm * c[1]];
                 if GALILEAN {
+                    let uw = if MOVES {
+                        m.velocity_at(wall)
+                    } else {
+                        owner.wall_velocity
+                    };
                     let dd = out - incoming;
-                    force[0] -= uw[0] * dd;
-                    force[1] -= uw[1] * dd;
-                }
-                sums[0] += force[0];
-                sums[1] += force[1];
-                if OBSTACLE {
-                    // (The translational self-damping, Σ 6 w c cᵀ, is the run's constant
-                    // `LinkRun::kcc`.)
-                    let share = 1.0;
-                    if TORQUE {
-                        let arm = [wall[0] - m.center[0], wall[1] - m.center[1]];
-                        sums[2] += arm[0] * force[1] - arm[1] * force[0];
-                        if DAMPED {
-                            let cross = arm[0] * c[1] - arm[1] * c[0];
-                            sums[6] += share * d.k * cross * cross;
-                        }
+                    let force = [
+                        (-mm).mul_add(c[0], -(uw[0] * dd)),
+                        (-mm).mul_add(c[1], -(uw[1] * dd)),
+                    ];
+                    sums[0] += force[0];
+                    sums[1] += force[1];
+                    if OBSTACLE && TORQUE {
+                        sums[2] += arm[0].mul_add(force[1], -(arm[1] * force[0]));
                     }
+                } else {
+                    sums[0] = (-mm).mul_add(c[0], sums[0]);
+                    sums[1] = (-mm).mul_add(c[1], sums[1]);
+                    if OBSTACLE && TORQUE {
+                        sums[2] = (-mm).mul_add(cross, sums[2]);
+                    }
+                }
+                // (The translational self-damping, Σ 6 w c cᵀ, is the run's constant
+                // `LinkRun::kcc`.)
+                if OBSTACLE && TORQUE && DAMPED {
+                    sums[6] = (d.k * cross).mul_add(cross, sums[6]);
                 }
             }
         }

@@ -21,6 +21,17 @@ pub(super) struct BlockSums {
     pub(super) sums: Vec<[f64; 7]>,
 }
 
+impl BlockSums {
+    /// Room for `owners` owners, so that a block's sums grow without reallocating (a block
+    /// of a dense assembly meets some tens of grains).
+    pub(super) fn with_capacity(owners: usize) -> Self {
+        BlockSums {
+            owners: Vec::with_capacity(owners),
+            sums: Vec::with_capacity(owners),
+        }
+    }
+}
+
 /// What the interpolated links need besides the halfway ones.
 pub(super) struct Interpolated<'a> {
     /// Per obstacle: centre and radius of its disk, lattice units (r = 0: not a disk;

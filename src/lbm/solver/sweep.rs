@@ -166,6 +166,8 @@ impl<T: Real> Solver<T> {
             });
         }
         let n_owners = self.n_obstacles + 4;
+        // Room for the owners a block of rows meets (walls and grains).
+        const BLOCK_OWNERS: usize = 128;
         let per_band: Vec<Vec<BlockSums>> = bands
             .par_iter()
             .map_init(
@@ -173,7 +175,7 @@ impl<T: Real> Solver<T> {
                 |slots, &(first, last)| {
                     let mut out = Vec::new();
                     for y0 in (first..=last).step_by(LINK_BLOCK_ROWS) {
-                        let mut sums = BlockSums::default();
+                        let mut sums = BlockSums::with_capacity(BLOCK_OWNERS);
                         for y in y0..(y0 + LINK_BLOCK_ROWS).min(last + 1) {
                             // SAFETY: the kernels write their own rows' cells; the links of
                             // row y write cells of solid or ghost nodes next to row y,

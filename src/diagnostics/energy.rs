@@ -373,9 +373,18 @@ pub fn surface_powers<T: Real>(
     let (mut flow, mut kinetic_flux, mut compression_flux) = (0.0, 0.0, 0.0);
     let (mut equilibrium_kinetic_flux, mut equilibrium_compression_flux) = (0.0, 0.0);
     let mut viscous_flux = 0.0;
-    for (side, x, inward) in [(Side::Left, 0, 1.0), (Side::Right, nx - 1, -1.0)] {
-        if fluid.sides().get(side).is_open() {
-            let c = fluid.column_flux(x);
+    // The two open columns at once (each is latency-bound: one node per row), then summed
+    // in the same order as one after the other.
+    let column = |side: Side, x: usize| {
+        fluid
+            .sides()
+            .get(side)
+            .is_open()
+            .then(|| fluid.column_flux(x))
+    };
+    let (left, right) = rayon::join(|| column(Side::Left, 0), || column(Side::Right, nx - 1));
+    for (c, inward) in [(left, 1.0), (right, -1.0)] {
+        if let Some(c) = c {
             flow += inward * c.pressure_work;
             kinetic_flux += inward * c.kinetic_flux;
             compression_flux += inward * c.compression_flux;

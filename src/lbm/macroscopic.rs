@@ -328,7 +328,6 @@ impl<T: Real> Solver<T> {
     /// D2Q9 identity Σ f_i^eq c_i c_i = ρ (c_s² I + u u).
     pub fn energy_sums(&self) -> EnergySums {
         let (nx, ny) = (self.grid().nx, self.grid().ny);
-        let boundary = self.fluid_boundary_mask();
         let force = self.body_force();
         let tau = self.collision().tau();
         let (wp, wm) = self.collision().omegas();
@@ -340,7 +339,12 @@ impl<T: Real> Solver<T> {
             .map(|y| {
                 let f = self.row_populations(y);
                 let solid = &self.solid_map()[y * nx..(y + 1) * nx];
-                let fb = &boundary[y * nx..(y + 1) * nx];
+                // The row's fluid boundary nodes ([`Self::fluid_boundary_mask`]), from its
+                // own links.
+                let mut fb = vec![false; nx];
+                for l in self.row_bounce_links(y) {
+                    fb[self.grid().coords(l.cell as usize).0 as usize] = true;
+                }
                 let row_weight =
                     if (y == 0 && open(Side::Bottom)) || (y == ny - 1 && open(Side::Top)) {
                         0.5

@@ -362,6 +362,11 @@ impl<T: Real> Solver<T> {
         self.bounce.iter().flatten()
     }
 
+    /// The bounce-back links of the fluid nodes of row `y`.
+    pub fn row_bounce_links(&self, y: usize) -> &[BounceLink] {
+        &self.bounce[y]
+    }
+
     /// Lets the kernel's spans run through solid gaps of up to `n` nodes (0: spans hold
     /// fluid nodes only, the default). The kernel then updates those solid nodes too, which
     /// is harmless in single steps: in either AA parity every node reads and writes only its

@@ -550,16 +550,21 @@ impl RowSums {
         }
     }
 
-    /// Adds `t[m][..len]`, the terms of nodes `x0..x0 + len` of the row.
+    /// Adds `t[m][..len]`, the terms of nodes `x0..x0 + len` of the row (`x0` a multiple
+    /// of four): the grouped nodes four at a time, lane by lane (the loop vectorises, each
+    /// lane summed in node order), then the rest.
     fn add_block(&mut self, t: &[[f64; ENERGY_BLOCK]; 7], x0: usize, len: usize) {
+        debug_assert_eq!(x0 % 4, 0);
+        let grouped = self.grouped.clamp(x0, x0 + len) - x0;
         for (m, tm) in t.iter().enumerate() {
-            for (k, v) in tm[..len].iter().enumerate() {
-                let x = x0 + k;
-                if x < self.grouped {
-                    self.lanes[m][x % 4] += v;
-                } else {
-                    self.rest[m][x - self.grouped] = *v;
+            let lanes = &mut self.lanes[m];
+            for c in tm[..grouped].chunks_exact(4) {
+                for (l, v) in lanes.iter_mut().zip(c) {
+                    *l += v;
                 }
+            }
+            for (k, v) in tm[grouped..len].iter().enumerate() {
+                self.rest[m][x0 + grouped + k - self.grouped] = *v;
             }
         }
     }

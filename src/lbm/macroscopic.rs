@@ -310,18 +310,6 @@ impl<T: Real> Solver<T> {
         }
     }
 
-    /// Fluid boundary nodes (fluid nodes with at least one bounce-back link into an
-    /// obstacle, a grain or a wall), row-major over the interior.
-    pub fn fluid_boundary_mask(&self) -> Vec<bool> {
-        let nx = self.grid().nx;
-        let mut mask = vec![false; nx * self.grid().ny];
-        for l in self.bounce_links() {
-            let (x, y) = self.grid().coords(l.cell as usize);
-            mask[y as usize * nx + x as usize] = true;
-        }
-        mask
-    }
-
     /// The volume integrals of the energy budget, one pass over the fluid (parallel over
     /// rows, summed in a fixed order): lattice units, nodes weighted by [`Self::node_weight`].
     /// The moments are those of [`node_moments`], computed from the raw moments with the
@@ -339,8 +327,8 @@ impl<T: Real> Solver<T> {
             .map(|y| {
                 let f = self.row_populations(y);
                 let solid = &self.solid_map()[y * nx..(y + 1) * nx];
-                // The row's fluid boundary nodes ([`Self::fluid_boundary_mask`]), from its
-                // own links.
+                // The row's fluid boundary nodes (fluid nodes with at least one bounce-back
+                // link into an obstacle, a grain or a wall), from its own links.
                 let mut fb = vec![false; nx];
                 for l in self.row_bounce_links(y) {
                     fb[self.grid().coords(l.cell as usize).0 as usize] = true;

@@ -232,3 +232,55 @@ fn solid_gaps_in_spans_change_nothing() {
         }
     }
 }
+
+/// On lattices with more than 2 048 periodic links a single step takes its side pass (the
+/// periodic links, then the open nodes) row by row in parallel: the populations are
+/// bit-identical whatever the thread count, and to the fused steps, whose side pass runs
+/// row by row inside its wavefront. A periodic box, and a channel periodic in x with
+/// pressure on the bottom and top (its open nodes follow the periodic links of their rows).
+#[test]
+fn parallel_side_pass_equals_serial_rows_bitwise() {
+    let mut vertical = Sides::periodic();
+    *vertical.get_mut(Side::Bottom) = SideCondition::Pressure { density: 1.001 };
+    *vertical.get_mut(Side::Top) = SideCondition::Pressure { density: 0.999 };
+    for (name, nx, ny, sides) in [
+        ("periodic box 240 × 240", 240, 240, Sides::periodic()),
+        (
+            "periodic in x, 40 × 360, pressure below and above",
+            40,
+            360,
+            vertical,
+        ),
+    ] {
+        let cfg = SolverConfig {
+            nx,
+            ny,
+            collision: Collision::Bgk { tau: 0.7 },
+            body_force: [1e-6, 0.0],
+            sides,
+            solid: vec![erosim::lbm::FLUID; nx * ny],
+            kernel: Kernel::AaPattern,
+        };
+        let run = |threads: usize, fused: bool| {
+            with_threads(threads, || {
+                let mut s = Solver::<f64>::new(cfg.clone()).unwrap();
+                s.initialize(initial);
+                if fused {
+                    s.run(20);
+                } else {
+                    s.run_unfused(20);
+                }
+                s
+            })
+        };
+        let one = run(1, false);
+        for (threads, fused) in [(2, false), (3, false), (2, true)] {
+            let other = run(threads, fused);
+            assert_bitwise_equal(
+                &one,
+                &other,
+                &format!("{name}, {threads} threads, fused {fused}"),
+            );
+        }
+    }
+}

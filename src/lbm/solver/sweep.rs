@@ -10,6 +10,10 @@ use crate::lbm::boundary::BoundaryScheme;
 use crate::lbm::real::Real;
 use rayon::prelude::*;
 
+/// Periodic links from which the side pass runs row by row in parallel (a periodic box of
+/// 1000 × 1000 has 12 000; a channel with walls and open sides none).
+const PARALLEL_SIDE_LINKS: usize = 2048;
+
 impl<T: Real> Solver<T> {
     /// One lattice time step: stream and collide every fluid node, then the boundary passes
     /// (bounce-back with momentum exchange, periodic, Zou–He). With the AA kernel the
@@ -229,8 +233,32 @@ impl<T: Real> Solver<T> {
         self.link_damping = damping;
         let f = SharedPtr(self.f.as_mut_ptr());
         let links = self.links();
-        // SAFETY: exclusive access through `&mut self`, after the bounce-back links.
-        unsafe { links.periodic_and_open(f, self.layout, links.periodic, links.open) };
+        let layout = self.layout;
+        if links.periodic.len() < PARALLEL_SIDE_LINKS {
+            // SAFETY: exclusive access through `&mut self`, after the bounce-back links.
+            unsafe { links.periodic_and_open(f, layout, links.periodic, links.open) };
+            return;
+        }
+        // Row by row in parallel, as the fused step's `apply_rows` takes them: a row's
+        // periodic links and open nodes write storage cells no other row's read or write
+        // (each cell once, the periodic links' sources are read where they left the
+        // lattice), so the order of the rows changes nothing.
+        let rows = &self.rows;
+        (0..self.grid.ny)
+            .into_par_iter()
+            .with_min_len(16)
+            .for_each(|y| {
+                let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
+                // SAFETY: as above; distinct rows' side links touch disjoint cells.
+                unsafe {
+                    links.periodic_and_open(
+                        f,
+                        layout,
+                        &links.periodic[r(&rows.periodic)],
+                        &links.open[r(&rows.open)],
+                    )
+                };
+            });
     }
 
     /// Two steps (even then odd) in one sweep over memory ("temporal blocking"): the rows

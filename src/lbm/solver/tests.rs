@@ -84,3 +84,64 @@ fn check_incremental_rebuild(nx: usize, radius: f64, gap: u32) {
         );
     }
 }
+
+/// Two disks far apart in the same rows, moving at once (and past each other's rows): the
+/// rows changed in two places give exactly the full rebuild's spans and links.
+#[test]
+fn incremental_rebuild_of_rows_changed_in_two_places_equals_full_rebuild() {
+    let (nx, ny, radius) = (80usize, 30usize, 4.5);
+    let mut sides = Sides::periodic();
+    *sides.get_mut(Side::Bottom) = SideCondition::Wall { velocity: [0.0; 2] };
+    *sides.get_mut(Side::Top) = SideCondition::Wall { velocity: [0.0; 2] };
+    let disks = |c: [(f64, f64); 2]| {
+        let mut m = vec![FLUID; nx * ny];
+        for y in 0..ny {
+            for x in 0..nx {
+                for (o, &(cx, cy)) in c.iter().enumerate() {
+                    if (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2) < radius * radius {
+                        m[y * nx + x] = o as u32;
+                    }
+                }
+            }
+        }
+        m
+    };
+    let centres = |k: usize| {
+        let t = k as f64;
+        [
+            (15.0 + 0.6 * t, 12.0 + 0.2 * t),
+            (60.0 - 0.5 * t, 16.0 - 0.15 * t),
+        ]
+    };
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Bgk { tau: 0.8 },
+        body_force: [0.0; 2],
+        sides,
+        solid: disks(centres(0)),
+        kernel: Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_span_gap_max(16).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    for k in 1..30 {
+        let c = centres(k);
+        let motion = |i: usize, v: [f64; 2]| RigidMotion {
+            center: [c[i].0, c[i].1],
+            velocity: v,
+            omega: 0.0,
+            prescribed: false,
+        };
+        s.update_obstacles(
+            disks(c),
+            vec![motion(0, [0.6, 0.2]), motion(1, [-0.5, -0.15])],
+        )
+        .unwrap();
+        s.step();
+        let (spans, bounce) = (s.spans.clone(), s.bounce.clone());
+        s.build_links().unwrap();
+        assert_eq!(spans, s.spans, "spans at move {k}");
+        assert_eq!(bounce, s.bounce, "bounce links at move {k}");
+    }
+}

@@ -130,8 +130,18 @@ impl BoundaryLinks<'_> {
     /// As [`Self::bounce_row`]; rows may be processed concurrently (their links write
     /// disjoint storage cells) once the kernels whose outputs they read are done.
     pub(super) unsafe fn apply_rows<T: Real>(&self, f: SharedPtr<T>, layout: Layout, y: usize) {
-        let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
         self.bounce_row(f, layout, y, None);
+        self.row_sides(f, layout, y);
+    }
+
+    /// [`Self::periodic_and_open`] on the periodic links and open nodes of row `y`.
+    ///
+    /// # Safety
+    /// As [`Self::periodic_and_open`]; rows may be processed concurrently: a row's periodic
+    /// links and open nodes write storage cells no other row's read or write (each cell
+    /// once, the periodic links' sources read where they left the lattice).
+    pub(super) unsafe fn row_sides<T: Real>(&self, f: SharedPtr<T>, layout: Layout, y: usize) {
+        let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
         self.periodic_and_open(
             f,
             layout,

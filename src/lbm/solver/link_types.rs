@@ -22,12 +22,13 @@ pub(super) struct BlockSums {
 }
 
 impl BlockSums {
-    /// Room for `owners` owners, so that a block's sums grow without reallocating (a block
-    /// of a dense assembly meets some tens of grains).
-    pub(super) fn with_capacity(owners: usize) -> Self {
+    /// Empty sums with room for the owners one block of rows meets, so that they grow
+    /// without reallocating (a block of a dense assembly meets some tens of grains).
+    pub(super) fn for_block() -> Self {
+        const OWNERS: usize = 128;
         BlockSums {
-            owners: Vec::with_capacity(owners),
-            sums: Vec::with_capacity(owners),
+            owners: Vec::with_capacity(OWNERS),
+            sums: Vec::with_capacity(OWNERS),
         }
     }
 }

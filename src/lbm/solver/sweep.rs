@@ -170,8 +170,6 @@ impl<T: Real> Solver<T> {
             });
         }
         let n_owners = self.n_obstacles + 4;
-        // Room for the owners a block of rows meets (walls and grains).
-        const BLOCK_OWNERS: usize = 128;
         let per_band: Vec<Vec<BlockSums>> = bands
             .par_iter()
             .map_init(
@@ -179,7 +177,7 @@ impl<T: Real> Solver<T> {
                 |slots, &(first, last)| {
                     let mut out = Vec::new();
                     for y0 in (first..=last).step_by(LINK_BLOCK_ROWS) {
-                        let mut sums = BlockSums::with_capacity(BLOCK_OWNERS);
+                        let mut sums = BlockSums::for_block();
                         for y in y0..(y0 + LINK_BLOCK_ROWS).min(last + 1) {
                             // SAFETY: the kernels write their own rows' cells; the links of
                             // row y write cells of solid or ghost nodes next to row y,
@@ -239,26 +237,12 @@ impl<T: Real> Solver<T> {
             unsafe { links.periodic_and_open(f, layout, links.periodic, links.open) };
             return;
         }
-        // Row by row in parallel, as the fused step's `apply_rows` takes them: a row's
-        // periodic links and open nodes write storage cells no other row's read or write
-        // (each cell once, the periodic links' sources are read where they left the
-        // lattice), so the order of the rows changes nothing.
-        let rows = &self.rows;
+        // Row by row in parallel, as the fused step's `apply_rows` takes them.
         (0..self.grid.ny)
             .into_par_iter()
             .with_min_len(16)
-            .for_each(|y| {
-                let r = |v: &Vec<u32>| v[y] as usize..v[y + 1] as usize;
-                // SAFETY: as above; distinct rows' side links touch disjoint cells.
-                unsafe {
-                    links.periodic_and_open(
-                        f,
-                        layout,
-                        &links.periodic[r(&rows.periodic)],
-                        &links.open[r(&rows.open)],
-                    )
-                };
-            });
+            // SAFETY: as above; distinct rows' side links touch disjoint cells.
+            .for_each(|y| unsafe { links.row_sides(f, layout, y) });
     }
 
     /// Two steps (even then odd) in one sweep over memory ("temporal blocking"): the rows

@@ -35,18 +35,7 @@ fn check_incremental_rebuild(nx: usize, radius: f64, gap: u32) {
         }
         m
     };
-    let cfg = SolverConfig {
-        nx,
-        ny,
-        collision: Collision::Bgk { tau: 0.8 },
-        body_force: [0.0; 2],
-        sides,
-        solid: disk(10.0, radius + 1.0),
-        kernel: Kernel::AaPattern,
-    };
-    let mut s = Solver::<f64>::new(cfg).unwrap();
-    s.set_span_gap_max(gap).unwrap();
-    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mut s = fluid_at_rest(nx, ny, sides, disk(10.0, radius + 1.0), gap);
     for k in 0..40 {
         let c = (10.0 + 0.7 * k as f64, radius + 0.1 * k as f64);
         let motion = RigidMotion {
@@ -57,36 +46,51 @@ fn check_incremental_rebuild(nx: usize, radius: f64, gap: u32) {
         };
         s.update_obstacles(disk(c.0, c.1), vec![motion]).unwrap();
         s.step();
-        let (spans, bounce, periodic) = (
-            s.spans.clone(),
-            s.bounce.clone(),
-            s.periodic
-                .iter()
-                .map(|l| (l.cell, l.dir, l.source))
-                .collect::<Vec<_>>(),
-        );
-        let rows = (s.rows.spans.clone(), s.rows.periodic.clone());
-        s.build_links().unwrap();
-        assert_eq!(spans, s.spans, "spans at move {k}");
-        assert_eq!(bounce, s.bounce, "bounce links at move {k}");
-        assert_eq!(
-            periodic,
-            s.periodic
-                .iter()
-                .map(|l| (l.cell, l.dir, l.source))
-                .collect::<Vec<_>>(),
-            "periodic links at move {k}"
-        );
-        assert_eq!(
-            rows,
-            (s.rows.spans.clone(), s.rows.periodic.clone()),
-            "row index at move {k}"
-        );
+        assert_links_are_the_full_builds(&mut s, k);
     }
 }
 
+/// A BGK solver (τ = 0.8) at rest on `solid`, its spans through solid gaps of up to `gap`.
+fn fluid_at_rest(nx: usize, ny: usize, sides: Sides, solid: Vec<u32>, gap: u32) -> Solver<f64> {
+    let cfg = SolverConfig {
+        nx,
+        ny,
+        collision: Collision::Bgk { tau: 0.8 },
+        body_force: [0.0; 2],
+        sides,
+        solid,
+        kernel: Kernel::AaPattern,
+    };
+    let mut s = Solver::<f64>::new(cfg).unwrap();
+    s.set_span_gap_max(gap).unwrap();
+    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    s
+}
+
+/// The solver's spans, links and row index are exactly those a full rebuild gives (after
+/// which `s` holds the full rebuild's).
+fn assert_links_are_the_full_builds(s: &mut Solver<f64>, k: usize) {
+    let periodic_of = |s: &Solver<f64>| {
+        s.periodic
+            .iter()
+            .map(|l| (l.cell, l.dir, l.source))
+            .collect::<Vec<_>>()
+    };
+    let (spans, bounce, periodic) = (s.spans.clone(), s.bounce.clone(), periodic_of(s));
+    let rows = (s.rows.spans.clone(), s.rows.periodic.clone());
+    s.build_links().unwrap();
+    assert_eq!(spans, s.spans, "spans at move {k}");
+    assert_eq!(bounce, s.bounce, "bounce links at move {k}");
+    assert_eq!(periodic, periodic_of(s), "periodic links at move {k}");
+    assert_eq!(
+        rows,
+        (s.rows.spans.clone(), s.rows.periodic.clone()),
+        "row index at move {k}"
+    );
+}
+
 /// Two disks far apart in the same rows, moving at once (and past each other's rows): the
-/// rows changed in two places give exactly the full rebuild's spans and links.
+/// rows changed in two places give exactly the full rebuild's spans, links and row index.
 #[test]
 fn incremental_rebuild_of_rows_changed_in_two_places_equals_full_rebuild() {
     let (nx, ny, radius) = (80usize, 30usize, 4.5);
@@ -113,18 +117,7 @@ fn incremental_rebuild_of_rows_changed_in_two_places_equals_full_rebuild() {
             (60.0 - 0.5 * t, 16.0 - 0.15 * t),
         ]
     };
-    let cfg = SolverConfig {
-        nx,
-        ny,
-        collision: Collision::Bgk { tau: 0.8 },
-        body_force: [0.0; 2],
-        sides,
-        solid: disks(centres(0)),
-        kernel: Kernel::AaPattern,
-    };
-    let mut s = Solver::<f64>::new(cfg).unwrap();
-    s.set_span_gap_max(16).unwrap();
-    s.initialize(|_, _| (1.0, [0.0, 0.0]));
+    let mut s = fluid_at_rest(nx, ny, sides, disks(centres(0)), 16);
     for k in 1..30 {
         let c = centres(k);
         let motion = |i: usize, v: [f64; 2]| RigidMotion {
@@ -139,9 +132,6 @@ fn incremental_rebuild_of_rows_changed_in_two_places_equals_full_rebuild() {
         )
         .unwrap();
         s.step();
-        let (spans, bounce) = (s.spans.clone(), s.bounce.clone());
-        s.build_links().unwrap();
-        assert_eq!(spans, s.spans, "spans at move {k}");
-        assert_eq!(bounce, s.bounce, "bounce links at move {k}");
+        assert_links_are_the_full_builds(&mut s, k);
     }
 }

@@ -120,7 +120,7 @@ impl OpenRamp {
 /// end), with the sum of 6 w_i c_i c_iᵀ over its links in link order: the translational
 /// self-damping, constant while the links are (summed once when they are built, the same
 /// operations in the same order as summing it at every pass).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct LinkRun {
     pub(super) end: u32,
     pub(super) kcc: [f64; 3],
@@ -129,13 +129,50 @@ pub(super) struct LinkRun {
 impl LinkRun {
     /// The runs of `links` (one row's).
     pub(super) fn of(links: &[BounceLink]) -> Vec<LinkRun> {
+        let mut runs = Vec::with_capacity(links.len() / 2);
+        Self::push_runs(links, 0, links.len(), &mut runs);
+        runs
+    }
+
+    /// The runs of `links`, a row's links after its old links `lo..hi` were replaced by
+    /// `added` new ones, from `old`, the runs before: the same as [`LinkRun::of`], but
+    /// only the runs that can differ are summed again. Those are the runs holding a
+    /// replaced link or the first link after them, and the run before (a new link of its
+    /// owner would join it); the others keep their sums, their ends shifted.
+    pub(super) fn splice(
+        old: &[LinkRun],
+        links: &[BounceLink],
+        (lo, hi): (usize, usize),
+        added: usize,
+    ) -> Vec<LinkRun> {
+        let shift = |end: u32| (end as usize + added - (hi - lo)) as u32;
+        // Runs 0..keep stay whole: the run after them ends at or before `lo`.
+        let keep = old
+            .partition_point(|r| (r.end as usize) <= lo)
+            .saturating_sub(1);
+        let start = keep.checked_sub(1).map_or(0, |k| old[k].end as usize);
+        // The run holding the first old link after the replaced ones, if any, is summed
+        // again; those after it stay whole.
+        let tail = old.partition_point(|r| (r.end as usize) <= hi);
+        let end = old.get(tail).map_or(links.len(), |r| shift(r.end) as usize);
+        let mut runs = Vec::with_capacity(old.len() + added);
+        runs.extend_from_slice(&old[..keep]);
+        Self::push_runs(links, start, end, &mut runs);
+        runs.extend(old.iter().skip(tail + 1).map(|r| LinkRun {
+            end: shift(r.end),
+            kcc: r.kcc,
+        }));
+        runs
+    }
+
+    /// Appends the runs of `links[start..end]`, which starts and ends runs.
+    fn push_runs(links: &[BounceLink], start: usize, end: usize, runs: &mut Vec<LinkRun>) {
         let kcc: [[f64; 3]; 9] = std::array::from_fn(|i| HalfwayDir::constants(i).1);
-        let mut runs = Vec::new();
-        let mut k = 0;
-        while k < links.len() {
+        let mut k = start;
+        while k < end {
             let o = links[k].owner;
             let mut sum = [0.0f64; 3];
-            while k < links.len() && links[k].owner == o {
+            while k < end && links[k].owner == o {
                 let d = &kcc[links[k].dir as usize];
                 sum[0] += d[0];
                 sum[1] += d[1];
@@ -147,7 +184,6 @@ impl LinkRun {
                 kcc: sum,
             });
         }
-        runs
     }
 }
 

@@ -77,10 +77,15 @@ fn assert_links_are_the_full_builds(s: &mut Solver<f64>, k: usize) {
             .collect::<Vec<_>>()
     };
     let (spans, bounce, periodic) = (s.spans.clone(), s.bounce.clone(), periodic_of(s));
-    let rows = (s.rows.spans.clone(), s.rows.periodic.clone());
+    let (runs, rows) = (
+        s.link_runs.clone(),
+        (s.rows.spans.clone(), s.rows.periodic.clone()),
+    );
     s.build_links().unwrap();
     assert_eq!(spans, s.spans, "spans at move {k}");
     assert_eq!(bounce, s.bounce, "bounce links at move {k}");
+    // Bitwise: the spliced runs' sums are the full build's, in the same order.
+    assert_eq!(runs, s.link_runs, "runs of one owner at move {k}");
     assert_eq!(periodic, periodic_of(s), "periodic links at move {k}");
     assert_eq!(
         rows,
@@ -133,5 +138,45 @@ fn incremental_rebuild_of_rows_changed_in_two_places_equals_full_rebuild() {
         .unwrap();
         s.step();
         assert_links_are_the_full_builds(&mut s, k);
+    }
+}
+
+/// Splicing the runs of one owner after a stretch of a row's links was replaced gives
+/// exactly (bitwise) the runs summed over the whole new row, for any stretch and any
+/// replacement, with owners drawn from three so that runs merge and split across the
+/// stretch's ends.
+mod link_run_splice {
+    use super::super::link_types::LinkRun;
+    use crate::lbm::boundary::BounceLink;
+    use proptest::prelude::*;
+
+    fn links(owners_dirs: &[(u32, u8)]) -> Vec<BounceLink> {
+        owners_dirs
+            .iter()
+            .enumerate()
+            .map(|(k, &(owner, dir))| BounceLink {
+                cell: k as u32,
+                owner,
+                dir,
+            })
+            .collect()
+    }
+
+    proptest! {
+        #[test]
+        fn spliced_runs_equal_the_runs_of_the_new_row(
+            old in proptest::collection::vec((0u32..3, 1u8..9), 0..40),
+            added in proptest::collection::vec((0u32..3, 1u8..9), 0..12),
+            a in 0usize..41,
+            b in 0usize..41,
+        ) {
+            let (lo, hi) = (a.min(b).min(old.len()), a.max(b).min(old.len()));
+            let mut new = old[..lo].to_vec();
+            new.extend_from_slice(&added);
+            new.extend_from_slice(&old[hi..]);
+            let (old, new) = (links(&old), links(&new));
+            let spliced = LinkRun::splice(&LinkRun::of(&old), &new, (lo, hi), added.len());
+            prop_assert_eq!(spliced, LinkRun::of(&new));
+        }
     }
 }

@@ -160,6 +160,23 @@ struct PreStep {
     weighted_exchange: f64,
 }
 
+/// Nodes per block of [`Solver::pre_step_energy`]'s per-node loop.
+const PRE_STEP_BLOCK: usize = 64;
+
+/// The change of c_s²/2 Σ g²/w by one node's collision as the kernel stores it, from its
+/// stored outputs `out` and inputs `g` (in f64): Δ(2g + Δ) with Δ = g* − g exact in f64
+/// (both are stored values).
+#[inline(always)]
+fn stored_change<T: Real>(out: [T; 9], g: &[f64; 9]) -> f64 {
+    (0..9)
+        .map(|i| {
+            let d = out[i].to_f64() - g[i];
+            d * (2.0 * g[i] + d) * INV_W[i]
+        })
+        .sum::<f64>()
+        / 6.0
+}
+
 /// Energy of the post-step state: E_q and the boundary changes.
 #[derive(Clone, Copy, Default)]
 struct PostStep {
@@ -206,6 +223,39 @@ impl<T: Real> Solver<T> {
     /// weighted exchange. Per row, the per-node terms first,
     /// branch-free (solid nodes select zeros), so the loop vectorises; then summed in order.
     fn pre_step_energy(&self) -> PreStep {
+        // The kernel's collision, chosen once: the per-node loop then has no branch.
+        let m = &self.model;
+        match self.kernel {
+            Kernel::AaPattern => match self.variant {
+                Variant::Bgk => {
+                    self.pre_step_energy_with(|raw, _| collide::<T, false, false>(m, raw))
+                }
+                Variant::BgkForced => {
+                    self.pre_step_energy_with(|raw, _| collide::<T, false, true>(m, raw))
+                }
+                Variant::Trt => {
+                    self.pre_step_energy_with(|raw, _| collide::<T, true, false>(m, raw))
+                }
+                Variant::TrtForced => {
+                    self.pre_step_energy_with(|raw, _| collide::<T, true, true>(m, raw))
+                }
+            },
+            Kernel::Reference => {
+                let (wp, wm) = self.collision.omegas();
+                let force = self.body_force;
+                self.pre_step_energy_with(|_, g| {
+                    let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
+                    let o = reference_collision(&full, wp, wm, force);
+                    std::array::from_fn(|i| T::from_f64(o[i] - W[i]))
+                })
+            }
+        }
+    }
+
+    /// [`Self::pre_step_energy`] with `stored`, the populations the kernel stores after one
+    /// node's collision, from the stored inputs `raw` (`g` in f64).
+    #[inline(always)]
+    fn pre_step_energy_with(&self, stored: impl Fn([T; 9], &[f64; 9]) -> [T; 9] + Sync) -> PreStep {
         let (nx, ny) = (self.grid.nx, self.grid.ny);
         let (wp, wm) = self.collision.omegas();
         let force = self.body_force;
@@ -220,22 +270,45 @@ impl<T: Real> Solver<T> {
                 let [t_e, t_c, t_phi, t_x, t_r] = terms.each_mut().map(|v| &mut v[..nx]);
                 // Slices of length nx, so that the loop runs without bounds checks.
                 let (weight, solid) = (&weight[..nx], &solid[..nx]);
-                let [f0, f1, f2, f3, f4, f5, f6, f7, f8] = f.map(|v| &v[..nx]);
-                for x in 0..nx {
-                    let fluid = solid[x] == FLUID;
-                    let raw = [
-                        f0[x], f1[x], f2[x], f3[x], f4[x], f5[x], f6[x], f7[x], f8[x],
-                    ];
-                    let g: [f64; 9] = raw.map(|v| if fluid { v.to_f64() } else { 0.0 });
-                    let pick = |v: f64| if fluid { v } else { 0.0 };
-                    t_e[x] = pick(node_energy(&g));
-                    let (change, phi) = collision_energy_terms(&g, wp, wm, force);
-                    t_c[x] = pick(change);
-                    t_phi[x] = pick(phi);
-                    t_x[x] = pick(weight[x] * (change + phi));
-                    if fluid {
-                        t_r[x] = self.stored_collision_change(raw, &g) - change;
+                let f = f.map(|v| &v[..nx]);
+                // Blocks of nodes into local arrays (no output can alias an input), then the
+                // terms branch-free (solid nodes select zeros, after computing from whatever
+                // their storage holds), so the per-node loop vectorises; a short last block
+                // leaves stale entries beyond `len`, computed and not kept.
+                let zero = T::from_f64(0.0);
+                let mut raw_b = [[zero; PRE_STEP_BLOCK]; 9];
+                let mut fluid_b = [0.0f64; PRE_STEP_BLOCK];
+                let mut weight_b = [0.0f64; PRE_STEP_BLOCK];
+                let mut t = [[0.0f64; PRE_STEP_BLOCK]; 5];
+                let mut x0 = 0;
+                while x0 < nx {
+                    let len = PRE_STEP_BLOCK.min(nx - x0);
+                    for (rb, fi) in raw_b.iter_mut().zip(f.iter()) {
+                        rb[..len].copy_from_slice(&fi[x0..x0 + len]);
                     }
+                    for k in 0..len {
+                        fluid_b[k] = if solid[x0 + k] == FLUID { 1.0 } else { 0.0 };
+                        weight_b[k] = weight[x0 + k];
+                    }
+                    for k in 0..PRE_STEP_BLOCK {
+                        let fluid = fluid_b[k] > 0.0;
+                        let raw: [T; 9] = std::array::from_fn(|i| raw_b[i][k]);
+                        let g: [f64; 9] = raw.map(|v| if fluid { v.to_f64() } else { 0.0 });
+                        let pick = |v: f64| if fluid { v } else { 0.0 };
+                        let (change, phi) = collision_energy_terms(&g, wp, wm, force);
+                        t[0][k] = pick(node_energy(&g));
+                        t[1][k] = pick(change);
+                        t[2][k] = pick(phi);
+                        t[3][k] = pick(weight_b[k] * (change + phi));
+                        t[4][k] = pick(stored_change(stored(raw, &g), &g) - change);
+                    }
+                    for (row, tb) in [&mut *t_e, &mut *t_c, &mut *t_phi, &mut *t_x, &mut *t_r]
+                        .into_iter()
+                        .zip(&t)
+                    {
+                        row[x0..x0 + len].copy_from_slice(&tb[..len]);
+                    }
+                    x0 += len;
                 }
                 let sum = |t: &[f64]| t.iter().sum::<f64>();
                 PreStep {
@@ -248,38 +321,6 @@ impl<T: Real> Solver<T> {
             })
             .collect();
         rows.into_iter().fold(PreStep::default(), PreStep::add)
-    }
-
-    /// The change of c_s²/2 Σ g²/w by one node's collision as the kernel stores it: its
-    /// outputs computed as the kernel computes them (the AA kernel's [`collide`] in the
-    /// storage precision; the reference kernel's f64 collision rounded to it), from the
-    /// stored inputs `raw` (`g` in f64).
-    fn stored_collision_change(&self, raw: [T; 9], g: &[f64; 9]) -> f64 {
-        let out: [T; 9] = match self.kernel {
-            Kernel::AaPattern => {
-                let m = &self.model;
-                match self.variant {
-                    Variant::Bgk => collide::<T, false, false>(m, raw),
-                    Variant::BgkForced => collide::<T, false, true>(m, raw),
-                    Variant::Trt => collide::<T, true, false>(m, raw),
-                    Variant::TrtForced => collide::<T, true, true>(m, raw),
-                }
-            }
-            Kernel::Reference => {
-                let (wp, wm) = self.collision.omegas();
-                let full: [f64; 9] = std::array::from_fn(|i| g[i] + W[i]);
-                let o = reference_collision(&full, wp, wm, self.body_force);
-                std::array::from_fn(|i| T::from_f64(o[i] - W[i]))
-            }
-        };
-        // Δ(2g + Δ) with Δ = g* − g exact in f64 (both are stored values).
-        (0..9)
-            .map(|i| {
-                let d = out[i].to_f64() - g[i];
-                d * (2.0 * g[i] + d) * INV_W[i]
-            })
-            .sum::<f64>()
-            / 6.0
     }
 
     /// What node (x + c_x, y + c_y) next to fluid node (x, y) is, for the energy balance.

@@ -40,7 +40,8 @@ pub struct StageTimes {
     pub forces_s: f64,
     /// DEM substeps.
     pub dem_s: f64,
-    /// Energy budget terms and grain removal.
+    /// Energy budget terms (with the passes measuring the lattice's own balance around a
+    /// measured step) and grain removal.
     pub diagnostics_s: f64,
 }
 

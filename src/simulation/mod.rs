@@ -512,7 +512,12 @@ impl<T: Real> Simulation<T> {
                 let impulse =
                     coupling.map_grains(&mut self.fluid, &dem.grains, dem.pairs().ends())?;
                 t.add_to(&mut self.times.remap_s);
-                step_fluid(&mut self.fluid, &mut self.energy, measure);
+                step_fluid(
+                    &mut self.fluid,
+                    &mut self.energy,
+                    measure,
+                    &mut self.times.diagnostics_s,
+                );
                 let t = Stopwatch::start();
                 match freeze {
                     FreezePhase::Frozen => coupling.hold_forces(dem),
@@ -530,14 +535,24 @@ impl<T: Real> Simulation<T> {
                 }
             }
             (Some(dem), FluidModel::Bare) => {
-                step_fluid(&mut self.fluid, &mut self.energy, measure);
+                step_fluid(
+                    &mut self.fluid,
+                    &mut self.energy,
+                    measure,
+                    &mut self.times.diagnostics_s,
+                );
                 if !held {
                     let t = Stopwatch::start();
                     run_substeps(dem, n, started, self.fluid.steps())?;
                     t.add_to(&mut self.times.dem_s);
                 }
             }
-            (None, _) => step_fluid(&mut self.fluid, &mut self.energy, measure),
+            (None, _) => step_fluid(
+                &mut self.fluid,
+                &mut self.energy,
+                measure,
+                &mut self.times.diagnostics_s,
+            ),
         }
         let t = Stopwatch::start();
         // Before the removal: I_G pairs each grain's force with its motion.
@@ -634,7 +649,12 @@ impl<T: Real> Simulation<T> {
             self.set_ramp();
             let t = std::time::Instant::now();
             if measure {
-                step_fluid(&mut self.fluid, &mut self.energy, true);
+                step_fluid(
+                    &mut self.fluid,
+                    &mut self.energy,
+                    true,
+                    &mut self.times.diagnostics_s,
+                );
             } else {
                 self.fluid.run(chunk);
             }
@@ -679,9 +699,20 @@ impl<T: Real> Simulation<T> {
 
 /// One fluid step; `measure`: with the lattice energy balance over it, added to the steps
 /// measured towards the next evaluation of the volume terms (`EnergyBudget::lattice_pending`).
-fn step_fluid<T: Real>(fluid: &mut Solver<T>, budget: &mut EnergyBudget, measure: bool) {
+/// The step itself is booked by the solver's own timers, the passes that measure its balance
+/// before and after it in `diagnostics_s`.
+fn step_fluid<T: Real>(
+    fluid: &mut Solver<T>,
+    budget: &mut EnergyBudget,
+    measure: bool,
+    diagnostics_s: &mut f64,
+) {
     if measure {
+        let stepped = |t: crate::counters::SolverTimes| t.stream_collide_s + t.boundaries_s;
+        let (before, started) = (stepped(fluid.times()), std::time::Instant::now());
         let step = fluid.step_measuring_energy();
+        let passes = started.elapsed().as_secs_f64() - (stepped(fluid.times()) - before);
+        *diagnostics_s += passes.max(0.0);
         budget.lattice_pending = budget.lattice_pending.then(&step);
     } else {
         fluid.step();

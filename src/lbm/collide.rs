@@ -175,6 +175,7 @@ pub fn collide<T: Real, const TRT: bool, const FORCED: bool>(m: &Model<T>, g: [T
 }
 
 /// Shifted equilibrium g_i^eq = f_i^eq(ρ, u) − w_i, in f64 (initialisation, refill).
+#[inline(always)]
 pub fn equilibrium_shifted(rho: f64, u: [f64; 2]) -> [f64; 9] {
     let usq = u[0] * u[0] + u[1] * u[1];
     let mut g = [0.0; 9];

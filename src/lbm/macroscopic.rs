@@ -194,6 +194,7 @@ pub fn node_moments(f: &[f64; 9], force: [f64; 2], collision: Collision) -> Node
 
 /// The strain rate (S_xx, S_xy, S_yy) of one node from its non-equilibrium second moment
 /// (the module's comment), `rho` and `u` its density and Guo-shifted velocity.
+#[inline(always)]
 pub fn strain_rate(f: &[f64; 9], rho: f64, u: [f64; 2], force: [f64; 2], tau: f64) -> [f64; 3] {
     let geq = equilibrium_shifted(rho, u);
     let mut pi = [0.0; 3];
@@ -413,33 +414,54 @@ impl<T: Real> Solver<T> {
         let force = self.body_force();
         let tau = self.collision().tau();
         let nu = (tau - 0.5) / 3.0;
+        let ny = self.grid().ny;
+        // The column's populations first (strided loads), then each node's terms from local
+        // arrays (the loop vectorises), then the sums over the fluid nodes in row order.
+        let mut g = vec![[0.0f64; 9]; ny];
+        for (y, gy) in g.iter_mut().enumerate() {
+            *gy = self.populations(x, y);
+        }
+        let terms: Vec<[f64; 8]> = g
+            .iter()
+            .map(|g| {
+                let rho: f64 = g.iter().sum();
+                let (mut jx, mut jy) = (0.0, 0.0);
+                for i in 1..9 {
+                    jx += g[i] * C[i][0] as f64;
+                    jy += g[i] * C[i][1] as f64;
+                }
+                // Guo's half-force correction, as in `node_moments`.
+                let u = [(jx + 0.5 * force[0]) / rho, (jy + 0.5 * force[1]) / rho];
+                let p = (rho - 1.0) / 3.0;
+                let [kinetic, compression] = equilibrium_transport(rho, u, [1.0, 0.0]);
+                // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium.
+                let s = strain_rate(g, rho, u, force, tau);
+                [
+                    u[0],
+                    rho,
+                    p * u[0],
+                    0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0],
+                    compression_energy(rho) * u[0],
+                    kinetic,
+                    compression,
+                    2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]),
+                ]
+            })
+            .collect();
         let mut c = ColumnFlux::default();
-        for y in 0..self.grid().ny {
+        for (y, t) in terms.iter().enumerate() {
             if !self.is_fluid(x, y) {
                 continue;
             }
-            let g = self.populations(x, y);
-            let rho: f64 = g.iter().sum();
-            let (mut jx, mut jy) = (0.0, 0.0);
-            for i in 1..9 {
-                jx += g[i] * C[i][0] as f64;
-                jy += g[i] * C[i][1] as f64;
-            }
-            // Guo's half-force correction, as in `node_moments`.
-            let u = [(jx + 0.5 * force[0]) / rho, (jy + 0.5 * force[1]) / rho];
-            let p = (rho - 1.0) / 3.0;
             c.nodes += 1;
-            c.flow_rate += u[0];
-            c.density += rho;
-            c.pressure_work += p * u[0];
-            c.kinetic_flux += 0.5 * rho * (u[0] * u[0] + u[1] * u[1]) * u[0];
-            c.compression_flux += compression_energy(rho) * u[0];
-            let [kinetic, compression] = equilibrium_transport(rho, u, [1.0, 0.0]);
-            c.equilibrium_kinetic_flux += kinetic;
-            c.equilibrium_compression_flux += compression;
-            // (σ'·u)_x with σ' = 2ρν S, S from the non-equilibrium.
-            let s = strain_rate(&g, rho, u, force, tau);
-            c.viscous_work += 2.0 * rho * nu * (s[0] * u[0] + s[1] * u[1]);
+            c.flow_rate += t[0];
+            c.density += t[1];
+            c.pressure_work += t[2];
+            c.kinetic_flux += t[3];
+            c.compression_flux += t[4];
+            c.equilibrium_kinetic_flux += t[5];
+            c.equilibrium_compression_flux += t[6];
+            c.viscous_work += t[7];
         }
         c
     }

@@ -49,8 +49,11 @@ pub(super) struct Interpolated<'a> {
     pub(super) owner_stale: &'a [bool],
 }
 
-/// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's.
-#[inline(never)]
+/// Adds the sums of a run of links of `owner` (none: `usize::MAX`) to the block's. Inlined:
+/// as a call, a run's sums went through the stack, and the call alone took 4.7 % of
+/// `bench coupled`'s samples (`perf`); inlined, the links' samples against the kernel's fell
+/// by a fifth.
+#[inline(always)]
 pub(super) fn add_run(sums: &mut BlockSums, slots: &mut [u32], owner: usize, run: &[f64; 7]) {
     if owner == usize::MAX {
         return;

@@ -137,17 +137,18 @@ impl LinkRun {
         runs
     }
 
-    /// The runs of `links`, a row's links after its old links `lo..hi` were replaced by
-    /// `added` new ones, from `old`, the runs before: the same as [`LinkRun::of`], but
-    /// only the runs that can differ are summed again. Those are the runs holding a
-    /// replaced link or the first link after them, and the run before (a new link of its
-    /// owner would join it); the others keep their sums, their ends shifted.
+    /// The runs of `links`, a row's links after its old links `lo..hi` were replaced (by
+    /// as many new ones as the lengths differ), from `old`, the runs before: the same as
+    /// [`LinkRun::of`], but only the runs that can differ are summed again. Those are the
+    /// runs holding a replaced link or the first link after them, and the run before (a new
+    /// link of its owner would join it); the others keep their sums, their ends shifted.
     pub(super) fn splice(
         old: &[LinkRun],
         links: &[BounceLink],
         (lo, hi): (usize, usize),
-        added: usize,
     ) -> Vec<LinkRun> {
+        // The new links in place of the old `lo..hi`: as many as the lengths differ.
+        let added = links.len() + (hi - lo) - old.last().map_or(0, |r| r.end as usize);
         let shift = |end: u32| (end as usize + added - (hi - lo)) as u32;
         // Runs 0..keep stay whole: the run after them ends at or before `lo`.
         let keep = old

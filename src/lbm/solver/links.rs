@@ -256,7 +256,7 @@ impl<T: Real> Solver<T> {
             let r = &self.rows;
             RowLists {
                 spans: self.row_spans_after_change(y, x0, x1),
-                runs: LinkRun::splice(&self.link_runs[y], &bounce, (lo, hi), mid.len()),
+                runs: LinkRun::splice(&self.link_runs[y], &bounce, (lo, hi)),
                 bounce,
                 periodic: self.periodic[r.periodic[y] as usize..r.periodic[y + 1] as usize]
                     .to_vec(),

@@ -175,7 +175,7 @@ mod link_run_splice {
             new.extend_from_slice(&added);
             new.extend_from_slice(&old[hi..]);
             let (old, new) = (links(&old), links(&new));
-            let spliced = LinkRun::splice(&LinkRun::of(&old), &new, (lo, hi), added.len());
+            let spliced = LinkRun::splice(&LinkRun::of(&old), &new, (lo, hi));
             prop_assert_eq!(spliced, LinkRun::of(&new));
         }
     }

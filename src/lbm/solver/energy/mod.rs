@@ -264,12 +264,11 @@ impl<T: Real> Solver<T> {
             .map(|y| {
                 let f = self.row_populations(y);
                 let solid = &self.solid[y * nx..(y + 1) * nx];
-                let weight: Vec<f64> = (0..nx).map(|x| self.node_weight(x, y)).collect();
                 let mut terms = [const { Vec::new() }; 5];
                 terms.iter_mut().for_each(|v| v.resize(nx, 0.0));
                 let [t_e, t_c, t_phi, t_x, t_r] = terms.each_mut().map(|v| &mut v[..nx]);
                 // Slices of length nx, so that the loop runs without bounds checks.
-                let (weight, solid) = (&weight[..nx], &solid[..nx]);
+                let solid = &solid[..nx];
                 let f = f.map(|v| &v[..nx]);
                 // Blocks of nodes into local arrays (no output can alias an input), then the
                 // terms branch-free (solid nodes select zeros, after computing from whatever
@@ -288,7 +287,7 @@ impl<T: Real> Solver<T> {
                     }
                     for k in 0..len {
                         fluid_b[k] = if solid[x0 + k] == FLUID { 1.0 } else { 0.0 };
-                        weight_b[k] = weight[x0 + k];
+                        weight_b[k] = self.node_weight(x0 + k, y);
                     }
                     for k in 0..PRE_STEP_BLOCK {
                         let fluid = fluid_b[k] > 0.0;
